@@ -1,0 +1,307 @@
+//! Image files in and out: 8/16-bit PNG and TIFF, 8-bit JPEG and 32-bit
+//! float TIFF in; float TIFF maps, 16-bit TIFF photos and 8-bit PNG previews out.
+
+use std::io::Cursor;
+use std::path::Path;
+
+use image::{DynamicImage, ImageFormat, ImageReader};
+
+use super::CaptureError;
+use crate::color::Transfer;
+
+/// Code values of an RGB image, interleaved R, G, B, row-major.
+#[derive(Debug, Clone)]
+pub enum Samples {
+    /// Integer code values widened to 16 bits (8-bit `x` becomes `x * 257`).
+    U16 {
+        /// Interleaved RGB, 0..=65535.
+        data: Vec<u16>,
+        /// Bit depth of the file (8 or 16).
+        file_bits: u8,
+    },
+    /// Floating-point values, 1.0 = full scale (32-bit float TIFF).
+    F32(Vec<f32>),
+}
+
+/// An RGB image as read from a file, before any transfer or reference correction.
+#[derive(Debug, Clone)]
+pub struct RgbImage {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Code values.
+    pub samples: Samples,
+}
+
+impl RgbImage {
+    /// Number of pixels.
+    pub fn pixel_count(&self) -> usize {
+        self.width * self.height
+    }
+
+    /// Bit depth of the source file (8, 16, or 32 for float).
+    pub fn file_bits(&self) -> u8 {
+        match &self.samples {
+            Samples::U16 { file_bits, .. } => *file_bits,
+            Samples::F32(_) => 32,
+        }
+    }
+
+    /// The transfer to assume when the user gives none: sRGB for 8-bit files
+    /// (almost always sRGB-encoded), linear for 16-bit and float files.
+    pub fn default_transfer(&self) -> Transfer {
+        if self.file_bits() == 8 {
+            Transfer::Srgb
+        } else {
+            Transfer::Linear
+        }
+    }
+
+    /// Value of sample `i` (interleaved index) as a fraction of full scale.
+    #[inline]
+    pub fn normalised(&self, i: usize) -> f32 {
+        match &self.samples {
+            Samples::U16 { data, .. } => data[i] as f32 / 65535.0,
+            Samples::F32(data) => data[i],
+        }
+    }
+}
+
+/// Loads an RGB image. `what` names the file's role in error messages.
+/// Alpha channels are dropped; greyscale images are refused.
+pub fn load_rgb(path: &Path, what: &'static str) -> Result<RgbImage, CaptureError> {
+    let reader = ImageReader::open(path).map_err(|e| CaptureError::Open {
+        what,
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let reader = reader
+        .with_guessed_format()
+        .map_err(|e| CaptureError::Open {
+            what,
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+    let img = reader.decode().map_err(|e| CaptureError::Decode {
+        what,
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let (width, height) = (img.width() as usize, img.height() as usize);
+    let samples = match img {
+        DynamicImage::ImageLuma8(_)
+        | DynamicImage::ImageLumaA8(_)
+        | DynamicImage::ImageLuma16(_)
+        | DynamicImage::ImageLumaA16(_) => {
+            return Err(CaptureError::NotRgb {
+                what,
+                path: path.to_path_buf(),
+            });
+        }
+        DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) => Samples::U16 {
+            data: img
+                .to_rgb8()
+                .into_raw()
+                .into_iter()
+                .map(|v| v as u16 * 257)
+                .collect(),
+            file_bits: 8,
+        },
+        DynamicImage::ImageRgb16(_) | DynamicImage::ImageRgba16(_) => Samples::U16 {
+            data: img.to_rgb16().into_raw(),
+            file_bits: 16,
+        },
+        other => Samples::F32(other.to_rgb32f().into_raw()),
+    };
+    Ok(RgbImage {
+        width,
+        height,
+        samples,
+    })
+}
+
+/// Loads a mask image (any format, any channels): true where the luminance is non-zero.
+pub fn load_mask(path: &Path) -> Result<(usize, usize, Vec<bool>), CaptureError> {
+    let what = "mask";
+    let img = ImageReader::open(path)
+        .map_err(|e| CaptureError::Open {
+            what,
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?
+        .with_guessed_format()
+        .map_err(|e| CaptureError::Open {
+            what,
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?
+        .decode()
+        .map_err(|e| CaptureError::Decode {
+            what,
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+    let luma = img.to_luma16();
+    Ok((
+        luma.width() as usize,
+        luma.height() as usize,
+        luma.into_raw().into_iter().map(|v| v > 0).collect(),
+    ))
+}
+
+/// Encodes a single-channel 32-bit float TIFF (NaN kept as NaN).
+pub fn encode_f32_tiff(width: usize, height: usize, data: &[f32]) -> Result<Vec<u8>, CaptureError> {
+    let mut buf = Cursor::new(Vec::new());
+    let enc = |e: tiff::TiffError| CaptureError::Encode {
+        what: "float TIFF".into(),
+        reason: e.to_string(),
+    };
+    tiff::encoder::TiffEncoder::new(&mut buf)
+        .map_err(enc)?
+        .write_image::<tiff::encoder::colortype::Gray32Float>(width as u32, height as u32, data)
+        .map_err(enc)?;
+    Ok(buf.into_inner())
+}
+
+/// Encodes an interleaved 16-bit RGB TIFF.
+pub fn encode_rgb16_tiff(
+    width: usize,
+    height: usize,
+    data: &[u16],
+) -> Result<Vec<u8>, CaptureError> {
+    let mut buf = Cursor::new(Vec::new());
+    let enc = |e: tiff::TiffError| CaptureError::Encode {
+        what: "16-bit TIFF".into(),
+        reason: e.to_string(),
+    };
+    tiff::encoder::TiffEncoder::new(&mut buf)
+        .map_err(enc)?
+        .write_image::<tiff::encoder::colortype::RGB16>(width as u32, height as u32, data)
+        .map_err(enc)?;
+    Ok(buf.into_inner())
+}
+
+/// Encodes linear RGB relative to white (1 = white) as an 8-bit sRGB PNG
+/// preview; values are clipped to 0..1 and NaN (masked) becomes black.
+pub fn encode_srgb_preview_png(
+    width: usize,
+    height: usize,
+    linear: &[[f32; 3]],
+) -> Result<Vec<u8>, CaptureError> {
+    let bytes: Vec<u8> = linear
+        .iter()
+        .flat_map(|px| {
+            px.map(|v| {
+                let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+                (Transfer::Srgb.from_linear(v) * 255.0).round() as u8
+            })
+        })
+        .collect();
+    let img = image::RgbImage::from_raw(width as u32, height as u32, bytes).ok_or_else(|| {
+        CaptureError::Encode {
+            what: "PNG preview".into(),
+            reason: "pixel count does not match the size".into(),
+        }
+    })?;
+    let mut buf = Cursor::new(Vec::new());
+    img.write_to(&mut buf, ImageFormat::Png)
+        .map_err(|e| CaptureError::Encode {
+            what: "PNG preview".into(),
+            reason: e.to_string(),
+        })?;
+    Ok(buf.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixteen_bit_tiff_round_trips_through_load() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.tiff");
+        let data: Vec<u16> = (0..2 * 3 * 3).map(|i| (i * 3000) as u16).collect();
+        std::fs::write(&path, encode_rgb16_tiff(2, 3, &data).unwrap()).unwrap();
+        let img = load_rgb(&path, "image").unwrap();
+        assert_eq!((img.width, img.height, img.file_bits()), (2, 3, 16));
+        match img.samples {
+            Samples::U16 { data: back, .. } => assert_eq!(back, data),
+            Samples::F32(_) => panic!("float"),
+        }
+    }
+
+    #[test]
+    fn sixteen_bit_png_keeps_full_precision() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.png");
+        let img = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(3, 2, |x, y| {
+            image::Rgb([x as u16 * 1001 + 7, y as u16 * 30011, 65534])
+        });
+        img.save(&path).unwrap();
+        let back = load_rgb(&path, "image").unwrap();
+        assert_eq!(back.file_bits(), 16);
+        assert_eq!(back.default_transfer(), Transfer::Linear);
+        match back.samples {
+            Samples::U16 { data, .. } => assert_eq!(data, img.into_raw()),
+            Samples::F32(_) => panic!("float"),
+        }
+    }
+
+    #[test]
+    fn float_rgb_tiff_loads_as_linear_floats() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.tiff");
+        let data = [0.5f32, 0.25, 0.125, 1.0, 0.0, 0.75];
+        let mut buf = Cursor::new(Vec::new());
+        tiff::encoder::TiffEncoder::new(&mut buf)
+            .unwrap()
+            .write_image::<tiff::encoder::colortype::RGB32Float>(2, 1, &data)
+            .unwrap();
+        std::fs::write(&path, buf.into_inner()).unwrap();
+        let img = load_rgb(&path, "image").unwrap();
+        assert_eq!(
+            (img.file_bits(), img.default_transfer()),
+            (32, Transfer::Linear)
+        );
+        let back: Vec<f32> = (0..6).map(|i| img.normalised(i)).collect();
+        assert_eq!(back, data);
+    }
+
+    #[test]
+    fn float_tiff_keeps_values_and_nan() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.tiff");
+        let data = [0.25f32, f32::NAN, -1.5, 3.0];
+        std::fs::write(&path, encode_f32_tiff(2, 2, &data).unwrap()).unwrap();
+        let mut dec = tiff::decoder::Decoder::new(std::fs::File::open(&path).unwrap()).unwrap();
+        match dec.read_image().unwrap() {
+            tiff::decoder::DecodingResult::F32(v) => {
+                assert_eq!(v[0], 0.25);
+                assert!(v[1].is_nan());
+                assert_eq!(&v[2..], &[-1.5, 3.0]);
+            }
+            _ => panic!("not f32"),
+        }
+    }
+
+    #[test]
+    fn eight_bit_png_defaults_to_srgb_and_greyscale_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let rgb = dir.path().join("rgb.png");
+        image::RgbImage::from_pixel(4, 4, image::Rgb([10, 20, 30]))
+            .save(&rgb)
+            .unwrap();
+        let img = load_rgb(&rgb, "image").unwrap();
+        assert_eq!(img.default_transfer(), Transfer::Srgb);
+        assert!((img.normalised(0) - 10.0 / 255.0).abs() < 1e-6);
+        let grey = dir.path().join("grey.png");
+        image::GrayImage::from_pixel(4, 4, image::Luma([9]))
+            .save(&grey)
+            .unwrap();
+        assert!(matches!(
+            load_rgb(&grey, "image"),
+            Err(CaptureError::NotRgb { .. })
+        ));
+    }
+}

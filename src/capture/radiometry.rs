@@ -1,0 +1,467 @@
+//! From code values to optical density relative to white:
+//! `v = (I - D) / (W - D)` (dark frame `D`, white reference `W`, both through
+//! the same transfer curve), then `d = -ln(v)` with dark, non-positive and
+//! saturated pixels masked (NaN), never clamped.
+
+use rayon::prelude::*;
+
+use super::CaptureError;
+use super::image_file::{RgbImage, Samples};
+use super::region::Region;
+use crate::color::{DEFAULT_DENSITY_EPS, DensityLut, Transfer, optical_density};
+use crate::pigment::{Decomposer, DensitySource, PigmentMaps};
+
+/// Share of the white reference's pixels that may be saturated or no brighter
+/// than the dark frame before it is refused (1 %).
+const MAX_BAD_WHITE_FRACTION: f64 = 0.01;
+/// Darkest usable mean white reference, linear fraction of full scale (2 %).
+const MIN_WHITE_LEVEL: f64 = 0.02;
+
+/// What the image is divided by.
+#[derive(Debug, Clone)]
+pub enum WhiteReference {
+    /// The linear value of white in each channel (R, G, B), as a fraction of
+    /// full scale (0 < w ≤ 1, typically 1).
+    Level([f32; 3]),
+    /// A photo of a uniform diffuse white reflector, same camera and light.
+    Image(RgbImage),
+}
+
+/// How code values become densities.
+#[derive(Debug, Clone)]
+pub struct Radiometry {
+    /// Transfer curve of the image (and of the references).
+    pub transfer: Transfer,
+    /// White reference.
+    pub white: WhiteReference,
+    /// Optional dark frame, subtracted from the image and the white reference.
+    pub dark: Option<RgbImage>,
+    /// Code values at or above this fraction of full scale are saturated (0..1, default 0.999).
+    pub saturation: f32,
+    /// Lower bound on `v`, see [`DEFAULT_DENSITY_EPS`].
+    pub eps: f32,
+}
+
+impl Radiometry {
+    /// Linear input, scalar white of 1 in every channel, no dark frame.
+    pub fn new(transfer: Transfer) -> Self {
+        Self {
+            transfer,
+            white: WhiteReference::Level([1.0; 3]),
+            dark: None,
+            saturation: 0.999,
+            eps: DEFAULT_DENSITY_EPS,
+        }
+    }
+}
+
+/// Densities of every pixel of an image, NaN where masked.
+pub enum Densities<'a> {
+    /// 16-bit codes looked up per channel (scalar white, no dark frame): the fast path.
+    Lookup {
+        /// Interleaved RGB codes.
+        rgb: &'a [u16],
+        /// One table per channel.
+        luts: Box<[DensityLut; 3]>,
+    },
+    /// 16-bit codes and a 16-bit white image, no dark frame:
+    /// `d = L[I] - L[W]` with `L[x] = -ln(transfer(x))`, looked up per channel.
+    FlatField {
+        /// Interleaved RGB codes of the image.
+        rgb: &'a [u16],
+        /// Interleaved RGB codes of the white reference (same size).
+        white: &'a [u16],
+        /// `-ln(transfer(code))`, NaN at saturation and at or below `eps`.
+        lut: Box<DensityLut>,
+        /// Densities at or above `-ln(eps)` are masked.
+        max_density: f32,
+    },
+    /// Densities computed per pixel (dark frame, or float input).
+    Computed(Vec<[f32; 3]>),
+}
+
+impl DensitySource for Densities<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Densities::Lookup { rgb, .. } | Densities::FlatField { rgb, .. } => rgb.len() / 3,
+            Densities::Computed(v) => v.len(),
+        }
+    }
+
+    #[inline]
+    fn density(&self, index: usize) -> [f32; 3] {
+        match self {
+            Densities::Lookup { rgb, luts } => LookupSource { rgb, luts }.density(index),
+            Densities::FlatField {
+                rgb,
+                white,
+                lut,
+                max_density,
+            } => FlatFieldSource {
+                rgb,
+                white,
+                lut,
+                max_density: *max_density,
+            }
+            .density(index),
+            Densities::Computed(v) => v[index],
+        }
+    }
+}
+
+/// A pixel source with the lookup path monomorphised (no per-pixel dispatch).
+struct LookupSource<'a> {
+    rgb: &'a [u16],
+    luts: &'a [DensityLut; 3],
+}
+
+impl DensitySource for LookupSource<'_> {
+    fn len(&self) -> usize {
+        self.rgb.len() / 3
+    }
+    #[inline(always)]
+    fn density(&self, index: usize) -> [f32; 3] {
+        let p = &self.rgb[3 * index..3 * index + 3];
+        [
+            self.luts[0].get(p[0]),
+            self.luts[1].get(p[1]),
+            self.luts[2].get(p[2]),
+        ]
+    }
+}
+
+/// The flat-field lookup path monomorphised.
+struct FlatFieldSource<'a> {
+    rgb: &'a [u16],
+    white: &'a [u16],
+    lut: &'a DensityLut,
+    max_density: f32,
+}
+
+impl DensitySource for FlatFieldSource<'_> {
+    fn len(&self) -> usize {
+        self.rgb.len() / 3
+    }
+    #[inline(always)]
+    fn density(&self, index: usize) -> [f32; 3] {
+        [0, 1, 2].map(|c| {
+            let i = 3 * index + c;
+            let d = self.lut.get(self.rgb[i]) - self.lut.get(self.white[i]);
+            // NaN (masked input or reference) fails the comparison too.
+            if d < self.max_density { d } else { f32::NAN }
+        })
+    }
+}
+
+impl Densities<'_> {
+    /// Decomposes every pixel into pigment maps.
+    pub fn decompose(&self, decomposer: &Decomposer, width: usize, height: usize) -> PigmentMaps {
+        match self {
+            Densities::Lookup { rgb, luts } => {
+                decomposer.decompose(width, height, &LookupSource { rgb, luts })
+            }
+            Densities::FlatField {
+                rgb,
+                white,
+                lut,
+                max_density,
+            } => {
+                let source = FlatFieldSource {
+                    rgb,
+                    white,
+                    lut,
+                    max_density: *max_density,
+                };
+                decomposer.decompose(width, height, &source)
+            }
+            Densities::Computed(v) => decomposer.decompose(width, height, v),
+        }
+    }
+
+    /// The unmasked densities of the pixels in a region (row-major order).
+    pub fn sample(&self, region: &Region) -> Vec<[f32; 3]> {
+        region
+            .indices()
+            .map(|i| self.density(i))
+            .filter(|d| d.iter().all(|x| x.is_finite()))
+            .collect()
+    }
+}
+
+/// Computes the densities of `image` under `radiometry`, checking that the
+/// references match the image and are usable.
+pub fn densities<'a>(
+    image: &'a RgbImage,
+    radiometry: &'a Radiometry,
+) -> Result<Densities<'a>, CaptureError> {
+    if let Some(dark) = &radiometry.dark {
+        check_same_size(image, dark, "the dark frame")?;
+    }
+    if let WhiteReference::Image(white) = &radiometry.white {
+        check_same_size(image, white, "the white reference")?;
+    }
+    let saturation_code = (radiometry.saturation.clamp(0.0, 1.0) * 65535.0).round() as u16;
+    match (&image.samples, &radiometry.white, &radiometry.dark) {
+        (Samples::U16 { data, .. }, WhiteReference::Level(white), None) => {
+            check_white_level(white)?;
+            let luts = Box::new([0, 1, 2].map(|c| {
+                DensityLut::new(
+                    radiometry.transfer,
+                    white[c],
+                    saturation_code,
+                    radiometry.eps,
+                )
+            }));
+            Ok(Densities::Lookup { rgb: data, luts })
+        }
+        (Samples::U16 { data, .. }, WhiteReference::Image(white), None) => {
+            check_white_image(white, radiometry)?;
+            let Samples::U16 {
+                data: white_codes, ..
+            } = &white.samples
+            else {
+                return computed(image, radiometry).map(Densities::Computed);
+            };
+            // Absolute densities of both; their difference is the density
+            // relative to white. Codes at or below eps of full scale carry no
+            // signal in either image.
+            let lut = Box::new(DensityLut::new(
+                radiometry.transfer,
+                1.0,
+                saturation_code,
+                radiometry.eps,
+            ));
+            Ok(Densities::FlatField {
+                rgb: data,
+                white: white_codes,
+                lut,
+                max_density: -radiometry.eps.ln(),
+            })
+        }
+        _ => computed(image, radiometry).map(Densities::Computed),
+    }
+}
+
+fn check_same_size(
+    image: &RgbImage,
+    other: &RgbImage,
+    what: &'static str,
+) -> Result<(), CaptureError> {
+    if (other.width, other.height) != (image.width, image.height) {
+        return Err(CaptureError::SizeMismatch {
+            what,
+            found_w: other.width,
+            found_h: other.height,
+            want_w: image.width,
+            want_h: image.height,
+        });
+    }
+    Ok(())
+}
+
+fn check_white_level(white: &[f32; 3]) -> Result<(), CaptureError> {
+    if white
+        .iter()
+        .any(|w| !(w.is_finite() && *w > 0.0 && *w <= 1.0))
+    {
+        return Err(CaptureError::Reference(format!(
+            "white level {white:?} is invalid: give each channel as a fraction of full scale, 0 < level <= 1"
+        )));
+    }
+    Ok(())
+}
+
+/// The general path: linear values, dark subtraction, division by the white
+/// reference and `ln`, per pixel and channel.
+fn computed(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, CaptureError> {
+    let t = r.transfer;
+    let sat = r.saturation;
+    let linear = |img: &RgbImage, i: usize| t.to_linear(img.normalised(i));
+    let dark = |i: usize| r.dark.as_ref().map_or(0.0, |d| linear(d, i));
+    if let WhiteReference::Image(w) = &r.white {
+        check_white_image(w, r)?;
+    }
+    let white = |i: usize| -> Option<f32> {
+        match &r.white {
+            WhiteReference::Level(level) => Some(level[i % 3]),
+            WhiteReference::Image(w) if w.normalised(i) >= sat => None,
+            WhiteReference::Image(w) => Some(linear(w, i)),
+        }
+    };
+    if let WhiteReference::Level(level) = &r.white {
+        check_white_level(level)?;
+    }
+    Ok((0..image.pixel_count())
+        .into_par_iter()
+        .map(|p| {
+            [0, 1, 2].map(|c| {
+                let i = 3 * p + c;
+                if image.normalised(i) >= sat {
+                    return f32::NAN;
+                }
+                let d = dark(i);
+                let v = match white(i) {
+                    Some(w) if w - d > 0.0 => (linear(image, i) - d) / (w - d),
+                    _ => return f32::NAN,
+                };
+                optical_density(v, r.eps).unwrap_or(f32::NAN)
+            })
+        })
+        .collect())
+}
+
+fn check_white_image(w: &RgbImage, r: &Radiometry) -> Result<(), CaptureError> {
+    let t = r.transfer;
+    let n = w.pixel_count() * 3;
+    let (bad, sum) = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let raw = w.normalised(i);
+            let d = r
+                .dark
+                .as_ref()
+                .map_or(0.0, |d| t.to_linear(d.normalised(i)));
+            let level = t.to_linear(raw) - d;
+            (
+                usize::from(raw >= r.saturation || level <= 0.0),
+                level as f64,
+            )
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let bad_fraction = bad as f64 / n.max(1) as f64;
+    if bad_fraction > MAX_BAD_WHITE_FRACTION {
+        return Err(CaptureError::Reference(format!(
+            "the white reference is saturated (or no brighter than the dark frame) in {:.1} % of its samples: retake it with less exposure",
+            100.0 * bad_fraction
+        )));
+    }
+    let mean = sum / n.max(1) as f64;
+    if mean < MIN_WHITE_LEVEL {
+        return Err(CaptureError::Reference(format!(
+            "the white reference is too dark (mean {:.2} % of full scale, need at least {:.0} %): retake it with more exposure, or check that it is the right file",
+            100.0 * mean,
+            100.0 * MIN_WHITE_LEVEL
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(width: usize, height: usize, data: Vec<u16>) -> RgbImage {
+        RgbImage {
+            width,
+            height,
+            samples: Samples::U16 {
+                data,
+                file_bits: 16,
+            },
+        }
+    }
+
+    #[test]
+    fn lookup_and_computed_paths_agree() {
+        let data: Vec<u16> = (0..300).map(|i| (i * 217 % 65000) as u16).collect();
+        let img = image(10, 10, data);
+        let mut r = Radiometry::new(Transfer::Srgb);
+        r.white = WhiteReference::Level([0.9, 0.8, 0.7]);
+        let fast = densities(&img, &r).unwrap();
+        assert!(matches!(fast, Densities::Lookup { .. }));
+        let slow = computed(&img, &r).unwrap();
+        for (i, s) in slow.iter().enumerate() {
+            let f = fast.density(i);
+            for c in 0..3 {
+                assert!(f[c].is_nan() == s[c].is_nan(), "{i} {c}");
+                if s[c].is_finite() {
+                    assert!((f[c] - s[c]).abs() < 1e-5, "{i} {c}: {} vs {}", f[c], s[c]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn flat_field_lookup_agrees_with_the_computed_path() {
+        let img = image(
+            10,
+            10,
+            (0..300).map(|i| (i * 211 % 60000) as u16 + 3).collect(),
+        );
+        let white = image(
+            10,
+            10,
+            (0..300).map(|i| 50000 + (i * 37 % 9000) as u16).collect(),
+        );
+        let mut r = Radiometry::new(Transfer::Srgb);
+        r.white = WhiteReference::Image(white);
+        let fast = densities(&img, &r).unwrap();
+        assert!(matches!(fast, Densities::FlatField { .. }));
+        let slow = computed(&img, &r).unwrap();
+        for (i, s) in slow.iter().enumerate() {
+            let f = fast.density(i);
+            for c in 0..3 {
+                assert_eq!(
+                    f[c].is_nan(),
+                    s[c].is_nan(),
+                    "{i} {c}: {} vs {}",
+                    f[c],
+                    s[c]
+                );
+                if s[c].is_finite() {
+                    assert!((f[c] - s[c]).abs() < 1e-4, "{i} {c}: {} vs {}", f[c], s[c]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn flat_field_divides_by_white_after_dark() {
+        // I = 0.3, W = 0.6, D = 0.1 of full scale: v = 0.2 / 0.5 = 0.4.
+        let code = |x: f32| (x * 65535.0).round() as u16;
+        let mut r = Radiometry::new(Transfer::Linear);
+        r.white = WhiteReference::Image(image(2, 1, vec![code(0.6); 6]));
+        r.dark = Some(image(2, 1, vec![code(0.1); 6]));
+        let img = image(
+            2,
+            1,
+            vec![
+                code(0.3),
+                code(0.3),
+                code(0.3),
+                65535,
+                code(0.05),
+                code(0.3),
+            ],
+        );
+        let d = densities(&img, &r).unwrap();
+        let want = -(0.4f32.ln());
+        assert!((d.density(0)[0] - want).abs() < 1e-4);
+        assert!(d.density(1)[0].is_nan(), "saturated pixel must be masked");
+        assert!(
+            d.density(1)[1].is_nan(),
+            "darker than the dark frame must be masked"
+        );
+    }
+
+    #[test]
+    fn refuses_mismatched_or_unusable_references() {
+        let img = image(2, 2, vec![1000; 12]);
+        let mut r = Radiometry::new(Transfer::Linear);
+        r.white = WhiteReference::Image(image(3, 2, vec![30000; 18]));
+        assert!(matches!(
+            densities(&img, &r),
+            Err(CaptureError::SizeMismatch { .. })
+        ));
+        r.white = WhiteReference::Image(image(2, 2, vec![65535; 12]));
+        assert!(
+            matches!(densities(&img, &r), Err(CaptureError::Reference(m)) if m.contains("saturated"))
+        );
+        r.white = WhiteReference::Image(image(2, 2, vec![100; 12]));
+        assert!(
+            matches!(densities(&img, &r), Err(CaptureError::Reference(m)) if m.contains("too dark"))
+        );
+        r.white = WhiteReference::Level([1.5, 1.0, 1.0]);
+        assert!(densities(&img, &r).is_err());
+    }
+}

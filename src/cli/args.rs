@@ -1,0 +1,116 @@
+//! Arguments shared by the commands that read photos.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use skincal::capture::{Radiometry, RgbImage, WhiteReference, load_rgb};
+use skincal::color::Transfer;
+
+use super::Failure;
+use super::progress::Ui;
+
+/// How to turn a photo's code values into light relative to white.
+#[derive(Debug, Args)]
+pub struct RadiometryArgs {
+    /// Photo of a uniform diffuse white reflector, same camera, light, exposure and size.
+    #[arg(long, value_name = "FILE", conflicts_with = "white_level")]
+    pub white: Option<PathBuf>,
+
+    /// Dark frame (lens capped, same exposure), subtracted from the photo and the white reference.
+    #[arg(long, value_name = "FILE")]
+    pub dark: Option<PathBuf>,
+
+    /// Linear value of white as a fraction of full scale, one number or R,G,B [default: 1].
+    #[arg(long, value_name = "L|R,G,B", value_parser = parse_white_level)]
+    pub white_level: Option<[f32; 3]>,
+
+    /// Transfer curve of the files: linear, srgb or gamma:G
+    /// [default: linear for 16-bit and float files, srgb for 8-bit files].
+    #[arg(long, value_name = "CURVE")]
+    pub transfer: Option<Transfer>,
+
+    /// Code values at or above this fraction of full scale are saturated and masked.
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.999, value_parser = parse_fraction)]
+    pub saturation: f32,
+}
+
+impl RadiometryArgs {
+    /// Loads the photo and its references and assembles the radiometry,
+    /// warning where the transfer choice looks wrong. Also returns the
+    /// provenance entries to record in output files.
+    pub fn load(
+        &self,
+        image_path: &Path,
+        ui: &Ui,
+    ) -> Result<(RgbImage, Radiometry, BTreeMap<String, String>), Failure> {
+        ui.step(&format!("reading {}", image_path.display()));
+        let image = load_rgb(image_path, "image")?;
+        let transfer = self.transfer.unwrap_or_else(|| image.default_transfer());
+        if image.file_bits() == 8 && transfer == Transfer::Linear {
+            ui.warn(&format!(
+                "{} is an 8-bit file, which is almost always sRGB-encoded, but it is being read as LINEAR light: \
+                 densities and pigment vectors will be wrong. Use --transfer srgb unless you know the file is linear.",
+                image_path.display()
+            ));
+        } else if self.transfer.is_none() && image.file_bits() == 8 {
+            ui.say(&format!(
+                "note: {} is 8-bit; reading it as sRGB (override with --transfer)",
+                image_path.display()
+            ));
+        }
+        let mut radiometry = Radiometry::new(transfer);
+        radiometry.saturation = self.saturation;
+        let mut provenance = BTreeMap::from([
+            ("image".to_string(), image_path.display().to_string()),
+            ("transfer".to_string(), transfer.to_string()),
+        ]);
+        if let Some(level) = self.white_level {
+            radiometry.white = WhiteReference::Level(level);
+            provenance.insert(
+                "white_level".into(),
+                format!("{},{},{}", level[0], level[1], level[2]),
+            );
+        }
+        if let Some(path) = &self.white {
+            ui.step(&format!("reading white reference {}", path.display()));
+            radiometry.white = WhiteReference::Image(load_rgb(path, "white reference")?);
+            provenance.insert("white".into(), path.display().to_string());
+        }
+        if let Some(path) = &self.dark {
+            ui.step(&format!("reading dark frame {}", path.display()));
+            radiometry.dark = Some(load_rgb(path, "dark frame")?);
+            provenance.insert("dark".into(), path.display().to_string());
+        }
+        Ok((image, radiometry, provenance))
+    }
+}
+
+fn parse_white_level(s: &str) -> Result<[f32; 3], String> {
+    let values: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not a number or R,G,B"))?;
+    let level = match values.as_slice() {
+        [l] => [*l; 3],
+        [r, g, b] => [*r, *g, *b],
+        _ => return Err(format!("'{s}': give one number or three (R,G,B)")),
+    };
+    if level.iter().all(|l| l.is_finite() && *l > 0.0 && *l <= 1.0) {
+        Ok(level)
+    } else {
+        Err(format!(
+            "'{s}': each level must be a fraction of full scale, 0 < level <= 1"
+        ))
+    }
+}
+
+fn parse_fraction(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(f) if f > 0.0 && f <= 1.0 => Ok(f),
+        _ => Err(format!(
+            "'{s}' must be a fraction of full scale, 0 < f <= 1"
+        )),
+    }
+}

@@ -1,0 +1,59 @@
+//! Argument parsing (clap), progress, exit codes: 0 success, 1 internal
+//! failure, 2 a user mistake (bad argument, unreadable or wrong input file).
+
+mod args;
+mod basis;
+mod demo;
+mod failure;
+mod progress;
+mod separate;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub use failure::Failure;
+
+/// skincal — calibrate a layered UV inkjet printer to print human skin.
+///
+/// Separates melanin and hemoglobin from skin photos (Tsumura's PCA + ICA
+/// method with shading removal). Start with `skincal demo`.
+#[derive(Debug, Parser)]
+#[command(name = "skincal", version, about, long_about, propagate_version = true)]
+#[command(
+    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps"
+)]
+struct Cli {
+    /// No progress display and no informational messages (warnings and errors still print).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    Basis(basis::BasisArgs),
+    Separate(separate::SeparateArgs),
+    Demo(demo::DemoArgs),
+}
+
+/// Parses the command line, runs the command, and returns its exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let ui = progress::Ui::new(cli.quiet);
+    let result = match cli.command {
+        Command::Basis(a) => basis::run(a, &ui),
+        Command::Separate(a) => separate::run(a, &ui),
+        Command::Demo(a) => demo::run(a, &ui),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            ui.clear();
+            eprintln!("error: {:#}", failure.error);
+            ExitCode::from(failure.code)
+        }
+    }
+}

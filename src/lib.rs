@@ -1,0 +1,21 @@
+//! skincal: calibration and model-fitting workbench for printing human-skin
+//! mockups on a layered UV inkjet printer (white, clear, CMYK).
+//!
+//! The science and the data flow are described in `DESIGN.md` of the project;
+//! each module below owns one stage of it:
+//!
+//! - [`color`]: transfer curves and optical density.
+//! - [`capture`]: image files in and out, white/dark reference correction, regions.
+//! - [`pigment`]: the melanin/hemoglobin basis, its estimation (PCA + FastICA)
+//!   and the per-pixel decomposition (Tsumura et al.).
+//! - [`stats`]: small order statistics shared by the stages.
+//! - [`sim`]: the virtual lab (synthetic skin for the demo and the tests). Never
+//!   used by production code paths.
+//! - [`io`]: atomic file writes.
+
+pub mod capture;
+pub mod color;
+pub mod io;
+pub mod pigment;
+pub mod sim;
+pub mod stats;

@@ -1,0 +1,381 @@
+//! Whole commands through the `skincal` binary: results, `--help`, and every
+//! user error (exit code 2, a message that says what to fix, no output file).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use skincal::capture::Samples;
+use skincal::capture::image_file::encode_rgb16_tiff;
+use skincal::pigment::BasisFile;
+use skincal::sim::{SkinOptions, synthesize_skin};
+
+fn skincal(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skincal"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().expect("utf-8 temp path")
+}
+
+/// A 320x240 synthetic skin photo (16-bit linear TIFF, white at 0.9).
+fn skin_photo(dir: &Path) -> PathBuf {
+    let options = SkinOptions {
+        width: 320,
+        height: 240,
+        ..SkinOptions::demo()
+    };
+    let skin = synthesize_skin(&options);
+    let Samples::U16 { data, .. } = &skin.image.samples else {
+        unreachable!()
+    };
+    let p = dir.join("skin.tiff");
+    std::fs::write(&p, encode_rgb16_tiff(320, 240, data).unwrap()).unwrap();
+    p
+}
+
+fn write_basis(dir: &Path) -> PathBuf {
+    let p = dir.join("basis.json");
+    let b = skincal::sim::skin::reference_basis();
+    std::fs::write(&p, BasisFile::new(b, None, Default::default()).to_json()).unwrap();
+    p
+}
+
+/// Asserts exit code 2, a message containing `hint`, and that `output` does not exist.
+fn assert_user_error(o: &Output, hint: &str, output: &Path) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert!(err.contains(hint), "expected '{hint}' in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!output.exists(), "{} was created", output.display());
+}
+
+#[test]
+fn basis_then_separate_recovers_the_synthetic_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let photo = skin_photo(dir.path());
+    let basis = dir.path().join("out/basis.json");
+    let o = skincal(&[
+        "basis",
+        path(&photo),
+        "--white-level",
+        "0.9",
+        "-o",
+        path(&basis),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for word in [
+        "melanin",
+        "hemoglobin",
+        "angle",
+        "plane",
+        "ICA",
+        "converged",
+    ] {
+        assert!(stdout.contains(word), "{word} missing from: {stdout}");
+    }
+    let file = BasisFile::from_json(&std::fs::read_to_string(&basis).unwrap()).unwrap();
+    let truth = skincal::sim::skin::reference_basis();
+    let off = |a: [f64; 3], b: [f64; 3]| {
+        a.iter()
+            .zip(&b)
+            .map(|(x, y)| x * y)
+            .sum::<f64>()
+            .acos()
+            .to_degrees()
+    };
+    assert!(
+        off(file.basis.melanin, truth.melanin) < 3.0,
+        "{:?}",
+        file.basis
+    );
+    assert!(
+        off(file.basis.hemoglobin, truth.hemoglobin) < 3.0,
+        "{:?}",
+        file.basis
+    );
+
+    let maps = dir.path().join("maps");
+    let o = skincal(&[
+        "separate",
+        path(&photo),
+        "--basis",
+        path(&basis),
+        "--white-level",
+        "0.9",
+        "-o",
+        path(&maps),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "melanin.tiff",
+        "hemoglobin.tiff",
+        "shading.tiff",
+        "melanin.png",
+        "hemoglobin.png",
+        "shading.png",
+        "separation.json",
+    ] {
+        assert!(maps.join(f).is_file(), "{f} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(maps.join("separation.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["format"], "skincal.separation");
+    assert_eq!(summary["width"], 320);
+    assert!(summary["melanin"]["p1"].as_f64().unwrap().abs() < 0.05);
+    let mut dec =
+        tiff::decoder::Decoder::new(std::fs::File::open(maps.join("melanin.tiff")).unwrap())
+            .unwrap();
+    assert_eq!(dec.dimensions().unwrap(), (320, 240));
+    assert!(matches!(
+        dec.read_image().unwrap(),
+        tiff::decoder::DecodingResult::F32(_)
+    ));
+}
+
+#[test]
+fn demo_runs_on_the_embedded_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let o = skincal(&["demo", "-o", path(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "skin.tiff",
+        "basis.json",
+        "truth-basis.json",
+        "maps/melanin.tiff",
+        "maps/separation.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    assert!(String::from_utf8_lossy(&o.stdout).contains("vs truth"));
+}
+
+#[test]
+fn help_lists_commands_and_examples() {
+    let o = skincal(&["--help"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for word in ["basis", "separate", "demo", "Examples"] {
+        assert!(text.contains(word), "{word} missing from --help");
+    }
+    for cmd in ["basis", "separate", "demo"] {
+        let o = skincal(&[cmd, "--help"]);
+        assert!(o.status.success());
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains("Example"),
+            "{cmd} --help has no example"
+        );
+    }
+}
+
+#[test]
+fn missing_and_corrupt_images_are_user_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("basis.json");
+    let o = skincal(&[
+        "basis",
+        path(&dir.path().join("nope.tiff")),
+        "-o",
+        path(&out),
+    ]);
+    assert_user_error(&o, "cannot open image", &out);
+
+    let corrupt = dir.path().join("corrupt.tiff");
+    std::fs::write(&corrupt, b"II*\0 this is not really a TIFF").unwrap();
+    let o = skincal(&["basis", path(&corrupt), "-o", path(&out)]);
+    assert_user_error(&o, "cannot decode image", &out);
+
+    let grey = dir.path().join("grey.png");
+    image::GrayImage::from_pixel(40, 40, image::Luma([100]))
+        .save(&grey)
+        .unwrap();
+    let o = skincal(&["basis", path(&grey), "-o", path(&out)]);
+    assert_user_error(&o, "greyscale", &out);
+}
+
+#[test]
+fn white_reference_of_another_size_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let photo = skin_photo(dir.path());
+    let white = dir.path().join("white.tiff");
+    std::fs::write(&white, encode_rgb16_tiff(10, 10, &[60000; 300]).unwrap()).unwrap();
+    let out = dir.path().join("basis.json");
+    let o = skincal(&[
+        "basis",
+        path(&photo),
+        "--white",
+        path(&white),
+        "-o",
+        path(&out),
+    ]);
+    assert_user_error(
+        &o,
+        "white reference is 10x10 pixels but the image is 320x240",
+        &out,
+    );
+    let maps = dir.path().join("maps");
+    let basis = write_basis(dir.path());
+    let o = skincal(&[
+        "separate",
+        path(&photo),
+        "--basis",
+        path(&basis),
+        "--dark",
+        path(&white),
+        "-o",
+        path(&maps),
+    ]);
+    assert_user_error(&o, "dark frame is 10x10", &maps);
+}
+
+#[test]
+fn bad_regions_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let photo = skin_photo(dir.path());
+    let out = dir.path().join("basis.json");
+    let o = skincal(&[
+        "basis",
+        path(&photo),
+        "--roi",
+        "300,200,50,50",
+        "-o",
+        path(&out),
+    ]);
+    assert_user_error(&o, "reaches outside the 320x240 image", &out);
+    let o = skincal(&[
+        "basis",
+        path(&photo),
+        "--roi",
+        "10,10,20,20",
+        "-o",
+        path(&out),
+    ]);
+    assert_user_error(&o, "only 400 usable pixels", &out);
+    let o = skincal(&["basis", path(&photo), "--roi", "1,2,3", "-o", path(&out)]);
+    assert_user_error(&o, "X,Y,W,H", &out);
+}
+
+#[test]
+fn uniform_region_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let flat = dir.path().join("flat.tiff");
+    let data: Vec<u16> = (0..100 * 100)
+        .flat_map(|_| [30000u16, 25000, 20000])
+        .collect();
+    std::fs::write(&flat, encode_rgb16_tiff(100, 100, &data).unwrap()).unwrap();
+    let out = dir.path().join("basis.json");
+    let o = skincal(&["basis", path(&flat), "-o", path(&out)]);
+    assert_user_error(&o, "nearly uniform", &out);
+}
+
+#[test]
+fn invalid_basis_files_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let photo = skin_photo(dir.path());
+    let maps = dir.path().join("maps");
+    let cases = [
+        ("garbage.json", "{ not json".to_string(), "not JSON"),
+        (
+            "other.json",
+            r#"{"format": "something-else"}"#.to_string(),
+            "expected \"skincal.pigment-basis\"",
+        ),
+        (
+            "parallel.json",
+            r#"{"format": "skincal.pigment-basis", "schema_version": "1.0.0",
+                "melanin": [0.6, 0.6, 0.529150262], "hemoglobin": [0.6, 0.6, 0.529150262],
+                "origin": [0, 0, 0]}"#
+                .to_string(),
+            "apart",
+        ),
+    ];
+    for (name, text, hint) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let o = skincal(&[
+            "separate",
+            path(&photo),
+            "--basis",
+            path(&p),
+            "-o",
+            path(&maps),
+        ]);
+        assert_user_error(&o, hint, &maps);
+    }
+    let o = skincal(&[
+        "separate",
+        path(&photo),
+        "--basis",
+        path(&dir.path().join("missing.json")),
+        "-o",
+        path(&maps),
+    ]);
+    assert_user_error(&o, "cannot read", &maps);
+}
+
+#[test]
+fn bad_option_values_are_user_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let photo = skin_photo(dir.path());
+    let out = dir.path().join("basis.json");
+    let o = skincal(&[
+        "basis",
+        path(&photo),
+        "--transfer",
+        "gamma:abc",
+        "-o",
+        path(&out),
+    ]);
+    assert_user_error(&o, "gamma:G", &out);
+    let o = skincal(&[
+        "basis",
+        path(&photo),
+        "--white-level",
+        "1.5",
+        "-o",
+        path(&out),
+    ]);
+    assert_user_error(&o, "0 < level <= 1", &out);
+}
+
+#[test]
+fn eight_bit_jpeg_read_as_linear_warns_loudly() {
+    let dir = tempfile::tempdir().unwrap();
+    let jpeg = dir.path().join("phone.jpg");
+    let img = image::RgbImage::from_fn(64, 64, |x, y| {
+        image::Rgb([200 - x as u8, 150 - y as u8, 120])
+    });
+    img.save(&jpeg).unwrap();
+    let out = dir.path().join("maps");
+    let basis = write_basis(dir.path());
+    let o = skincal(&[
+        "separate",
+        path(&jpeg),
+        "--basis",
+        path(&basis),
+        "--transfer",
+        "linear",
+        "-o",
+        path(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("LINEAR light"), "{}", stderr(&o));
+    let o = skincal(&[
+        "separate",
+        path(&jpeg),
+        "--basis",
+        path(&basis),
+        "-o",
+        path(&out),
+    ]);
+    assert!(!stderr(&o).contains("LINEAR light"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("reading it as sRGB"));
+}
