@@ -15,6 +15,7 @@
 
 pub mod capture;
 pub mod color;
+pub mod halftone;
 pub mod io;
 pub mod pigment;
 pub mod sim;

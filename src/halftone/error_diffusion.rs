@@ -1,0 +1,203 @@
+//! Floyd–Steinberg error diffusion (Floyd & Steinberg 1976, "An adaptive
+//! algorithm for spatial greyscale", Proc. SID 17(2)): each pixel is set where
+//! its value plus the diffused error reaches one half, and the quantisation
+//! error goes 7/16 to the next pixel, 3/16 below-behind, 5/16 below and 1/16
+//! below-ahead. Serpentine scanning (Ulichney 1987, "Digital Halftoning")
+//! reverses every other row, mirroring the weights, to break up the
+//! directional "worm" texture of a raster scan.
+//!
+//! Hand-written: no crate dithers to packed bits at this speed with a
+//! row-streaming input (a full-resolution contone plane of the chart would
+//! need gigabytes). The arithmetic is fixed point, 0..=65535 per pixel; the
+//! four error shares are computed so that they sum exactly to the error, so
+//! no tone is lost to rounding.
+
+use super::bitplane::BitPlane;
+
+/// Full coverage in the fixed-point scale.
+const FULL: i32 = 65535;
+/// The threshold: a dot is set at or above half coverage.
+const HALF: i32 = 32768;
+
+/// Scan order of the rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scan {
+    /// Every row left to right.
+    #[default]
+    Raster,
+    /// Even rows left to right, odd rows right to left.
+    Serpentine,
+}
+
+/// Diffuses a plane whose rows are produced on demand: `fill_row(y, row)`
+/// writes the coverage of row `y` (0 = no ink, 65535 = full) into `row`.
+/// Memory: two error rows and the output, never the whole contone plane.
+pub fn diffuse<F: FnMut(usize, &mut [u16])>(
+    width: usize,
+    height: usize,
+    scan: Scan,
+    mut fill_row: F,
+) -> BitPlane {
+    let mut out = BitPlane::new(width, height);
+    let mut row = vec![0u16; width];
+    // Error rows with one guard cell on each side: cell x + 1 belongs to pixel x.
+    let mut err_this = vec![0i32; width + 2];
+    let mut err_next = vec![0i32; width + 2];
+    for y in 0..height {
+        fill_row(y, &mut row);
+        err_next[0] = 0;
+        err_next[1] = 0;
+        err_next[width] = 0;
+        err_next[width + 1] = 0;
+        let bits = out.row_mut(y);
+        if scan == Scan::Serpentine && y % 2 == 1 {
+            diffuse_row_backward(&row, &err_this, &mut err_next, bits);
+        } else {
+            diffuse_row_forward(&row, &err_this, &mut err_next, bits);
+        }
+        std::mem::swap(&mut err_this, &mut err_next);
+    }
+    out
+}
+
+/// Splits an error into its 7/16, 3/16, 5/16 and 1/16 shares, exactly.
+#[inline(always)]
+fn shares(e: i32) -> (i32, i32, i32, i32) {
+    let behind = (e * 3) >> 4;
+    let below = (e * 5) >> 4;
+    let ahead_below = e >> 4;
+    (e - behind - below - ahead_below, behind, below, ahead_below)
+}
+
+#[inline(always)]
+fn quantise(v: i32) -> (u8, i32) {
+    if v >= HALF { (1, v - FULL) } else { (0, v) }
+}
+
+fn diffuse_row_forward(row: &[u16], err_this: &[i32], err_next: &mut [i32], bits: &mut [u8]) {
+    let width = row.len();
+    let mut carry = 0i32;
+    let mut byte = 0u8;
+    for x in 0..width {
+        let (dot, e) = quantise(row[x] as i32 + carry + err_this[x + 1]);
+        let (next, behind, below, ahead_below) = shares(e);
+        err_next[x] += behind;
+        err_next[x + 1] += below;
+        err_next[x + 2] = ahead_below;
+        carry = next;
+        byte = (byte << 1) | dot;
+        if x % 8 == 7 {
+            bits[x / 8] = byte;
+        }
+    }
+    if !width.is_multiple_of(8) {
+        bits[width / 8] = byte << (8 - width % 8);
+    }
+}
+
+fn diffuse_row_backward(row: &[u16], err_this: &[i32], err_next: &mut [i32], bits: &mut [u8]) {
+    let width = row.len();
+    bits.fill(0);
+    let mut carry = 0i32;
+    for x in (0..width).rev() {
+        let (dot, e) = quantise(row[x] as i32 + carry + err_this[x + 1]);
+        let (next, behind, below, ahead_below) = shares(e);
+        // Mirrored: "behind" is now to the right, "ahead" to the left.
+        err_next[x + 2] += behind;
+        err_next[x + 1] += below;
+        err_next[x] = ahead_below;
+        carry = next;
+        bits[x / 8] |= dot << (7 - x % 8);
+    }
+}
+
+/// Diffuses a plane of coverages 0..1 (row-major; values are clamped).
+pub fn diffuse_f32(plane: &[f32], width: usize, height: usize, scan: Scan) -> BitPlane {
+    diffuse(width, height, scan, |y, row| {
+        for (o, &v) in row.iter_mut().zip(&plane[y * width..(y + 1) * width]) {
+            *o = (v.clamp(0.0, 1.0) * 65535.0).round() as u16;
+        }
+    })
+}
+
+/// Diffuses a plane of 8-bit coverages (255 = full ink).
+pub fn diffuse_u8(plane: &[u8], width: usize, height: usize, scan: Scan) -> BitPlane {
+    diffuse(width, height, scan, |y, row| {
+        for (o, &v) in row.iter_mut().zip(&plane[y * width..(y + 1) * width]) {
+            *o = v as u16 * 257;
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tone_is_preserved_across_the_range() {
+        let (w, h) = (256, 256);
+        for i in 0..=40 {
+            let level = i as f32 / 40.0;
+            for scan in [Scan::Raster, Scan::Serpentine] {
+                let plane = diffuse_f32(&vec![level; w * h], w, h, scan);
+                // Away from the edges, where the error has had room to settle.
+                let got = plane.coverage(16, 16, w - 16, h - 16);
+                assert!(
+                    (got - level as f64).abs() < 0.005,
+                    "{scan:?} level {level}: coverage {got}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn textbook_case_by_hand() {
+        // Input (3 x 2), coverage: row 0 = 0.6 0.3 0.2, row 1 = 0.4 0.4 0.4.
+        // Raster scan, threshold 0.5, errors in exact sixteenths of coverage:
+        // (0,0): 0.6 -> dot, e = -0.4: right -0.175, below 0 n/a(left), below -0.125, below-right -0.025
+        // (1,0): 0.3 - 0.175 = 0.125 -> none, e = 0.125: right +0.0546875,
+        //        below-left +0.0234375, below +0.0390625, below-right +0.0078125
+        // (2,0): 0.2 + 0.0546875 = 0.2546875 -> none, e = 0.2546875: below-left +0.0477539,
+        //        below +0.0795898
+        // (0,1): 0.4 - 0.125 + 0.0234375 = 0.2984375 -> none, e -> right +0.1305664
+        // (1,1): 0.4 - 0.025 + 0.0390625 + 0.0477539 + 0.1305664 = 0.5923828 -> dot
+        // (2,1): 0.4 + 0.0078125 + 0.0795898 + 7/16 * (0.5923828 - 1) = 0.3090... -> none
+        let plane = diffuse_f32(&[0.6, 0.3, 0.2, 0.4, 0.4, 0.4], 3, 2, Scan::Raster);
+        let bits: Vec<bool> = (0..2)
+            .flat_map(|y| (0..3).map(move |x| (x, y)))
+            .map(|(x, y)| plane.get(x, y))
+            .collect();
+        assert_eq!(bits, [true, false, false, false, true, false]);
+    }
+
+    #[test]
+    fn serpentine_differs_from_raster_only_from_the_second_row() {
+        let (w, h) = (64, 8);
+        let plane: Vec<f32> = (0..w * h)
+            .map(|i| ((i * 37) % 101) as f32 / 100.0)
+            .collect();
+        let raster = diffuse_f32(&plane, w, h, Scan::Raster);
+        let serp = diffuse_f32(&plane, w, h, Scan::Serpentine);
+        // Row 0 is scanned the same way by both.
+        assert_eq!(&raster.as_bytes()[..8], &serp.as_bytes()[..8]);
+        assert_ne!(raster.as_bytes()[8..], serp.as_bytes()[8..]);
+        // Mirroring the input and the odd rows' direction mirrors a serpentine
+        // scan that starts right to left: check one row of that symmetry.
+        let single: Vec<f32> = (0..w).map(|i| (i % 7) as f32 / 7.0).collect();
+        let fwd = diffuse_f32(&single, w, 1, Scan::Raster);
+        let mirrored: Vec<f32> = single.iter().rev().copied().collect();
+        let rev = diffuse_f32(&mirrored, w, 1, Scan::Raster);
+        for x in 0..w {
+            assert_eq!(fwd.get(x, 0), rev.get(w - 1 - x, 0));
+        }
+    }
+
+    #[test]
+    fn extremes_and_u8_input() {
+        let zero = diffuse_u8(&[0; 100], 10, 10, Scan::Raster);
+        assert!(zero.as_bytes().iter().all(|&b| b == 0));
+        let full = diffuse_u8(&[255; 100], 10, 10, Scan::Serpentine);
+        assert!((full.coverage(0, 0, 10, 10) - 1.0).abs() < 1e-12);
+    }
+}
