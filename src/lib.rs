@@ -20,3 +20,4 @@ pub mod io;
 pub mod pigment;
 pub mod sim;
 pub mod stats;
+pub mod target;

@@ -153,6 +153,9 @@ fn demo_runs_on_the_embedded_default() {
         "truth-basis.json",
         "maps/melanin.tiff",
         "maps/separation.json",
+        "chart/manifest.json",
+        "chart/melanin-K.tiff",
+        "chart/preview.png",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }

@@ -1,7 +1,8 @@
 //! `skincal demo`: the main job on the embedded default, with no input files.
 //!
 //! At this stage: a synthetic skin photo with known pigment maps, basis
-//! estimation and separation on it, and a comparison with the truth.
+//! estimation and separation on it, a comparison with the truth, and the
+//! printable chart made with the estimated basis (at a reduced resolution).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -9,22 +10,27 @@ use std::path::PathBuf;
 use clap::Args;
 use skincal::capture::image_file::encode_rgb16_tiff;
 use skincal::capture::{Radiometry, Region, Samples, WhiteReference};
+use skincal::color::CmykConverter;
 use skincal::color::Transfer;
 use skincal::io::write_all_atomic;
 use skincal::pigment::{BasisFile, EstimationOptions};
 use skincal::sim::{SkinOptions, synthesize_skin};
 use skincal::stats::pearson;
+use skincal::target::{ChartLevels, ChartSpec, build_target};
 
 use super::Failure;
 use super::basis::{estimate, print_basis};
 use super::progress::Ui;
 use super::separate::{separate, separation_outputs};
 
+/// Plate resolution of the demo chart, dpi (x, y): a quarter of the printer's.
+const DEMO_CHART_DPI: [u32; 2] = [180, 300];
+
 /// Run the whole pipeline on a built-in synthetic skin photo (no input files needed).
 ///
 /// Synthesises a 640x480 16-bit skin photo with known melanin, hemoglobin and
-/// shading (seeded), estimates the pigment basis from it, separates it, and
-/// compares the results with the truth.
+/// shading (seeded), estimates the pigment basis from it, separates it,
+/// compares the results with the truth, and makes the 900-patch chart.
 #[derive(Debug, Args)]
 #[command(after_help = "Example:\n  skincal demo -o demo-out")]
 pub struct DemoArgs {
@@ -87,6 +93,23 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
             .to_json()
             .into_bytes(),
     ));
+    ui.step("making the chart");
+    let mut spec = ChartSpec::default_spec();
+    spec.layout.dpi = DEMO_CHART_DPI;
+    let chart = build_target(
+        &spec,
+        &ChartLevels::from_spec(&spec),
+        &basis,
+        &CmykConverter::fallback(),
+        &[],
+    )?;
+    let chart_dir = dir.join("chart");
+    files.extend(
+        chart
+            .files
+            .into_iter()
+            .map(|(name, bytes)| (chart_dir.join(name), bytes)),
+    );
     let truth = BasisFile::new(
         options.basis,
         None,
@@ -118,11 +141,19 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         r(&maps.shading, &skin.shading)
     ));
     ui.say(&format!(
-        "wrote {0}/skin.tiff, {0}/basis.json, {0}/truth-basis.json and {0}/maps/",
+        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (a real print uses 720 x 1200 and the printer's ICC profile)",
+        chart.manifest.patches.len(),
+        chart.manifest.chart.width_mm,
+        chart.manifest.chart.height_mm,
+        DEMO_CHART_DPI[0],
+        DEMO_CHART_DPI[1]
+    ));
+    ui.say(&format!(
+        "wrote {0}/skin.tiff, {0}/basis.json, {0}/truth-basis.json, {0}/maps/ and {0}/chart/",
         dir.display()
     ));
     ui.say(&format!(
-        "the same by hand: skincal basis {0}/skin.tiff --white-level {white} -o basis.json && skincal separate {0}/skin.tiff --basis basis.json --white-level {white} -o maps",
+        "the same by hand: skincal basis {0}/skin.tiff --white-level {white} -o basis.json && skincal separate {0}/skin.tiff --basis basis.json --white-level {white} -o maps && skincal target --basis basis.json --dpi 180,300 -o chart",
         dir.display()
     ));
     Ok(())

@@ -3,6 +3,7 @@
 use skincal::capture::CaptureError;
 use skincal::io::IoError;
 use skincal::pigment::PigmentError;
+use skincal::target::TargetError;
 
 /// Exit code of a user mistake: something the user can fix in the command or its inputs.
 pub const USER_ERROR: u8 = 2;
@@ -38,6 +39,16 @@ impl Failure {
 
 impl From<CaptureError> for Failure {
     fn from(e: CaptureError) -> Self {
+        if e.is_user_error() {
+            Self::user(e)
+        } else {
+            Self::internal(e)
+        }
+    }
+}
+
+impl From<TargetError> for Failure {
+    fn from(e: TargetError) -> Self {
         if e.is_user_error() {
             Self::user(e)
         } else {

@@ -7,6 +7,7 @@ mod demo;
 mod failure;
 mod progress;
 mod separate;
+mod target;
 
 use std::process::ExitCode;
 
@@ -17,7 +18,8 @@ pub use failure::Failure;
 /// skincal — calibrate a layered UV inkjet printer to print human skin.
 ///
 /// Separates melanin and hemoglobin from skin photos (Tsumura's PCA + ICA
-/// method with shading removal). Start with `skincal demo`.
+/// method with shading removal) and makes the printable two-layer pigment
+/// chart. Start with `skincal demo`.
 #[derive(Debug, Parser)]
 #[command(name = "skincal", version, about, long_about, propagate_version = true)]
 #[command(
@@ -36,6 +38,7 @@ struct Cli {
 enum Command {
     Basis(basis::BasisArgs),
     Separate(separate::SeparateArgs),
+    Target(target::TargetArgs),
     Demo(demo::DemoArgs),
 }
 
@@ -46,6 +49,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Basis(a) => basis::run(a, &ui),
         Command::Separate(a) => separate::run(a, &ui),
+        Command::Target(a) => target::run(a, &ui),
         Command::Demo(a) => demo::run(a, &ui),
     };
     match result {

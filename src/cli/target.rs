@@ -1,0 +1,266 @@
+//! `skincal target`: the printable 900-patch chart.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+use skincal::capture::radiometry::densities;
+use skincal::capture::{Radiometry, WhiteReference, load_rgb};
+use skincal::color::{CmykConverter, RenderingIntent, Transfer};
+use skincal::halftone::Scan;
+use skincal::io::{read_text, write_all_atomic};
+use skincal::pigment::{Decomposer, PigmentBasis};
+use skincal::stats::percentiles;
+use skincal::target::levels::{levels, range_from_percentiles};
+use skincal::target::spec::{DEFAULT_SPEC_TOML, FromImage};
+use skincal::target::stack::parse_clear_series;
+use skincal::target::{ChartLevels, ChartSpec, TargetError, build_target};
+
+use super::Failure;
+use super::progress::Ui;
+use super::separate::load_basis;
+
+/// Make the printable pigment chart: plates, manifest, CGATS list, preview.
+///
+/// Each patch stacks a melanin layer over a hemoglobin layer between clear
+/// layers on white. Layer colours exp(-c s) come from the basis and are
+/// converted to printer CMYK through the ICC profile, then halftoned with
+/// Floyd-Steinberg at printer resolution.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal target --spec patches/skin-30x30.toml --basis basis.json --dpi 360,600 --clear-series 2,4,6x2,4,6 -o chart"
+)]
+pub struct TargetArgs {
+    /// Chart spec (TOML, see patches/README.md) [default: the built-in patches/skin-30x30.toml].
+    #[arg(long, value_name = "SPEC.toml")]
+    pub spec: Option<PathBuf>,
+
+    /// Basis file written by `skincal basis`: the pigment vectors of the layer colours.
+    #[arg(long, value_name = "basis.json")]
+    pub basis: PathBuf,
+
+    /// The printer's CMYK ICC output profile (overrides the spec's).
+    #[arg(long, value_name = "P.icc")]
+    pub profile: Option<PathBuf>,
+
+    /// Rendering intent (overrides the spec's): perceptual, relative or relative-bpc.
+    #[arg(long, value_name = "INTENT", value_parser = parse_intent)]
+    pub intent: Option<RenderingIntent>,
+
+    /// Printer resolution x,y in dpi (overrides the spec's), e.g. 720,1200.
+    #[arg(long, value_name = "X,Y", value_parser = parse_dpi)]
+    pub dpi: Option<[u32; 2]>,
+
+    /// Seed of the patch scramble (overrides the spec's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+
+    /// Place patches in level order instead of scrambling them.
+    #[arg(long)]
+    pub no_scramble: bool,
+
+    /// Serpentine Floyd-Steinberg scan (overrides the spec's).
+    #[arg(long)]
+    pub serpentine: bool,
+
+    /// Stack variants for the clear-layer study: N2LIST x N3LIST, e.g. 2,4,6x2,4,6.
+    #[arg(long, value_name = "N2S x N3S", value_parser = parse_clear_series)]
+    pub clear_series: Option<(Vec<u32>, Vec<u32>)>,
+
+    /// Output directory.
+    #[arg(short, long, value_name = "TARGET_DIR")]
+    pub output: PathBuf,
+}
+
+/// Runs `skincal target`.
+pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = Instant::now();
+    let (mut spec, spec_dir) = match &args.spec {
+        Some(path) => (
+            ChartSpec::from_toml(&read_text(path)?, &path.display().to_string())?,
+            path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        ),
+        None => (
+            ChartSpec::from_toml(DEFAULT_SPEC_TOML, "built-in patches/skin-30x30.toml")?,
+            PathBuf::new(),
+        ),
+    };
+    apply_overrides(&mut spec, &args, &spec_dir);
+    spec.validate()?;
+    let basis = load_basis(&args.basis)?;
+    let converter = match &spec.color.profile {
+        Some(p) => CmykConverter::from_profile(p, spec.color.intent).map_err(TargetError::from)?,
+        None => {
+            ui.warn("no ICC profile given: using the built-in approximate sRGB-to-CMYK conversion; pass --profile with the printer's CMYK profile for a real print");
+            CmykConverter::fallback()
+        }
+    };
+    let chart_levels = match spec.levels.from_image.clone() {
+        Some(from) => levels_from_image(&spec, &from, &spec_dir, &basis, ui)?,
+        None => ChartLevels::from_spec(&spec),
+    };
+    let series: Vec<(u32, u32)> = args
+        .clear_series
+        .as_ref()
+        .map(|(n2s, n3s)| {
+            n2s.iter()
+                .flat_map(|&a| n3s.iter().map(move |&b| (a, b)))
+                .collect()
+        })
+        .unwrap_or_default();
+    ui.step(&format!(
+        "rendering plates at {} x {} dpi",
+        spec.layout.dpi[0], spec.layout.dpi[1]
+    ));
+    let target = build_target(&spec, &chart_levels, &basis, &converter, &series)?;
+    ui.step("writing");
+    let files: Vec<_> = target
+        .files
+        .into_iter()
+        .map(|(name, bytes)| (args.output.join(name), bytes))
+        .collect();
+    let total: usize = files.iter().map(|(_, b)| b.len()).sum();
+    write_all_atomic(&files)?;
+    ui.clear();
+    let m = &target.manifest;
+    ui.say(&format!(
+        "chart {:.1} x {:.1} mm, {} patches ({} melanin x {} hemoglobin levels), plates {} x {} px at {} x {} dpi",
+        m.chart.width_mm,
+        m.chart.height_mm,
+        m.patches.len(),
+        m.melanin_levels.len(),
+        m.hemoglobin_levels.len(),
+        m.chart.width_px,
+        m.chart.height_px,
+        m.chart.dpi[0],
+        m.chart.dpi[1]
+    ));
+    ui.say(&format!(
+        "colour: {} ({:?})",
+        m.profile.description, m.profile.intent
+    ));
+    let steps: Vec<String> = m
+        .stack
+        .print_order
+        .iter()
+        .map(|s| format!("{} x{}", s.layer, s.passes))
+        .collect();
+    ui.say(&format!("print order (bottom-up): {}", steps.join(", ")));
+    if !m.clear_series.is_empty() {
+        ui.say(&format!(
+            "clear series: {} stack variants in manifest.json",
+            m.clear_series.len()
+        ));
+    }
+    ui.say(&format!(
+        "wrote {} files ({:.1} MB) to {} in {:.1} s",
+        files.len(),
+        total as f64 / 1e6,
+        args.output.display(),
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
+fn apply_overrides(spec: &mut ChartSpec, args: &TargetArgs, spec_dir: &Path) {
+    if let Some(p) = &args.profile {
+        spec.color.profile = Some(p.clone());
+    } else if let Some(p) = &spec.color.profile {
+        spec.color.profile = Some(spec_dir.join(p));
+    }
+    if let Some(i) = args.intent {
+        spec.color.intent = i;
+    }
+    if let Some(d) = args.dpi {
+        spec.layout.dpi = d;
+    }
+    if let Some(s) = args.seed {
+        spec.layout.seed = s;
+    }
+    if args.no_scramble {
+        spec.layout.scramble = false;
+    }
+    if args.serpentine {
+        spec.halftone.scan = Scan::Serpentine;
+    }
+}
+
+/// The `from_image` rule: separate the photo with the basis, take the
+/// percentile range of each map, widen it (see `target::levels`).
+fn levels_from_image(
+    spec: &ChartSpec,
+    from: &FromImage,
+    spec_dir: &Path,
+    basis: &PigmentBasis,
+    ui: &Ui,
+) -> Result<ChartLevels, Failure> {
+    let path = spec_dir.join(&from.image);
+    ui.step(&format!(
+        "separating {} for the level ranges",
+        path.display()
+    ));
+    let image = load_rgb(&path, "levels.from_image image")?;
+    let transfer = match &from.transfer {
+        Some(t) => t.parse::<Transfer>().map_err(|e| {
+            Failure::user(TargetError::Spec(format!(
+                "levels.from_image.transfer: {e}"
+            )))
+        })?,
+        None => image.default_transfer(),
+    };
+    let mut radiometry = Radiometry::new(transfer);
+    if let Some(w) = from.white_level {
+        radiometry.white = WhiteReference::Level([w; 3]);
+    }
+    let maps = densities(&image, &radiometry)?.decompose(
+        &Decomposer::new(basis),
+        image.width,
+        image.height,
+    );
+    let [lo, hi] = from.percentiles;
+    let range = |map: &[f32], name: &str| -> Result<(f64, f64), Failure> {
+        let q = percentiles(map, &[lo, hi]).ok_or_else(|| {
+            Failure::user(TargetError::Spec(format!(
+                "levels.from_image: every pixel of {} is masked",
+                path.display()
+            )))
+        })?;
+        let r = range_from_percentiles(q[0], q[1], from.margin);
+        ui.say(&format!(
+            "{name} range from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4})",
+            r.0, r.1, q[0], q[1]
+        ));
+        Ok(r)
+    };
+    let (m0, m1) = range(&maps.melanin, "melanin")?;
+    let (h0, h1) = range(&maps.hemoglobin, "hemoglobin")?;
+    let l = &spec.levels;
+    Ok(ChartLevels {
+        melanin: levels(l.melanin.count, m0, m1, l.spacing),
+        hemoglobin: levels(l.hemoglobin.count, h0, h1, l.spacing),
+    })
+}
+
+fn parse_intent(s: &str) -> Result<RenderingIntent, String> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "perceptual" => Ok(RenderingIntent::Perceptual),
+        "relative" => Ok(RenderingIntent::Relative),
+        "relative-bpc" => Ok(RenderingIntent::RelativeBpc),
+        _ => Err(format!(
+            "'{s}' is not an intent: use perceptual, relative or relative-bpc"
+        )),
+    }
+}
+
+fn parse_dpi(s: &str) -> Result<[u32; 2], String> {
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not X,Y dpi"))?;
+    match v.as_slice() {
+        [x, y] if *x > 0 && *y > 0 => Ok([*x, *y]),
+        [d] if *d > 0 => Ok([*d, *d]),
+        _ => Err(format!("'{s}': give X,Y dpi (e.g. 720,1200), both > 0")),
+    }
+}

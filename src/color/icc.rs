@@ -1,0 +1,263 @@
+//! sRGB to printer CMYK, through the printer's ICC output profile with
+//! LittleCMS (`lcms2`), or through a documented approximate fallback when no
+//! profile is given.
+
+use std::path::{Path, PathBuf};
+
+use lcms2::{Flags, InfoType, Intent, Locale, PixelFormat, Profile, Transform};
+use md5::Md5;
+use sha2::{Digest, Sha256};
+
+use super::ColorError;
+
+/// Rendering intent of the sRGB → CMYK conversion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RenderingIntent {
+    /// ICC perceptual (the default): the whole source gamut is compressed into the printer's.
+    #[default]
+    Perceptual,
+    /// ICC relative colorimetric: in-gamut colours exact relative to the media white.
+    Relative,
+    /// Relative colorimetric with black-point compensation.
+    RelativeBpc,
+}
+
+/// What a profile is, for manifests and calibration files.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ProfileInfo {
+    /// The profile's description tag, or "built-in fallback".
+    pub description: String,
+    /// Where it was read from (`None` for the fallback).
+    pub path: Option<PathBuf>,
+    /// Hex SHA-256 of the profile file.
+    pub sha256: Option<String>,
+    /// Hex MD5 of the profile file (as ICC profile IDs use MD5).
+    pub md5: Option<String>,
+    /// The rendering intent used.
+    pub intent: RenderingIntent,
+}
+
+/// Converts 16-bit sRGB colours to CMYK coverages (0..1 per ink).
+pub struct CmykConverter {
+    transform: Option<Transform<[u16; 3], [u16; 4]>>,
+    info: ProfileInfo,
+}
+
+impl CmykConverter {
+    /// Reads an ICC profile and builds the transform from sRGB.
+    ///
+    /// Fails when the file is missing or not an ICC profile, or when the
+    /// profile's colour space is not CMYK.
+    pub fn from_profile(path: &Path, intent: RenderingIntent) -> Result<Self, ColorError> {
+        let bytes = std::fs::read(path).map_err(|e| ColorError::Profile {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let profile = Profile::new_icc(&bytes).map_err(|e| ColorError::Profile {
+            path: path.to_path_buf(),
+            reason: format!("not a readable ICC profile ({e})"),
+        })?;
+        let space = profile.color_space();
+        if space != lcms2::ColorSpaceSignature::CmykData {
+            return Err(ColorError::NotCmyk {
+                path: path.to_path_buf(),
+                space: format!("{space:?}"),
+            });
+        }
+        let (lcms_intent, flags) = match intent {
+            RenderingIntent::Perceptual => (Intent::Perceptual, Flags::default()),
+            RenderingIntent::Relative => (Intent::RelativeColorimetric, Flags::default()),
+            RenderingIntent::RelativeBpc => {
+                (Intent::RelativeColorimetric, Flags::BLACKPOINT_COMPENSATION)
+            }
+        };
+        let transform = Transform::new_flags(
+            &Profile::new_srgb(),
+            PixelFormat::RGB_16,
+            &profile,
+            PixelFormat::CMYK_16,
+            lcms_intent,
+            flags,
+        )
+        .map_err(|e| ColorError::Profile {
+            path: path.to_path_buf(),
+            reason: format!("LittleCMS cannot build an sRGB to CMYK transform with it ({e})"),
+        })?;
+        let description = profile
+            .info(InfoType::Description, Locale::none())
+            .filter(|d| !d.trim().is_empty())
+            .unwrap_or_else(|| path.display().to_string());
+        Ok(Self {
+            transform: Some(transform),
+            info: ProfileInfo {
+                description,
+                path: Some(path.to_path_buf()),
+                sha256: Some(hex(&Sha256::digest(&bytes))),
+                md5: Some(hex(&Md5::digest(&bytes))),
+                intent,
+            },
+        })
+    }
+
+    /// The built-in approximate conversion (see [`fallback_cmyk`]).
+    pub fn fallback() -> Self {
+        Self {
+            transform: None,
+            info: ProfileInfo {
+                description: "built-in fallback (complement with 50 % grey-component replacement; approximate)".into(),
+                path: None,
+                sha256: None,
+                md5: None,
+                intent: RenderingIntent::Perceptual,
+            },
+        }
+    }
+
+    /// True when no ICC profile is used.
+    pub fn is_fallback(&self) -> bool {
+        self.transform.is_none()
+    }
+
+    /// The profile's description, hashes and intent.
+    pub fn info(&self) -> &ProfileInfo {
+        &self.info
+    }
+
+    /// CMYK coverages (0..1: 0 = no ink, 1 = full ink) of 16-bit sRGB colours.
+    pub fn convert(&self, srgb16: &[[u16; 3]]) -> Vec<[f32; 4]> {
+        match &self.transform {
+            Some(t) => {
+                let mut out = vec![[0u16; 4]; srgb16.len()];
+                t.transform_pixels(srgb16, &mut out);
+                out.iter().map(|c| c.map(|v| v as f32 / 65535.0)).collect()
+            }
+            None => srgb16
+                .iter()
+                .map(|c| fallback_cmyk(c.map(|v| v as f32 / 65535.0)))
+                .collect(),
+        }
+    }
+}
+
+/// The approximate conversion used without a profile: the complement of the
+/// encoded sRGB, `C' = 1 - R` (etc.), with half of the grey component moved
+/// to black, `K = min(C', M', Y') / 2`, and the remainder rescaled so that
+/// `1 - C' = (1 - C)(1 - K)` (the multiplicative model of ink over paper).
+/// It ignores the real inks' unwanted absorptions and dot gain entirely.
+pub fn fallback_cmyk(srgb: [f32; 3]) -> [f32; 4] {
+    let [c, m, y] = srgb.map(|v| 1.0 - v.clamp(0.0, 1.0));
+    let k = 0.5 * c.min(m).min(y);
+    if k >= 1.0 {
+        return [0.0, 0.0, 0.0, 1.0];
+    }
+    let scale = |v: f32| ((v - k) / (1.0 - k)).clamp(0.0, 1.0);
+    [scale(c), scale(m), scale(y), k]
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// CMYK profiles that Debian packages install (see .ci/run).
+    pub(crate) fn installed_cmyk_profile() -> Option<PathBuf> {
+        [
+            "/usr/share/color/icc/ghostscript/default_cmyk.icc",
+            "/usr/share/color/icc/ghostscript/ps_cmyk.icc",
+        ]
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.is_file())
+    }
+
+    #[test]
+    fn matches_a_direct_littlecms_transform() {
+        let Some(path) = installed_cmyk_profile() else {
+            eprintln!("SKIPPED: no CMYK ICC profile installed (apt-get install libgs-common)");
+            return;
+        };
+        let colours: [[u8; 3]; 6] = [
+            [255, 255, 255],
+            [230, 190, 170],
+            [200, 140, 120],
+            [120, 70, 60],
+            [60, 90, 200],
+            [0, 0, 0],
+        ];
+        let profile = Profile::new_file(&path).unwrap();
+        for (intent, lcms_intent, flags) in [
+            (
+                RenderingIntent::Perceptual,
+                Intent::Perceptual,
+                Flags::default(),
+            ),
+            (
+                RenderingIntent::Relative,
+                Intent::RelativeColorimetric,
+                Flags::default(),
+            ),
+            (
+                RenderingIntent::RelativeBpc,
+                Intent::RelativeColorimetric,
+                Flags::BLACKPOINT_COMPENSATION,
+            ),
+        ] {
+            let direct: Transform<[u8; 3], [u8; 4]> = Transform::new_flags(
+                &Profile::new_srgb(),
+                PixelFormat::RGB_8,
+                &profile,
+                PixelFormat::CMYK_8,
+                lcms_intent,
+                flags,
+            )
+            .unwrap();
+            let mut want = vec![[0u8; 4]; colours.len()];
+            direct.transform_pixels(&colours, &mut want);
+            let ours = CmykConverter::from_profile(&path, intent).unwrap();
+            let got = ours.convert(&colours.map(|c| c.map(|v| v as u16 * 257)));
+            for ((g, w), c) in got.iter().zip(&want).zip(&colours) {
+                for k in 0..4 {
+                    let diff = (g[k] - w[k] as f32 / 255.0).abs();
+                    assert!(
+                        diff <= 1.0 / 255.0 + 1e-6,
+                        "{intent:?} {c:?} channel {k}: {g:?} vs {w:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn refuses_missing_and_non_cmyk_profiles() {
+        let missing =
+            CmykConverter::from_profile(Path::new("/no/such.icc"), RenderingIntent::Perceptual);
+        assert!(matches!(missing, Err(ColorError::Profile { .. })));
+        let dir = tempfile::tempdir().unwrap();
+        let rgb = dir.path().join("srgb.icc");
+        std::fs::write(&rgb, Profile::new_srgb().icc().unwrap()).unwrap();
+        let not_cmyk = CmykConverter::from_profile(&rgb, RenderingIntent::Perceptual);
+        assert!(matches!(not_cmyk, Err(ColorError::NotCmyk { .. })));
+        let junk = dir.path().join("junk.icc");
+        std::fs::write(&junk, b"not a profile").unwrap();
+        assert!(matches!(
+            CmykConverter::from_profile(&junk, RenderingIntent::Perceptual),
+            Err(ColorError::Profile { .. })
+        ));
+    }
+
+    #[test]
+    fn fallback_is_the_documented_formula() {
+        assert_eq!(fallback_cmyk([1.0, 1.0, 1.0]), [0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(fallback_cmyk([0.0, 0.0, 0.0]), [1.0, 1.0, 1.0, 0.5]);
+        let [c, m, y, k] = fallback_cmyk([0.8, 0.6, 0.5]);
+        assert!((k - 0.1).abs() < 1e-6);
+        // 1 - C' = (1 - C)(1 - K) for each ink.
+        for (ink, complement) in [(c, 0.2), (m, 0.4), (y, 0.5)] {
+            assert!(((1.0 - ink) * (1.0 - k) - (1.0 - complement)).abs() < 1e-6);
+        }
+    }
+}

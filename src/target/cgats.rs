@@ -1,0 +1,160 @@
+//! The patch list as CGATS text (`target.ti1`), the interchange format of
+//! ArgyllCMS and other colour tools (ANSI CGATS.17; ArgyllCMS "CGATS file
+//! format" notes): a header of keywords, a data format line and one line per
+//! patch. Non-standard fields are declared with `KEYWORD` as the format asks.
+
+use super::inks::LayerInk;
+use super::layout::Layout;
+
+/// Fields of each data line, in order.
+pub const FIELDS: [&str; 12] = [
+    "SAMPLE_ID",
+    "SAMPLE_LOC",
+    "MEL_CMYK_C",
+    "MEL_CMYK_M",
+    "MEL_CMYK_Y",
+    "MEL_CMYK_K",
+    "HEM_CMYK_C",
+    "HEM_CMYK_M",
+    "HEM_CMYK_Y",
+    "HEM_CMYK_K",
+    "MELANIN",
+    "HEMOGLOBIN",
+];
+
+/// CGATS text: CMYK as percentages (0..100) of each layer, concentrations in
+/// density units.
+pub fn write_ti1(
+    layout: &Layout,
+    melanin: &[LayerInk],
+    hemoglobin: &[LayerInk],
+    originator: &str,
+    created: &str,
+) -> String {
+    let mut out = String::new();
+    out.push_str("CTI1\n\n");
+    out.push_str("DESCRIPTOR \"skincal two-layer skin chart: melanin-layer and hemoglobin-layer CMYK of each patch\"\n");
+    out.push_str(&format!("ORIGINATOR \"{originator}\"\n"));
+    out.push_str(&format!("CREATED \"{created}\"\n"));
+    out.push_str("COLOR_REP \"CMYK\"\n");
+    for field in &FIELDS[2..] {
+        out.push_str(&format!("KEYWORD \"{field}\"\n"));
+    }
+    out.push_str(&format!(
+        "\nNUMBER_OF_FIELDS {}\nBEGIN_DATA_FORMAT\n",
+        FIELDS.len()
+    ));
+    out.push_str(&FIELDS.join(" "));
+    out.push_str("\nEND_DATA_FORMAT\n\n");
+    out.push_str(&format!(
+        "NUMBER_OF_SETS {}\nBEGIN_DATA\n",
+        layout.patches.len()
+    ));
+    for p in &layout.patches {
+        let (m, h) = (&melanin[p.melanin_index], &hemoglobin[p.hemoglobin_index]);
+        let pct = |c: &[f32; 4]| c.map(|v| format!("{:.4}", 100.0 * v)).join(" ");
+        out.push_str(&format!(
+            "{} \"{}\" {} {} {:.6} {:.6}\n",
+            p.id,
+            p.location,
+            pct(&m.cmyk),
+            pct(&h.cmyk),
+            m.concentration,
+            h.concentration
+        ));
+    }
+    out.push_str("END_DATA\n");
+    out
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    /// A small CGATS reader: header keywords, field names and data rows.
+    pub(crate) struct Cgats {
+        pub header: BTreeMap<String, String>,
+        pub fields: Vec<String>,
+        pub rows: Vec<Vec<String>>,
+    }
+
+    pub(crate) fn read_cgats(text: &str) -> Cgats {
+        let mut header = BTreeMap::new();
+        let (mut fields, mut rows) = (Vec::new(), Vec::new());
+        let mut lines = text.lines();
+        assert!(lines.next().unwrap().starts_with("CTI1"));
+        let mut section = "";
+        let split = |l: &str| -> Vec<String> {
+            let mut out = Vec::new();
+            let mut quoted = false;
+            let mut cur = String::new();
+            for ch in l.chars() {
+                match ch {
+                    '"' => quoted = !quoted,
+                    c if c.is_whitespace() && !quoted => {
+                        if !cur.is_empty() {
+                            out.push(std::mem::take(&mut cur));
+                        }
+                    }
+                    c => cur.push(c),
+                }
+            }
+            if !cur.is_empty() {
+                out.push(cur);
+            }
+            out
+        };
+        for line in lines {
+            let t = line.trim();
+            match (section, t) {
+                (_, "") => {}
+                (_, "BEGIN_DATA_FORMAT") => section = "format",
+                (_, "END_DATA_FORMAT") | (_, "END_DATA") => section = "",
+                (_, "BEGIN_DATA") => section = "data",
+                ("format", _) => fields.extend(split(t)),
+                ("data", _) => rows.push(split(t)),
+                _ => {
+                    let parts = split(t);
+                    if parts[0] != "KEYWORD" {
+                        header.insert(parts[0].clone(), parts.get(1).cloned().unwrap_or_default());
+                    }
+                }
+            }
+        }
+        Cgats {
+            header,
+            fields,
+            rows,
+        }
+    }
+
+    #[test]
+    fn parses_back_with_the_right_counts() {
+        use crate::color::CmykConverter;
+        use crate::target::inks::layer_inks;
+        use crate::target::spec::ChartSpec;
+        let spec = ChartSpec::default_spec();
+        let layout = Layout::new(&spec.layout, 30, 30).unwrap();
+        let levels: Vec<f64> = (0..30).map(|i| i as f64 * 0.03).collect();
+        let conv = CmykConverter::fallback();
+        let mel = layer_inks(&levels, [0.4143, 0.357, 0.8372], &conv);
+        let hem = layer_inks(&levels, [0.2988, 0.6838, 0.6657], &conv);
+        let text = write_ti1(&layout, &mel, &hem, "skincal test", "2026-12-12T00:00:00Z");
+        let c = read_cgats(&text);
+        assert_eq!(c.header["NUMBER_OF_SETS"], "900");
+        assert_eq!(c.header["NUMBER_OF_FIELDS"], "12");
+        assert_eq!(c.header["ORIGINATOR"], "skincal test");
+        assert_eq!(c.fields, FIELDS);
+        assert_eq!(c.rows.len(), 900);
+        assert!(c.rows.iter().all(|r| r.len() == 12));
+        let p = &layout.patches[899];
+        let row = &c.rows[899];
+        assert_eq!(
+            (row[0].as_str(), row[1].as_str()),
+            ("900", p.location.as_str())
+        );
+        let mel_y: f64 = row[4].parse().unwrap();
+        assert!((mel_y - 100.0 * mel[29].cmyk[2] as f64).abs() < 1e-3);
+    }
+}

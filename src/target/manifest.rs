@@ -1,0 +1,130 @@
+//! `manifest.json`: everything a later stage (ingest, fit, calibration) needs
+//! to know about a printed chart, and everything a person needs to check it.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::inks::LayerInk;
+use super::layout::{Fiducial, Layout};
+use super::spec::ChartSpec;
+use super::stack::StackDescription;
+use crate::color::ProfileInfo;
+use crate::pigment::PigmentBasis;
+
+/// The `format` field of every target manifest.
+pub const MANIFEST_FORMAT: &str = "skincal.target-manifest";
+/// Semver of the manifest format.
+pub const MANIFEST_SCHEMA_VERSION: &str = "1.0.0";
+
+/// One patch with its levels, position and inks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ManifestPatch {
+    /// 1-based id (`SAMPLE_ID` of `target.ti1`).
+    pub id: usize,
+    /// Location label (`SAMPLE_LOC`).
+    pub location: String,
+    /// Grid row (0-based).
+    pub row: usize,
+    /// Grid column (0-based).
+    pub col: usize,
+    /// Top-left corner, mm.
+    pub x_mm: f64,
+    /// Top-left corner, mm.
+    pub y_mm: f64,
+    /// Side, mm.
+    pub size_mm: f64,
+    /// Melanin level index (0-based).
+    pub melanin_index: usize,
+    /// Hemoglobin level index (0-based).
+    pub hemoglobin_index: usize,
+    /// The melanin layer: concentration, colour and CMYK (0..1).
+    pub melanin: LayerInk,
+    /// The hemoglobin layer.
+    pub hemoglobin: LayerInk,
+}
+
+/// Pixel size of the plates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChartSize {
+    /// Chart width, mm.
+    pub width_mm: f64,
+    /// Chart height, mm.
+    pub height_mm: f64,
+    /// Printer resolution, dpi (x, y).
+    pub dpi: [u32; 2],
+    /// Plate width, pixels.
+    pub width_px: usize,
+    /// Plate height, pixels.
+    pub height_px: usize,
+}
+
+/// The whole manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Always [`MANIFEST_FORMAT`].
+    pub format: String,
+    /// See [`MANIFEST_SCHEMA_VERSION`].
+    pub schema_version: String,
+    /// UTC creation time, ISO 8601.
+    pub created: String,
+    /// `skincal <version>`.
+    pub producer: String,
+    /// The spec as used (after command-line overrides).
+    pub spec: ChartSpec,
+    /// Melanin concentrations of the levels (density units).
+    pub melanin_levels: Vec<f64>,
+    /// Hemoglobin concentrations of the levels (density units).
+    pub hemoglobin_levels: Vec<f64>,
+    /// The pigment basis the layer colours come from.
+    pub basis: PigmentBasis,
+    /// The ICC profile (or fallback) and intent.
+    pub profile: ProfileInfo,
+    /// Chart and plate size.
+    pub chart: ChartSize,
+    /// Corner fiducials and the orientation mark (solid K in the melanin layer).
+    pub fiducials: Vec<Fiducial>,
+    /// Every patch, in id order.
+    pub patches: Vec<ManifestPatch>,
+    /// The stack this chart is printed with, bottom-up and top-down.
+    pub stack: StackDescription,
+    /// Variants for the clear-thickness study (`--clear-series`), if asked for.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clear_series: Vec<StackDescription>,
+    /// Mean dot coverage (0..1) of each halftoned plane.
+    pub plane_coverage: BTreeMap<String, f64>,
+    /// SHA-256 (hex) of every other file written with this manifest.
+    pub files: BTreeMap<String, String>,
+}
+
+impl Manifest {
+    /// Patch entries from the layout and the layer inks.
+    pub fn patches(
+        layout: &Layout,
+        melanin: &[LayerInk],
+        hemoglobin: &[LayerInk],
+    ) -> Vec<ManifestPatch> {
+        layout
+            .patches
+            .iter()
+            .map(|p| ManifestPatch {
+                id: p.id,
+                location: p.location.clone(),
+                row: p.row,
+                col: p.col,
+                x_mm: p.x_mm,
+                y_mm: p.y_mm,
+                size_mm: p.size_mm,
+                melanin_index: p.melanin_index,
+                hemoglobin_index: p.hemoglobin_index,
+                melanin: melanin[p.melanin_index],
+                hemoglobin: hemoglobin[p.hemoglobin_index],
+            })
+            .collect()
+    }
+
+    /// Pretty JSON text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("manifest serialises") + "\n"
+    }
+}

@@ -1,0 +1,201 @@
+//! The printable chart: levels, layout, layer colours through the ICC
+//! profile, halftoned plates, manifest, CGATS patch list and preview.
+//!
+//! Fits nothing.
+
+pub mod cgats;
+pub mod inks;
+pub mod layout;
+pub mod levels;
+pub mod manifest;
+pub mod preview;
+pub mod raster;
+pub mod spec;
+pub mod stack;
+pub mod tiff_out;
+
+use std::collections::BTreeMap;
+
+use sha2::{Digest, Sha256};
+
+pub use layout::Layout;
+pub use manifest::Manifest;
+pub use spec::ChartSpec;
+
+use crate::color::{CmykConverter, ColorError};
+use crate::pigment::PigmentBasis;
+use inks::layer_inks;
+use manifest::{ChartSize, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION};
+use raster::{RasterGrid, planned_bytes, render_plates};
+use stack::StackDescription;
+
+/// Why a chart cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum TargetError {
+    /// The spec is malformed or has an unusable value.
+    #[error("chart spec: {0}")]
+    Spec(String),
+    /// The chart is larger than the printer bed.
+    #[error(
+        "the chart does not fit on the printer bed: it needs {width_mm:.1} x {height_mm:.1} mm, the bed is {bed_x_mm:.1} x {bed_y_mm:.1} mm; reduce layout.patch_mm, gap_mm or margin_mm, or the level counts"
+    )]
+    DoesNotFit {
+        /// Needed width, mm.
+        width_mm: f64,
+        /// Needed height, mm.
+        height_mm: f64,
+        /// Bed x, mm.
+        bed_x_mm: f64,
+        /// Bed y, mm.
+        bed_y_mm: f64,
+    },
+    /// The plates would not fit in memory.
+    #[error(
+        "the plates would need {needed_mib} MiB but only {available_mib} MiB of memory is available: lower layout.dpi or the chart size"
+    )]
+    TooLarge {
+        /// Planned size, MiB.
+        needed_mib: u64,
+        /// Available memory, MiB.
+        available_mib: u64,
+    },
+    /// The colour conversion cannot be set up.
+    #[error(transparent)]
+    Color(#[from] ColorError),
+    /// An output could not be encoded.
+    #[error("cannot encode {0}")]
+    Encode(String),
+}
+
+impl TargetError {
+    /// True when the user can fix it (everything but an encoder failure).
+    pub fn is_user_error(&self) -> bool {
+        !matches!(self, TargetError::Encode(_))
+    }
+}
+
+/// The concentrations of the chart's levels, resolved from the spec (or
+/// from an image, by the caller).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChartLevels {
+    /// Melanin levels, density units.
+    pub melanin: Vec<f64>,
+    /// Hemoglobin levels, density units.
+    pub hemoglobin: Vec<f64>,
+}
+
+impl ChartLevels {
+    /// The levels of the spec's explicit ranges.
+    pub fn from_spec(spec: &ChartSpec) -> Self {
+        let l = &spec.levels;
+        Self {
+            melanin: levels::levels(l.melanin.count, l.melanin.min, l.melanin.max, l.spacing),
+            hemoglobin: levels::levels(
+                l.hemoglobin.count,
+                l.hemoglobin.min,
+                l.hemoglobin.max,
+                l.spacing,
+            ),
+        }
+    }
+}
+
+/// Everything a chart consists of, ready to be written.
+pub struct TargetFiles {
+    /// `(file name, bytes)`, the manifest last.
+    pub files: Vec<(String, Vec<u8>)>,
+    /// The manifest (also among the files).
+    pub manifest: Manifest,
+}
+
+/// Builds the whole chart in memory. Checks the bed fit and the memory the
+/// plates need before allocating them.
+pub fn build_target(
+    spec: &ChartSpec,
+    levels: &ChartLevels,
+    basis: &PigmentBasis,
+    converter: &CmykConverter,
+    clear_series: &[(u32, u32)],
+) -> Result<TargetFiles, TargetError> {
+    spec.validate()?;
+    let layout = Layout::new(&spec.layout, levels.melanin.len(), levels.hemoglobin.len())?;
+    let dpi = spec.layout.dpi;
+    let needed = planned_bytes(&layout, dpi, spec.stack.white);
+    if let Some(available) = crate::io::available_memory_bytes() {
+        // The plates are held once in memory and once more while hashing and
+        // writing is not streamed: ask for twice their size.
+        if 2 * needed > available {
+            return Err(TargetError::TooLarge {
+                needed_mib: 2 * needed / (1 << 20),
+                available_mib: available / (1 << 20),
+            });
+        }
+    }
+    let melanin = layer_inks(&levels.melanin, basis.melanin, converter);
+    let hemoglobin = layer_inks(&levels.hemoglobin, basis.hemoglobin, converter);
+    let plates = render_plates(
+        &layout,
+        &melanin,
+        &hemoglobin,
+        dpi,
+        spec.halftone.scan,
+        spec.stack.white,
+    )?;
+    let created = crate::io::utc_timestamp();
+    let producer = format!("skincal {}", env!("CARGO_PKG_VERSION"));
+
+    let mut files = plates.files;
+    files.push((
+        "target.ti1".into(),
+        cgats::write_ti1(&layout, &melanin, &hemoglobin, &producer, &created).into_bytes(),
+    ));
+    files.push((
+        "preview.png".into(),
+        preview::render_preview(&layout, &melanin, &hemoglobin)?,
+    ));
+    let hashes = files
+        .iter()
+        .map(|(name, bytes)| (name.clone(), hex(&Sha256::digest(bytes))))
+        .collect();
+    let (width_px, height_px) = RasterGrid::size_px(&layout, dpi);
+    let series = clear_series
+        .iter()
+        .map(|&(n2, n3)| {
+            StackDescription::new(spec::StackSpec {
+                n2,
+                n3,
+                ..spec.stack
+            })
+        })
+        .collect();
+    let manifest = Manifest {
+        format: MANIFEST_FORMAT.into(),
+        schema_version: MANIFEST_SCHEMA_VERSION.into(),
+        created,
+        producer,
+        spec: spec.clone(),
+        melanin_levels: levels.melanin.clone(),
+        hemoglobin_levels: levels.hemoglobin.clone(),
+        basis: *basis,
+        profile: converter.info().clone(),
+        chart: ChartSize {
+            width_mm: layout.width_mm,
+            height_mm: layout.height_mm,
+            dpi,
+            width_px,
+            height_px,
+        },
+        fiducials: layout.fiducials.clone(),
+        patches: Manifest::patches(&layout, &melanin, &hemoglobin),
+        stack: StackDescription::new(spec.stack),
+        clear_series: series,
+        plane_coverage: plates.coverage.into_iter().collect::<BTreeMap<_, _>>(),
+        files: hashes,
+    };
+    files.push(("manifest.json".into(), manifest.to_json().into_bytes()));
+    Ok(TargetFiles { files, manifest })
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}

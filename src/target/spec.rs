@@ -1,0 +1,291 @@
+//! The chart specification (TOML), documented field by field in
+//! `patches/README.md`, with validation that says what to fix.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use super::TargetError;
+use crate::color::RenderingIntent;
+use crate::halftone::Scan;
+
+/// The default spec, `patches/skin-30x30.toml`, built into the binary.
+pub const DEFAULT_SPEC_TOML: &str = include_str!("../../patches/skin-30x30.toml");
+
+/// Most levels accepted per pigment.
+pub const MAX_LEVELS: usize = 100;
+/// Highest accepted printer resolution, dpi.
+pub const MAX_DPI: u32 = 4800;
+/// Highest accepted number of clear layers in one group.
+pub const MAX_CLEAR_LAYERS: u32 = 50;
+
+/// A whole chart specification.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChartSpec {
+    /// Concentration levels of the two pigments.
+    pub levels: LevelsSpec,
+    /// Geometry on the printer bed.
+    pub layout: LayoutSpec,
+    /// Layer stack.
+    pub stack: StackSpec,
+    /// Colour conversion.
+    #[serde(default)]
+    pub color: ColorSpec,
+    /// Halftoning.
+    #[serde(default)]
+    pub halftone: HalftoneSpec,
+}
+
+/// Levels of both pigments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LevelsSpec {
+    /// Melanin levels.
+    pub melanin: PigmentLevels,
+    /// Hemoglobin levels.
+    pub hemoglobin: PigmentLevels,
+    /// Spacing of the levels between min and max.
+    #[serde(default)]
+    pub spacing: Spacing,
+    /// Derive both ranges from a skin photo instead (see [`FromImage`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_image: Option<FromImage>,
+}
+
+/// The levels of one pigment, concentrations in density units (≥ 0).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PigmentLevels {
+    /// Number of levels, 1..=100.
+    pub count: usize,
+    /// Lowest concentration (≥ 0). Ignored with `from_image`.
+    #[serde(default)]
+    pub min: f64,
+    /// Highest concentration (> min). Ignored with `from_image`.
+    #[serde(default = "one")]
+    pub max: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Spacing of the levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Spacing {
+    /// Equal steps in concentration.
+    #[default]
+    Linear,
+    /// Equal steps in the square root of concentration: denser near min,
+    /// where skin tones cluster.
+    Sqrt,
+}
+
+/// Ranges taken from a skin photo's separation with the spec's basis:
+/// `[p_low, p_high]` percentiles of each map, widened by `margin` times the
+/// span on both sides, the lower end clamped at 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FromImage {
+    /// The photo (relative paths are relative to the spec file).
+    pub image: PathBuf,
+    /// Percentiles (0..100) of each map that bound the range (default 1 and 99).
+    #[serde(default = "default_percentiles")]
+    pub percentiles: [f64; 2],
+    /// Widening on each side, as a fraction of the span (default 0.1).
+    #[serde(default = "default_margin")]
+    pub margin: f64,
+    /// Transfer curve of the photo (default by bit depth, as `skincal separate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transfer: Option<String>,
+    /// Linear white level, fraction of full scale (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub white_level: Option<f32>,
+}
+
+fn default_percentiles() -> [f64; 2] {
+    [1.0, 99.0]
+}
+
+fn default_margin() -> f64 {
+    0.1
+}
+
+/// Geometry, millimetres and dpi.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayoutSpec {
+    /// Side of a square patch, mm (> 0).
+    pub patch_mm: f64,
+    /// Gap between patches, mm (≥ 0).
+    pub gap_mm: f64,
+    /// Blank margin outside the fiducials, mm (≥ 0).
+    pub margin_mm: f64,
+    /// Side of a corner fiducial, mm (> 0).
+    pub fiducial_mm: f64,
+    /// Printer resolution, dpi: x (across the head) and y (feed direction).
+    pub dpi: [u32; 2],
+    /// Printable bed, mm: x and y.
+    pub bed_mm: [f64; 2],
+    /// Shuffle patch positions with `seed`.
+    pub scramble: bool,
+    /// Seed of the shuffle.
+    pub seed: u64,
+}
+
+/// Layer stack: clear layer counts and the white reflector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StackSpec {
+    /// Clear layers on top of the melanin layer.
+    pub n1: u32,
+    /// Clear layers between the melanin and hemoglobin layers.
+    pub n2: u32,
+    /// Clear layers between the hemoglobin layer and the white.
+    pub n3: u32,
+    /// White ink reflector at the bottom.
+    pub white: bool,
+}
+
+/// Colour conversion.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColorSpec {
+    /// The printer's CMYK ICC output profile (relative to the spec file); none = fallback.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<PathBuf>,
+    /// Rendering intent.
+    #[serde(default)]
+    pub intent: RenderingIntent,
+}
+
+/// Halftoning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HalftoneSpec {
+    /// Row scan order of the Floyd–Steinberg diffusion (deterministic: no seed needed).
+    #[serde(default)]
+    pub scan: Scan,
+}
+
+impl ChartSpec {
+    /// Parses TOML text (`origin` names it in error messages).
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, TargetError> {
+        toml::from_str(text).map_err(|e| TargetError::Spec(format!("{origin}: {e}")))
+    }
+
+    /// The built-in default spec.
+    pub fn default_spec() -> Self {
+        Self::from_toml(DEFAULT_SPEC_TOML, "patches/skin-30x30.toml")
+            .expect("the default spec parses")
+    }
+
+    /// Checks every number for sanity (sizes positive, counts within limits).
+    /// Bed fit and memory are checked by the layout and the writer.
+    pub fn validate(&self) -> Result<(), TargetError> {
+        let bad = |m: String| Err(TargetError::Spec(m));
+        for (name, l) in [
+            ("melanin", &self.levels.melanin),
+            ("hemoglobin", &self.levels.hemoglobin),
+        ] {
+            if l.count == 0 || l.count > MAX_LEVELS {
+                return bad(format!(
+                    "levels.{name}.count is {}, it must be 1..={MAX_LEVELS}",
+                    l.count
+                ));
+            }
+            if self.levels.from_image.is_none()
+                && !(l.min.is_finite() && l.max.is_finite() && l.min >= 0.0 && l.max > l.min)
+            {
+                return bad(format!(
+                    "levels.{name} range [{}, {}] is invalid: need 0 <= min < max (density units)",
+                    l.min, l.max
+                ));
+            }
+        }
+        if let Some(f) = &self.levels.from_image {
+            let [lo, hi] = f.percentiles;
+            if !(0.0..hi).contains(&lo) || hi > 100.0 || !(f.margin.is_finite() && f.margin >= 0.0)
+            {
+                return bad("levels.from_image: need 0 <= percentiles[0] < percentiles[1] <= 100 and margin >= 0".into());
+            }
+        }
+        let l = &self.layout;
+        for (name, v, strictly) in [
+            ("patch_mm", l.patch_mm, true),
+            ("fiducial_mm", l.fiducial_mm, true),
+            ("gap_mm", l.gap_mm, false),
+            ("margin_mm", l.margin_mm, false),
+            ("bed_mm[0]", l.bed_mm[0], true),
+            ("bed_mm[1]", l.bed_mm[1], true),
+        ] {
+            let ok = v.is_finite() && if strictly { v > 0.0 } else { v >= 0.0 };
+            if !ok {
+                let need = if strictly { "> 0" } else { ">= 0" };
+                return bad(format!(
+                    "layout.{name} is {v}, it must be {need} (millimetres)"
+                ));
+            }
+        }
+        if l.dpi.iter().any(|&d| d == 0 || d > MAX_DPI) {
+            return bad(format!(
+                "layout.dpi {:?} is invalid: each must be 1..={MAX_DPI}",
+                l.dpi
+            ));
+        }
+        let s = &self.stack;
+        if [s.n1, s.n2, s.n3].iter().any(|&n| n > MAX_CLEAR_LAYERS) {
+            return bad(format!("stack clear counts must be 0..={MAX_CLEAR_LAYERS}"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_spec_parses_and_is_valid() {
+        let spec = ChartSpec::default_spec();
+        spec.validate().unwrap();
+        assert_eq!(
+            (spec.levels.melanin.count, spec.levels.hemoglobin.count),
+            (30, 30)
+        );
+        assert_eq!(spec.layout.dpi, [720, 1200]);
+        assert_eq!((spec.stack.n1, spec.stack.n2, spec.stack.n3), (1, 2, 4));
+    }
+
+    #[test]
+    fn invalid_specs_say_what_is_wrong() {
+        let cases: [(&str, &str, &str); 5] = [
+            ("patch_mm = 5.0", "patch_mm = 0.0", "patch_mm"),
+            ("patch_mm = 5.0", "patch_mm = -2.0", "patch_mm"),
+            (
+                "count = 30, min = 0.0, max = 0.9 }\nhemoglobin",
+                "count = 1000, min = 0.0, max = 0.9 }\nhemoglobin",
+                "count",
+            ),
+            ("dpi = [720, 1200]", "dpi = [0, 1200]", "dpi"),
+            ("n3 = 4", "n3 = 500", "clear"),
+        ];
+        for (from, to, hint) in cases {
+            let text = DEFAULT_SPEC_TOML.replacen(from, to, 1);
+            assert_ne!(text, DEFAULT_SPEC_TOML, "{from}");
+            let err = ChartSpec::from_toml(&text, "t")
+                .and_then(|s| s.validate())
+                .unwrap_err();
+            assert!(err.to_string().contains(hint), "{err}");
+        }
+        let typo = DEFAULT_SPEC_TOML.replacen("gap_mm", "gapmm", 1);
+        assert!(
+            ChartSpec::from_toml(&typo, "t")
+                .unwrap_err()
+                .to_string()
+                .contains("gapmm")
+        );
+    }
+}

@@ -1,0 +1,304 @@
+//! `skincal target` through the binary: the default chart at reduced dpi,
+//! its files, and the error cases (exit 2, a message that says what to fix,
+//! nothing written).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use sha2::{Digest, Sha256};
+use skincal::capture::Samples;
+use skincal::capture::image_file::encode_rgb16_tiff;
+use skincal::pigment::BasisFile;
+use skincal::sim::{SkinOptions, synthesize_skin};
+use skincal::target::spec::DEFAULT_SPEC_TOML;
+
+const DEBIAN_CMYK_PROFILE: &str = "/usr/share/color/icc/ghostscript/default_cmyk.icc";
+
+fn skincal(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skincal"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 temp path")
+}
+
+fn basis_file(dir: &Path) -> PathBuf {
+    let p = dir.join("basis.json");
+    let b = skincal::sim::skin::reference_basis();
+    std::fs::write(&p, BasisFile::new(b, None, Default::default()).to_json()).unwrap();
+    p
+}
+
+fn assert_user_error(o: &Output, hint: &str, out: &Path) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert!(err.contains(hint), "expected '{hint}' in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists(), "{} was created", out.display());
+}
+
+fn manifest(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn default_chart_at_reduced_dpi_has_every_file_and_patch() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = basis_file(dir.path());
+    let out = dir.path().join("chart");
+    let o = skincal(&[
+        "target",
+        "--basis",
+        s(&basis),
+        "--dpi",
+        "90,150",
+        "--clear-series",
+        "2,4,6x2,4,6",
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("approximate"),
+        "no fallback warning"
+    );
+
+    let m = manifest(&out);
+    assert_eq!(m["format"], "skincal.target-manifest");
+    let patches = m["patches"].as_array().unwrap();
+    assert_eq!(patches.len(), 900);
+    let mut ids: Vec<u64> = patches.iter().map(|p| p["id"].as_u64().unwrap()).collect();
+    ids.sort_unstable();
+    assert_eq!(ids, (1..=900).collect::<Vec<_>>());
+    assert_eq!(m["chart"]["dpi"], serde_json::json!([90, 150]));
+    assert_eq!(m["clear_series"].as_array().unwrap().len(), 9);
+    let order: Vec<&str> = m["stack"]["print_order"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["layer"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        order,
+        ["white", "clear", "hemoglobin", "clear", "melanin", "clear"]
+    );
+
+    // Every listed file exists and has the listed SHA-256.
+    let files = m["files"].as_object().unwrap();
+    assert_eq!(files.len(), 14);
+    for (name, hash) in files {
+        let bytes = std::fs::read(out.join(name)).unwrap();
+        let got: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        assert_eq!(&got, hash.as_str().unwrap(), "{name}");
+    }
+    // Plates carry the x and y resolution.
+    let mut dec =
+        tiff::decoder::Decoder::new(std::fs::File::open(out.join("melanin-C.tiff")).unwrap())
+            .unwrap();
+    let (xr, yr) = (
+        dec.get_tag_u32_vec(tiff::tags::Tag::XResolution).unwrap(),
+        dec.get_tag_u32_vec(tiff::tags::Tag::YResolution).unwrap(),
+    );
+    assert_eq!((xr[0] / xr[1], yr[0] / yr[1]), (90, 150));
+    assert_eq!(
+        dec.dimensions().unwrap().0 as u64,
+        m["chart"]["width_px"].as_u64().unwrap()
+    );
+    let ti1 = std::fs::read_to_string(out.join("target.ti1")).unwrap();
+    assert!(ti1.contains("NUMBER_OF_SETS 900") && ti1.contains("KEYWORD \"MELANIN\""));
+    assert!(image::open(out.join("preview.png")).is_ok());
+}
+
+#[test]
+fn real_icc_profile_is_recorded_with_its_hashes() {
+    if !Path::new(DEBIAN_CMYK_PROFILE).is_file() {
+        eprintln!("SKIPPED: {DEBIAN_CMYK_PROFILE} not installed (apt-get install libgs-common)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let basis = basis_file(dir.path());
+    let out = dir.path().join("chart");
+    let o = skincal(&[
+        "target",
+        "--basis",
+        s(&basis),
+        "--dpi",
+        "60,100",
+        "--profile",
+        DEBIAN_CMYK_PROFILE,
+        "--intent",
+        "relative-bpc",
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = manifest(&out);
+    assert_eq!(m["profile"]["intent"], "relative-bpc");
+    assert_eq!(m["profile"]["sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(m["profile"]["md5"].as_str().unwrap().len(), 32);
+    assert!(!m["profile"]["description"].as_str().unwrap().is_empty());
+}
+
+#[test]
+fn levels_from_an_image_follow_its_separation() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = basis_file(dir.path());
+    let skin = synthesize_skin(&SkinOptions {
+        width: 200,
+        height: 150,
+        ..SkinOptions::demo()
+    });
+    let Samples::U16 { data, .. } = &skin.image.samples else {
+        unreachable!()
+    };
+    std::fs::write(
+        dir.path().join("face.tiff"),
+        encode_rgb16_tiff(200, 150, data).unwrap(),
+    )
+    .unwrap();
+    let spec = DEFAULT_SPEC_TOML.replace(
+        "spacing = \"linear\"",
+        "spacing = \"linear\"\nfrom_image = { image = \"face.tiff\", white_level = 0.9 }",
+    );
+    let spec_path = dir.path().join("spec.toml");
+    std::fs::write(&spec_path, spec).unwrap();
+    let out = dir.path().join("chart");
+    let o = skincal(&[
+        "target",
+        "--spec",
+        s(&spec_path),
+        "--basis",
+        s(&basis),
+        "--dpi",
+        "60,100",
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = manifest(&out);
+    let hem: Vec<f64> = m["hemoglobin_levels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    // The synthetic hemoglobin spans roughly 0.05 .. 0.6 (its origin is at the image's percentile).
+    assert_eq!(hem.len(), 30);
+    assert!(hem[0] >= 0.0 && hem[29] > 0.2 && hem[29] < 1.5, "{hem:?}");
+    assert_ne!(hem[29], 0.9, "the spec's explicit max was used");
+}
+
+#[test]
+fn profile_errors_are_user_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = basis_file(dir.path());
+    let out = dir.path().join("chart");
+    let o = skincal(&[
+        "target",
+        "--basis",
+        s(&basis),
+        "--profile",
+        s(&dir.path().join("none.icc")),
+        "-o",
+        s(&out),
+    ]);
+    assert_user_error(&o, "ICC profile", &out);
+    let rgb = dir.path().join("srgb.icc");
+    std::fs::write(&rgb, lcms2::Profile::new_srgb().icc().unwrap()).unwrap();
+    let o = skincal(&[
+        "target",
+        "--basis",
+        s(&basis),
+        "--profile",
+        s(&rgb),
+        "-o",
+        s(&out),
+    ]);
+    assert_user_error(&o, "not CMYK", &out);
+}
+
+#[test]
+fn spec_errors_are_user_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = basis_file(dir.path());
+    let out = dir.path().join("chart");
+    let cases = [
+        (
+            "patch_mm = 5.0",
+            "patch_mm = 20.0",
+            "needs 649.0 x 649.0 mm",
+        ),
+        ("patch_mm = 5.0", "patch_mm = 0.0", "patch_mm is 0"),
+        ("gap_mm = 1.0", "gap_mm = -1.0", "gap_mm is -1"),
+        (
+            "melanin = { count = 30",
+            "melanin = { count = 5000",
+            "count is 5000",
+        ),
+        ("[layout]", "[layuot]", "layuot"),
+    ];
+    for (from, to, hint) in cases {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, DEFAULT_SPEC_TOML.replacen(from, to, 1)).unwrap();
+        let o = skincal(&[
+            "target",
+            "--spec",
+            s(&p),
+            "--basis",
+            s(&basis),
+            "--dpi",
+            "60,100",
+            "-o",
+            s(&out),
+        ]);
+        assert_user_error(&o, hint, &out);
+    }
+}
+
+#[test]
+fn oversized_output_is_refused_before_allocating() {
+    // 100 x 100 patches of 25 mm at 4800 dpi: about 600 GB of plates, more
+    // than any machine has, so the check must refuse it up front.
+    let dir = tempfile::tempdir().unwrap();
+    let basis = basis_file(dir.path());
+    let out = dir.path().join("chart");
+    let spec = DEFAULT_SPEC_TOML
+        .replace("count = 30", "count = 100")
+        .replace("patch_mm = 5.0", "patch_mm = 25.0")
+        .replace("bed_mm = [300.0, 420.0]", "bed_mm = [3000.0, 3000.0]");
+    let p = dir.path().join("huge.toml");
+    std::fs::write(&p, spec).unwrap();
+    let o = skincal(&[
+        "target",
+        "--spec",
+        s(&p),
+        "--basis",
+        s(&basis),
+        "--dpi",
+        "4800,4800",
+        "-o",
+        s(&out),
+    ]);
+    assert_user_error(&o, "MiB of memory is available", &out);
+}
+
+#[test]
+fn bad_flag_values_are_user_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = basis_file(dir.path());
+    let out = dir.path().join("chart");
+    for (flag, value, hint) in [
+        ("--clear-series", "2,4,6", "N2LIST x N3LIST"),
+        ("--dpi", "0,100", "X,Y"),
+        ("--intent", "absolute", "not an intent"),
+    ] {
+        let o = skincal(&["target", "--basis", s(&basis), flag, value, "-o", s(&out)]);
+        assert_user_error(&o, hint, &out);
+    }
+}
