@@ -1,28 +1,16 @@
 //! Whole commands through the `skincal` binary: results, `--help`, and every
 //! user error (exit code 2, a message that says what to fix, no output file).
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+use common::{assert_user_error, path, skincal, stderr, write_basis};
 
 use skincal::capture::Samples;
 use skincal::capture::image_file::encode_rgb16_tiff;
 use skincal::pigment::BasisFile;
 use skincal::sim::{SkinOptions, synthesize_skin};
-
-fn skincal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skincal"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
 
 /// A 320x240 synthetic skin photo (16-bit linear TIFF, white at 0.9).
 fn skin_photo(dir: &Path) -> PathBuf {
@@ -38,22 +26,6 @@ fn skin_photo(dir: &Path) -> PathBuf {
     let p = dir.join("skin.tiff");
     std::fs::write(&p, encode_rgb16_tiff(320, 240, data).unwrap()).unwrap();
     p
-}
-
-fn write_basis(dir: &Path) -> PathBuf {
-    let p = dir.join("basis.json");
-    let b = skincal::sim::skin::reference_basis();
-    std::fs::write(&p, BasisFile::new(b, None, Default::default()).to_json()).unwrap();
-    p
-}
-
-/// Asserts exit code 2, a message containing `hint`, and that `output` does not exist.
-fn assert_user_error(o: &Output, hint: &str, output: &Path) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
-    assert!(err.contains(hint), "expected '{hint}' in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(!output.exists(), "{} was created", output.display());
 }
 
 #[test]

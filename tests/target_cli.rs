@@ -2,43 +2,19 @@
 //! its files, and the error cases (exit 2, a message that says what to fix,
 //! nothing written).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
+
+use common::{assert_user_error, path, skincal, stderr, write_basis};
 
 use sha2::{Digest, Sha256};
 use skincal::capture::Samples;
 use skincal::capture::image_file::encode_rgb16_tiff;
-use skincal::pigment::BasisFile;
 use skincal::sim::{SkinOptions, synthesize_skin};
 use skincal::target::spec::DEFAULT_SPEC_TOML;
 
 const DEBIAN_CMYK_PROFILE: &str = "/usr/share/color/icc/ghostscript/default_cmyk.icc";
-
-fn skincal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skincal"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
-
-fn basis_file(dir: &Path) -> PathBuf {
-    let p = dir.join("basis.json");
-    let b = skincal::sim::skin::reference_basis();
-    std::fs::write(&p, BasisFile::new(b, None, Default::default()).to_json()).unwrap();
-    p
-}
-
-fn assert_user_error(o: &Output, hint: &str, out: &Path) {
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
-    assert!(err.contains(hint), "expected '{hint}' in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert!(!out.exists(), "{} was created", out.display());
-}
 
 fn manifest(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
@@ -47,24 +23,21 @@ fn manifest(dir: &Path) -> serde_json::Value {
 #[test]
 fn default_chart_at_reduced_dpi_has_every_file_and_patch() {
     let dir = tempfile::tempdir().unwrap();
-    let basis = basis_file(dir.path());
+    let basis = write_basis(dir.path());
     let out = dir.path().join("chart");
     let o = skincal(&[
         "target",
         "--basis",
-        s(&basis),
+        path(&basis),
         "--dpi",
         "90,150",
         "--clear-series",
         "2,4,6x2,4,6",
         "-o",
-        s(&out),
+        path(&out),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("approximate"),
-        "no fallback warning"
-    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("approximate"), "no fallback warning");
 
     let m = manifest(&out);
     assert_eq!(m["format"], "skincal.target-manifest");
@@ -122,12 +95,12 @@ fn real_icc_profile_is_recorded_with_its_hashes() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let basis = basis_file(dir.path());
+    let basis = write_basis(dir.path());
     let out = dir.path().join("chart");
     let o = skincal(&[
         "target",
         "--basis",
-        s(&basis),
+        path(&basis),
         "--dpi",
         "60,100",
         "--profile",
@@ -135,9 +108,9 @@ fn real_icc_profile_is_recorded_with_its_hashes() {
         "--intent",
         "relative-bpc",
         "-o",
-        s(&out),
+        path(&out),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let m = manifest(&out);
     assert_eq!(m["profile"]["intent"], "relative-bpc");
     assert_eq!(m["profile"]["sha256"].as_str().unwrap().len(), 64);
@@ -148,7 +121,7 @@ fn real_icc_profile_is_recorded_with_its_hashes() {
 #[test]
 fn levels_from_an_image_follow_its_separation() {
     let dir = tempfile::tempdir().unwrap();
-    let basis = basis_file(dir.path());
+    let basis = write_basis(dir.path());
     let skin = synthesize_skin(&SkinOptions {
         width: 200,
         height: 150,
@@ -172,15 +145,15 @@ fn levels_from_an_image_follow_its_separation() {
     let o = skincal(&[
         "target",
         "--spec",
-        s(&spec_path),
+        path(&spec_path),
         "--basis",
-        s(&basis),
+        path(&basis),
         "--dpi",
         "60,100",
         "-o",
-        s(&out),
+        path(&out),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{}", stderr(&o));
     let m = manifest(&out);
     let hem: Vec<f64> = m["hemoglobin_levels"]
         .as_array()
@@ -197,16 +170,16 @@ fn levels_from_an_image_follow_its_separation() {
 #[test]
 fn profile_errors_are_user_errors() {
     let dir = tempfile::tempdir().unwrap();
-    let basis = basis_file(dir.path());
+    let basis = write_basis(dir.path());
     let out = dir.path().join("chart");
     let o = skincal(&[
         "target",
         "--basis",
-        s(&basis),
+        path(&basis),
         "--profile",
-        s(&dir.path().join("none.icc")),
+        path(&dir.path().join("none.icc")),
         "-o",
-        s(&out),
+        path(&out),
     ]);
     assert_user_error(&o, "ICC profile", &out);
     let rgb = dir.path().join("srgb.icc");
@@ -214,11 +187,11 @@ fn profile_errors_are_user_errors() {
     let o = skincal(&[
         "target",
         "--basis",
-        s(&basis),
+        path(&basis),
         "--profile",
-        s(&rgb),
+        path(&rgb),
         "-o",
-        s(&out),
+        path(&out),
     ]);
     assert_user_error(&o, "not CMYK", &out);
 }
@@ -226,7 +199,7 @@ fn profile_errors_are_user_errors() {
 #[test]
 fn spec_errors_are_user_errors() {
     let dir = tempfile::tempdir().unwrap();
-    let basis = basis_file(dir.path());
+    let basis = write_basis(dir.path());
     let out = dir.path().join("chart");
     let cases = [
         (
@@ -249,13 +222,13 @@ fn spec_errors_are_user_errors() {
         let o = skincal(&[
             "target",
             "--spec",
-            s(&p),
+            path(&p),
             "--basis",
-            s(&basis),
+            path(&basis),
             "--dpi",
             "60,100",
             "-o",
-            s(&out),
+            path(&out),
         ]);
         assert_user_error(&o, hint, &out);
     }
@@ -266,7 +239,7 @@ fn oversized_output_is_refused_before_allocating() {
     // 100 x 100 patches of 25 mm at 4800 dpi: about 600 GB of plates, more
     // than any machine has, so the check must refuse it up front.
     let dir = tempfile::tempdir().unwrap();
-    let basis = basis_file(dir.path());
+    let basis = write_basis(dir.path());
     let out = dir.path().join("chart");
     let spec = DEFAULT_SPEC_TOML
         .replace("count = 30", "count = 100")
@@ -277,13 +250,13 @@ fn oversized_output_is_refused_before_allocating() {
     let o = skincal(&[
         "target",
         "--spec",
-        s(&p),
+        path(&p),
         "--basis",
-        s(&basis),
+        path(&basis),
         "--dpi",
         "4800,4800",
         "-o",
-        s(&out),
+        path(&out),
     ]);
     assert_user_error(&o, "MiB of memory is available", &out);
 }
@@ -291,14 +264,22 @@ fn oversized_output_is_refused_before_allocating() {
 #[test]
 fn bad_flag_values_are_user_errors() {
     let dir = tempfile::tempdir().unwrap();
-    let basis = basis_file(dir.path());
+    let basis = write_basis(dir.path());
     let out = dir.path().join("chart");
     for (flag, value, hint) in [
         ("--clear-series", "2,4,6", "N2LIST x N3LIST"),
         ("--dpi", "0,100", "X,Y"),
         ("--intent", "absolute", "not an intent"),
     ] {
-        let o = skincal(&["target", "--basis", s(&basis), flag, value, "-o", s(&out)]);
+        let o = skincal(&[
+            "target",
+            "--basis",
+            path(&basis),
+            flag,
+            value,
+            "-o",
+            path(&out),
+        ]);
         assert_user_error(&o, hint, &out);
     }
 }

@@ -71,23 +71,7 @@ impl RgbImage {
 /// Loads an RGB image. `what` names the file's role in error messages.
 /// Alpha channels are dropped; greyscale images are refused.
 pub fn load_rgb(path: &Path, what: &'static str) -> Result<RgbImage, CaptureError> {
-    let reader = ImageReader::open(path).map_err(|e| CaptureError::Open {
-        what,
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    let reader = reader
-        .with_guessed_format()
-        .map_err(|e| CaptureError::Open {
-            what,
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-    let img = reader.decode().map_err(|e| CaptureError::Decode {
-        what,
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })?;
+    let img = decode(path, what)?;
     let (width, height) = (img.width() as usize, img.height() as usize);
     let samples = match img {
         DynamicImage::ImageLuma8(_)
@@ -123,25 +107,7 @@ pub fn load_rgb(path: &Path, what: &'static str) -> Result<RgbImage, CaptureErro
 
 /// Loads a mask image (any format, any channels): true where the luminance is non-zero.
 pub fn load_mask(path: &Path) -> Result<(usize, usize, Vec<bool>), CaptureError> {
-    let what = "mask";
-    let img = ImageReader::open(path)
-        .map_err(|e| CaptureError::Open {
-            what,
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?
-        .with_guessed_format()
-        .map_err(|e| CaptureError::Open {
-            what,
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?
-        .decode()
-        .map_err(|e| CaptureError::Decode {
-            what,
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
+    let img = decode(path, "mask")?;
     let luma = img.to_luma16();
     Ok((
         luma.width() as usize,
@@ -150,18 +116,28 @@ pub fn load_mask(path: &Path) -> Result<(usize, usize, Vec<bool>), CaptureError>
     ))
 }
 
-/// Encodes a single-channel 32-bit float TIFF (NaN kept as NaN).
-pub fn encode_f32_tiff(width: usize, height: usize, data: &[f32]) -> Result<Vec<u8>, CaptureError> {
-    let mut buf = Cursor::new(Vec::new());
-    let enc = |e: tiff::TiffError| CaptureError::Encode {
-        what: "float TIFF".into(),
+/// Opens and decodes any PNG, TIFF or JPEG, naming its role in errors.
+fn decode(path: &Path, what: &'static str) -> Result<DynamicImage, CaptureError> {
+    let open_error = |e: std::io::Error| CaptureError::Open {
+        what,
+        path: path.to_path_buf(),
         reason: e.to_string(),
     };
-    tiff::encoder::TiffEncoder::new(&mut buf)
-        .map_err(enc)?
-        .write_image::<tiff::encoder::colortype::Gray32Float>(width as u32, height as u32, data)
-        .map_err(enc)?;
-    Ok(buf.into_inner())
+    ImageReader::open(path)
+        .map_err(open_error)?
+        .with_guessed_format()
+        .map_err(open_error)?
+        .decode()
+        .map_err(|e| CaptureError::Decode {
+            what,
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })
+}
+
+/// Encodes a single-channel 32-bit float TIFF (NaN kept as NaN).
+pub fn encode_f32_tiff(width: usize, height: usize, data: &[f32]) -> Result<Vec<u8>, CaptureError> {
+    encode_tiff::<tiff::encoder::colortype::Gray32Float>(width, height, data, "float TIFF")
 }
 
 /// Encodes an interleaved 16-bit RGB TIFF.
@@ -170,14 +146,26 @@ pub fn encode_rgb16_tiff(
     height: usize,
     data: &[u16],
 ) -> Result<Vec<u8>, CaptureError> {
+    encode_tiff::<tiff::encoder::colortype::RGB16>(width, height, data, "16-bit TIFF")
+}
+
+fn encode_tiff<C: tiff::encoder::colortype::ColorType>(
+    width: usize,
+    height: usize,
+    data: &[C::Inner],
+    what: &str,
+) -> Result<Vec<u8>, CaptureError>
+where
+    [C::Inner]: tiff::encoder::TiffValue,
+{
     let mut buf = Cursor::new(Vec::new());
     let enc = |e: tiff::TiffError| CaptureError::Encode {
-        what: "16-bit TIFF".into(),
+        what: what.into(),
         reason: e.to_string(),
     };
     tiff::encoder::TiffEncoder::new(&mut buf)
         .map_err(enc)?
-        .write_image::<tiff::encoder::colortype::RGB16>(width as u32, height as u32, data)
+        .write_image::<C>(width as u32, height as u32, data)
         .map_err(enc)?;
     Ok(buf.into_inner())
 }

@@ -205,7 +205,7 @@ impl BasisFile {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Tsumura-style vectors used across the tests (normalised on construction).

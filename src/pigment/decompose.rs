@@ -182,15 +182,7 @@ pub fn recompose(basis: &PigmentBasis, c: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn basis() -> PigmentBasis {
-        PigmentBasis::new(
-            [0.4143, 0.3570, 0.8372],
-            [0.2988, 0.6838, 0.6657],
-            [0.1, 0.2, 0.3],
-        )
-        .unwrap()
-    }
+    use crate::pigment::basis::tests::reference_basis as basis;
 
     #[test]
     fn decompose_then_recompose_returns_the_densities() {
