@@ -120,9 +120,11 @@ fn demo_runs_on_the_embedded_default() {
     let o = skincal(&["demo", "-o", path(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     for f in [
-        "skin.tiff",
+        "skin/skin.tiff",
+        "skin/white.tiff",
+        "skin/dark.tiff",
+        "skin/truth-melanin.tiff",
         "basis.json",
-        "truth-basis.json",
         "maps/melanin.tiff",
         "maps/separation.json",
         "chart/manifest.json",

@@ -1,20 +1,19 @@
 //! `skincal demo`: the main job on the embedded default, with no input files.
 //!
-//! At this stage: a synthetic skin photo with known pigment maps, basis
-//! estimation and separation on it, a comparison with the truth, and the
-//! printable chart made with the estimated basis (at a reduced resolution).
+//! At this stage: a synthetic spectral skin photo with known maps (and its
+//! white reference and dark frame), basis estimation and separation on it, a
+//! comparison with the truth maps, and the printable chart made with the
+//! estimated basis (at a reduced resolution).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::Args;
-use skincal::capture::image_file::encode_rgb16_tiff;
-use skincal::capture::{Radiometry, Region, Samples, WhiteReference};
-use skincal::color::CmykConverter;
-use skincal::color::Transfer;
+use skincal::capture::{Radiometry, Region, RgbImage, Samples, WhiteReference};
+use skincal::color::{CmykConverter, Transfer};
 use skincal::io::write_all_atomic;
 use skincal::pigment::{BasisFile, EstimationOptions};
-use skincal::sim::{SkinOptions, synthesize_skin};
+use skincal::sim::skin_model::simulate_skin;
 use skincal::stats::pearson;
 use skincal::target::{ChartLevels, ChartSpec, build_target};
 
@@ -22,15 +21,20 @@ use super::Failure;
 use super::basis::{estimate, print_basis};
 use super::progress::Ui;
 use super::separate::{separate, separation_outputs};
+use super::simulate::skin_photo_files;
 
 /// Plate resolution of the demo chart, dpi (x, y): a quarter of the printer's.
 const DEMO_CHART_DPI: [u32; 2] = [180, 300];
+/// Size of the demo skin photo, pixels.
+const DEMO_SKIN_SIZE: (usize, usize) = (640, 480);
 
 /// Run the whole pipeline on a built-in synthetic skin photo (no input files needed).
 ///
-/// Synthesises a 640x480 16-bit skin photo with known melanin, hemoglobin and
-/// shading (seeded), estimates the pigment basis from it, separates it,
-/// compares the results with the truth, and makes the 900-patch chart.
+/// Renders a 640x480 palm-like skin photo with a spectral two-layer skin model
+/// from known melanin, hemoglobin and shading maps (seeded; 12-bit camera
+/// noise, vignetting, with white reference and dark frame), estimates the
+/// pigment basis from it, separates it, compares the maps with the truth, and
+/// makes the 900-patch chart.
 #[derive(Debug, Args)]
 #[command(after_help = "Example:\n  skincal demo -o demo-out")]
 pub struct DemoArgs {
@@ -46,53 +50,32 @@ pub struct DemoArgs {
 /// Runs `skincal demo`.
 pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     let dir = &args.output;
-    ui.step("synthesising a skin photo");
-    let options = SkinOptions {
-        seed: args.seed,
-        ..SkinOptions::demo()
+    let (w, h) = DEMO_SKIN_SIZE;
+    ui.step("rendering and photographing the synthetic skin");
+    let photo = simulate_skin(w, h, args.seed);
+    let frame = |data: &[u16]| RgbImage {
+        width: w,
+        height: h,
+        samples: Samples::U16 {
+            data: data.to_vec(),
+            file_bits: 16,
+        },
     };
-    let skin = synthesize_skin(&options);
-    let image = &skin.image;
+    let image = frame(&photo.skin);
     let mut radiometry = Radiometry::new(Transfer::Linear);
-    radiometry.white = WhiteReference::Level([options.exposure; 3]);
-    let region = Region::new(image.width, image.height, None, None)?;
+    radiometry.white = WhiteReference::Image(frame(&photo.white));
+    radiometry.dark = Some(frame(&photo.dark));
+    let region = Region::new(w, h, None, None)?;
 
     let (basis, report) = estimate(
-        image,
+        &image,
         &radiometry,
         &region,
         &EstimationOptions::default(),
         ui,
     )?;
-    let maps = separate(image, &radiometry, &basis, ui)?;
+    let maps = separate(&image, &radiometry, &basis, ui)?;
 
-    ui.step("writing outputs");
-    let white = format!("{}", options.exposure);
-    let provenance = BTreeMap::from([
-        (
-            "image".to_string(),
-            dir.join("skin.tiff").display().to_string(),
-        ),
-        ("transfer".to_string(), "linear".to_string()),
-        ("white_level".to_string(), white.clone()),
-        ("synthetic_seed".to_string(), args.seed.to_string()),
-    ]);
-    let (mut files, _) = separation_outputs(&dir.join("maps"), &maps, &basis, provenance.clone())?;
-    let Samples::U16 { data, .. } = &image.samples else {
-        return Err(Failure::internal(anyhow::anyhow!(
-            "the synthetic photo is not 16-bit"
-        )));
-    };
-    files.push((
-        dir.join("skin.tiff"),
-        encode_rgb16_tiff(image.width, image.height, data)?,
-    ));
-    files.push((
-        dir.join("basis.json"),
-        BasisFile::new(basis, Some(report.clone()), provenance)
-            .to_json()
-            .into_bytes(),
-    ));
     ui.step("making the chart");
     let mut spec = ChartSpec::default_spec();
     spec.layout.dpi = DEMO_CHART_DPI;
@@ -103,6 +86,33 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         &CmykConverter::fallback(),
         &[],
     )?;
+
+    ui.step("writing outputs");
+    let skin_dir = dir.join("skin");
+    let provenance = BTreeMap::from([
+        (
+            "image".to_string(),
+            skin_dir.join("skin.tiff").display().to_string(),
+        ),
+        (
+            "white".to_string(),
+            skin_dir.join("white.tiff").display().to_string(),
+        ),
+        (
+            "dark".to_string(),
+            skin_dir.join("dark.tiff").display().to_string(),
+        ),
+        ("transfer".to_string(), "linear".to_string()),
+        ("synthetic_seed".to_string(), args.seed.to_string()),
+    ]);
+    let mut files = skin_photo_files(&skin_dir, &photo, args.seed)?;
+    files.extend(separation_outputs(&dir.join("maps"), &maps, &basis, provenance.clone())?.0);
+    files.push((
+        dir.join("basis.json"),
+        BasisFile::new(basis, Some(report.clone()), provenance)
+            .to_json()
+            .into_bytes(),
+    ));
     let chart_dir = dir.join("chart");
     files.extend(
         chart
@@ -110,35 +120,20 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
             .into_iter()
             .map(|(name, bytes)| (chart_dir.join(name), bytes)),
     );
-    let truth = BasisFile::new(
-        options.basis,
-        None,
-        BTreeMap::from([("note".into(), "true basis of the synthetic photo".into())]),
-    );
-    files.push((dir.join("truth-basis.json"), truth.to_json().into_bytes()));
     write_all_atomic(&files)?;
     ui.clear();
 
     ui.say(&format!(
-        "synthetic skin photo: {}x{} pixels, 12-bit sensor noise, seed {}",
-        image.width, image.height, args.seed
+        "synthetic skin photo: {w}x{h} pixels, spectral two-layer skin model, 12-bit camera, seed {}",
+        args.seed
     ));
     print_basis(ui, &basis, &report);
-    let off = |a: [f64; 3], b: [f64; 3]| {
-        let dot: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-        dot.clamp(-1.0, 1.0).acos().to_degrees()
-    };
-    ui.say(&format!(
-        "vs truth    melanin vector off by {:.2}°, hemoglobin by {:.2}°",
-        off(basis.melanin, options.basis.melanin),
-        off(basis.hemoglobin, options.basis.hemoglobin)
-    ));
     let r = |a: &[f32], b: &[f32]| pearson(a, b).unwrap_or(f64::NAN);
     ui.say(&format!(
-        "            map correlation with the truth: melanin r = {:.4}, hemoglobin r = {:.4}, shading r = {:.4}",
-        r(&maps.melanin, &skin.melanin),
-        r(&maps.hemoglobin, &skin.hemoglobin),
-        r(&maps.shading, &skin.shading)
+        "vs truth    map correlation: melanin r = {:.4}, hemoglobin r = {:.4}, shading r = {:.4} (the spectral skin is not linear in density, so there are no true vectors to compare)",
+        r(&maps.melanin, &photo.maps.melanin),
+        r(&maps.hemoglobin, &photo.maps.hemoglobin),
+        r(&maps.shading, &photo.maps.shading)
     ));
     ui.say(&format!(
         "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (a real print uses 720 x 1200 and the printer's ICC profile)",
@@ -149,12 +144,11 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         DEMO_CHART_DPI[1]
     ));
     ui.say(&format!(
-        "wrote {0}/skin.tiff, {0}/basis.json, {0}/truth-basis.json, {0}/maps/ and {0}/chart/",
+        "wrote {0}/skin/ (photo, references, truth), {0}/basis.json, {0}/maps/ and {0}/chart/",
         dir.display()
     ));
     ui.say(&format!(
-        "the same by hand: skincal basis {0}/skin.tiff --white-level {white} -o basis.json && skincal separate {0}/skin.tiff --basis basis.json --white-level {white} -o maps && skincal target --basis basis.json --dpi 180,300 -o chart",
-        dir.display()
+        "the same by hand: skincal simulate skin --size {w}x{h} -o skin && skincal basis skin/skin.tiff --white skin/white.tiff --dark skin/dark.tiff -o basis.json && skincal separate skin/skin.tiff --basis basis.json --white skin/white.tiff --dark skin/dark.tiff -o maps && skincal target --basis basis.json --dpi 180,300 -o chart"
     ));
     Ok(())
 }

@@ -7,6 +7,7 @@ mod demo;
 mod failure;
 mod progress;
 mod separate;
+mod simulate;
 mod target;
 
 use std::process::ExitCode;
@@ -39,6 +40,7 @@ enum Command {
     Basis(basis::BasisArgs),
     Separate(separate::SeparateArgs),
     Target(target::TargetArgs),
+    Simulate(simulate::SimulateArgs),
     Demo(demo::DemoArgs),
 }
 
@@ -50,6 +52,7 @@ pub fn main() -> ExitCode {
         Command::Basis(a) => basis::run(a, &ui),
         Command::Separate(a) => separate::run(a, &ui),
         Command::Target(a) => target::run(a, &ui),
+        Command::Simulate(a) => simulate::run(a, &ui),
         Command::Demo(a) => demo::run(a, &ui),
     };
     match result {

@@ -77,6 +77,17 @@ impl Default for EstimationOptions {
     }
 }
 
+/// Which plane the shading projection used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProjectionPlane {
+    /// The PCA skin-colour plane (the papers' method).
+    #[default]
+    Pca,
+    /// The plane orthogonal to (1,1,1), because the PCA plane contained it.
+    Chromatic,
+}
+
 /// What FastICA did.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IcaReport {
@@ -103,6 +114,9 @@ pub struct EstimationReport {
     pub plane_explained_variance: f64,
     /// Unit normal of the PCA skin-colour plane.
     pub plane_normal: [f64; 3],
+    /// The plane the densities were projected onto along (1,1,1).
+    #[serde(default)]
+    pub projection_plane: ProjectionPlane,
     /// FastICA diagnostics.
     pub ica: IcaReport,
     /// Angle (degrees) each vector moved in the refinement step (melanin, hemoglobin).
@@ -140,18 +154,28 @@ pub fn estimate_basis(
         });
     }
 
-    // 2. Shading removal: project along (1,1,1) onto the plane.
+    // 2. Shading removal: project along (1,1,1) onto the plane. When the
+    //    PCA plane (nearly) contains (1,1,1) — shading varies more than one
+    //    of the pigments — the projection is undefined; with the refinement
+    //    on, any plane not containing (1,1,1) serves as coordinates (see
+    //    step 4), so the chromatic plane orthogonal to (1,1,1) is used.
     let ones = Vector3::new(1.0, 1.0, 1.0);
-    let normal_dot_ones = pca.normal.dot(&ones) / 3f64.sqrt();
-    if normal_dot_ones.abs() < 0.05 {
+    let grey = ones / 3f64.sqrt();
+    let pca_usable = pca.normal.dot(&grey).abs() >= 0.05;
+    let (normal, axes, projection_plane) = if pca_usable {
+        (pca.normal, pca.axes, ProjectionPlane::Pca)
+    } else if options.refine {
+        let a = (pca.axes[0] - grey * grey.dot(&pca.axes[0])).normalize();
+        (grey, [a, grey.cross(&a)], ProjectionPlane::Chromatic)
+    } else {
         return Err(PigmentError::ShadingInPlane);
-    }
+    };
     let plane_coords: Vec<[f64; 2]> = points
         .iter()
         .map(|d| {
             let c = d - pca.mean;
-            let q = c - ones * (pca.normal.dot(&c) / pca.normal.dot(&ones));
-            [pca.axes[0].dot(&q), pca.axes[1].dot(&q)]
+            let q = c - ones * (normal.dot(&c) / normal.dot(&ones));
+            [axes[0].dot(&q), axes[1].dot(&q)]
         })
         .collect();
     let spread_minor = minor_spread(&plane_coords);
@@ -173,7 +197,7 @@ pub fn estimate_basis(
     }
     let mixing_3d: [Vector3<f64>; 2] = [0, 1].map(|j| {
         let a = ica.mixing.column(j);
-        pca.axes[0] * a[0] + pca.axes[1] * a[1]
+        axes[0] * a[0] + axes[1] * a[1]
     });
     let in_plane = mixing_3d.map(|m| m.normalize());
 
@@ -220,6 +244,7 @@ pub fn estimate_basis(
         eigenvalues: pca.eigenvalues,
         plane_explained_variance: if total > 0.0 { (l1 + l2) / total } else { 0.0 },
         plane_normal: pca.normal.into(),
+        projection_plane,
         ica: IcaReport {
             samples: subset.len(),
             residual: ica.residual,

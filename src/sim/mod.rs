@@ -2,7 +2,16 @@
 //! machine here has. Used by the demo, the tests and the benchmarks; never by
 //! production code paths.
 
+pub mod camera;
 pub mod noise;
+pub mod print_photo;
+pub mod printer;
 pub mod skin;
+pub mod skin_model;
+pub mod spectral;
 
+pub use camera::{Camera, Homography, Placement};
+pub use print_photo::{PrintPhotoOptions, SimError, print_and_photograph};
+pub use printer::VirtualPrinter;
 pub use skin::{SkinOptions, SyntheticSkin, synthesize_skin};
+pub use skin_model::SkinModel;

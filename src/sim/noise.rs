@@ -32,7 +32,7 @@ pub fn value_noise<R: Rng>(rng: &mut R, width: usize, height: usize, cell: f32) 
 /// Sensor model for one exposure: shot noise (Poisson, approximated as
 /// Gaussian with variance = signal in electrons) plus Gaussian read noise,
 /// then quantisation to `bits`. Values in, out: fraction of full scale.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct SensorNoise {
     /// Electrons at full scale (full-well capacity), e.g. 20 000.
     pub full_well_electrons: f32,
@@ -49,6 +49,18 @@ impl SensorNoise {
             full_well_electrons: 20_000.0,
             read_noise_electrons: 3.0,
             bits: 12,
+        }
+    }
+
+    /// A skin-photography setup: 14-bit, 100 000 e⁻ effective full well (four
+    /// averaged exposures of a 25 000 e⁻ sensor), 3 e⁻ read noise. Per-pixel
+    /// separation amplifies noise about threefold (the 3x3 unmixing), so skin
+    /// photos for basis estimation are taken this clean.
+    pub fn studio_14bit() -> Self {
+        Self {
+            full_well_electrons: 100_000.0,
+            read_noise_electrons: 3.0,
+            bits: 14,
         }
     }
 

@@ -99,34 +99,11 @@ impl SyntheticSkin {
 pub fn synthesize_skin(options: &SkinOptions) -> SyntheticSkin {
     let (w, h) = (options.width, options.height);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
-
-    let base_m = value_noise(&mut rng, w, h, 24.0);
-    let mut melanin: Vec<f32> = base_m.iter().map(|v| 0.20 + 0.06 * v).collect();
-    add_freckles(&mut rng, &mut melanin, w, h);
-
-    let blotch = value_noise(&mut rng, w, h, 20.0);
-    let capillary = value_noise(&mut rng, w, h, 4.0);
-    let mut hemoglobin: Vec<f32> = blotch
-        .iter()
-        .zip(&capillary)
-        .map(|(b, c)| 0.10 + 0.20 * (b + 0.3).max(0.0).powf(1.5) + 0.02 * c)
-        .collect();
-
-    let light = value_noise(&mut rng, w, h, 240.0);
-    let mut shading: Vec<f32> = (0..w * h)
-        .map(|i| {
-            let u = 2.0 * (i % w) as f32 / w as f32 - 1.0;
-            let v = 2.0 * (i / w) as f32 / h as f32 - 1.0;
-            options.shading * (0.5 * (u * u + v * v) + 0.05 * light[i])
-        })
-        .collect();
-    // A finite image holds finitely many independent features, so the fields
-    // come out slightly correlated by chance; that correlation would be part
-    // of the "truth" and no method could recover the true vectors from it.
-    // Remove it, so the pigments and shading are uncorrelated by construction.
-    decorrelate(&mut hemoglobin, &[&melanin]);
-    decorrelate(&mut shading, &[&melanin, &hemoglobin]);
-
+    let SkinMaps {
+        melanin,
+        hemoglobin,
+        shading,
+    } = skin_maps(&mut rng, w, h, options.shading, 0.2);
     let mut skin = SyntheticSkin {
         options: options.clone(),
         melanin,
@@ -160,9 +137,88 @@ pub fn synthesize_skin(options: &SkinOptions) -> SyntheticSkin {
     skin
 }
 
+/// Concentration and shading maps of a synthetic skin patch, row-major.
+#[derive(Debug, Clone)]
+pub struct SkinMaps {
+    /// Melanin concentration (0..~1.5, model units).
+    pub melanin: Vec<f32>,
+    /// Hemoglobin concentration (0..~1, model units).
+    pub hemoglobin: Vec<f32>,
+    /// Shading, density units (natural log).
+    pub shading: Vec<f32>,
+}
+
+/// Skin-like maps: melanin a smooth base plus freckles, hemoglobin a base
+/// plus blotchy redness (amplitude `redness`, e.g. 0.2) and fine capillary texture, shading a dome-shaped
+/// fall-off (peak `shading` at the corners) with three palm creases, which
+/// darken (shading) and carry a little extra melanin. Pigments and shading
+/// are decorrelated in the sample (see [`decorrelate`]).
+pub fn skin_maps<R: Rng>(
+    rng: &mut R,
+    w: usize,
+    h: usize,
+    shading_strength: f32,
+    redness: f32,
+) -> SkinMaps {
+    let base_m = value_noise(rng, w, h, 24.0);
+    let mut melanin: Vec<f32> = base_m.iter().map(|v| 0.20 + 0.06 * v).collect();
+    add_freckles(rng, &mut melanin, w, h);
+
+    let blotch = value_noise(rng, w, h, 20.0);
+    let capillary = value_noise(rng, w, h, 4.0);
+    let mut hemoglobin: Vec<f32> = blotch
+        .iter()
+        .zip(&capillary)
+        .map(|(b, c)| 0.10 + redness * (b + 0.3).max(0.0).powf(1.5) + 0.02 * c)
+        .collect();
+
+    let light = value_noise(rng, w, h, 240.0);
+    let creases: Vec<[f32; 4]> = (0..3)
+        .map(|_| {
+            [
+                rng.gen_range(0.2..0.8) * h as f32,
+                rng.gen_range(0.02..0.08) * h as f32,
+                rng.gen_range(0.5..2.0) / w as f32 * std::f32::consts::TAU,
+                rng.gen_range(0.0..std::f32::consts::TAU),
+            ]
+        })
+        .collect();
+    let crease = |x: f32, y: f32| -> f32 {
+        creases
+            .iter()
+            .map(|[y0, amp, freq, phase]| {
+                let d = y - (y0 + amp * (freq * x + phase).sin());
+                (-d * d / (2.0 * 2.5 * 2.5)).exp()
+            })
+            .sum()
+    };
+    let mut shading: Vec<f32> = (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f32, (i / w) as f32);
+            let u = 2.0 * x / w as f32 - 1.0;
+            let v = 2.0 * y / h as f32 - 1.0;
+            shading_strength * (0.5 * (u * u + v * v) + 0.05 * light[i]) + 0.12 * crease(x, y)
+        })
+        .collect();
+    for (i, m) in melanin.iter_mut().enumerate() {
+        *m += 0.03 * crease((i % w) as f32, (i / w) as f32);
+    }
+    // A finite image holds finitely many independent features, so the fields
+    // come out slightly correlated by chance; that correlation would be part
+    // of the "truth" and no method could recover the true vectors from it.
+    // Remove it, so the pigments and shading are uncorrelated by construction.
+    decorrelate(&mut hemoglobin, &[&melanin]);
+    decorrelate(&mut shading, &[&melanin, &hemoglobin]);
+    SkinMaps {
+        melanin,
+        hemoglobin,
+        shading,
+    }
+}
+
 /// Subtracts from `field` its least-squares fit on the centred `others`
 /// (Gram-Schmidt in the sample), leaving its mean unchanged.
-fn decorrelate(field: &mut [f32], others: &[&[f32]]) {
+pub fn decorrelate(field: &mut [f32], others: &[&[f32]]) {
     let n = field.len() as f64;
     let mean = |v: &[f32]| v.iter().map(|&x| x as f64).sum::<f64>() / n;
     // Orthonormalise the centred others first (they may be correlated).

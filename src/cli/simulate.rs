@@ -1,0 +1,276 @@
+//! `skincal simulate`: the virtual lab standing in for the printer and the camera.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Args, Subcommand};
+use skincal::capture::image_file::{encode_f32_tiff, encode_rgb16_tiff, encode_srgb_preview_png};
+use skincal::io::{OutputFile, write_all_atomic};
+use skincal::sim::print_photo::{read_manifest, read_planes};
+use skincal::sim::printer::PrinterDefects;
+use skincal::sim::skin_model::{SkinPhoto, simulate_skin};
+use skincal::sim::{PrintPhotoOptions, SimError, SkinModel, VirtualPrinter, print_and_photograph};
+
+use super::Failure;
+use super::progress::Ui;
+
+/// The virtual lab: print a chart and photograph it, or make a synthetic skin photo.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(subcommand)]
+    what: SimulateCommand,
+}
+
+#[derive(Debug, Subcommand)]
+enum SimulateCommand {
+    PrintPhoto(PrintPhotoArgs),
+    Skin(SkinArgs),
+}
+
+/// A synthetic polarised skin photo (palm-like) from known melanin, hemoglobin
+/// and shading maps, with a spectral two-layer skin model; plus its white
+/// reference, dark frame and the truth maps.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal basis skin/skin.tiff --white skin/white.tiff --dark skin/dark.tiff -o basis.json"
+)]
+struct SkinArgs {
+    /// Image size, WIDTHxHEIGHT pixels.
+    #[arg(long, value_name = "WxH", default_value = "1024x768", value_parser = parse_size)]
+    size: (usize, usize),
+
+    /// Seed of the maps and the noise.
+    #[arg(long, default_value_t = 2026)]
+    seed: u64,
+
+    /// Output directory: skin.tiff, white.tiff, dark.tiff, truth-{melanin,hemoglobin,shading}.tiff, truth.json.
+    #[arg(short, long, value_name = "SKIN_DIR")]
+    output: PathBuf,
+}
+
+/// Print a target on the virtual printer and photograph it (chart, white reference, dark frame).
+///
+/// Reads the target's real 1-bit plates, mixes the inks spectrally (Demichel /
+/// Yule-Nielsen within a layer, double pass over the white ink, lateral blur
+/// under clear layers, banding, missing-nozzle streaks, registration error)
+/// and photographs the print with a 12-bit camera under D65-like light
+/// (vignetting, uneven light, noise, rotation and perspective).
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  skincal simulate print-photo --target chart/manifest.json -o photos"
+)]
+struct PrintPhotoArgs {
+    /// The target's manifest.json (written by `skincal target`).
+    #[arg(long, value_name = "manifest.json")]
+    target: PathBuf,
+
+    /// Printer profile: ujf-like or dye-like.
+    #[arg(long, default_value = "ujf-like")]
+    printer: String,
+
+    /// Switch the printer's defects off (banding, streaks, registration).
+    #[arg(long)]
+    no_defects: bool,
+
+    /// Camera frame size, WIDTHxHEIGHT pixels [default: 5472x3648, 20 Mpx].
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    camera_size: Option<(usize, usize)>,
+
+    /// Chart rotation in the frame, degrees.
+    #[arg(long, default_value_t = 7.0)]
+    rotation: f64,
+
+    /// Photograph without cross-polarisers (specular glare appears).
+    #[arg(long)]
+    no_polariser: bool,
+
+    /// Seed of the defects and the noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+
+    /// Output directory: chart.tiff, white.tiff, dark.tiff, truth.json, preview.png.
+    #[arg(short, long, value_name = "PHOTO_DIR")]
+    output: PathBuf,
+}
+
+impl From<SimError> for Failure {
+    fn from(e: SimError) -> Self {
+        Self::user(e)
+    }
+}
+
+/// Runs `skincal simulate ...`.
+pub fn run(args: SimulateArgs, ui: &Ui) -> Result<(), Failure> {
+    match args.what {
+        SimulateCommand::PrintPhoto(a) => print_photo(a, ui),
+        SimulateCommand::Skin(a) => skin(a, ui),
+    }
+}
+
+fn skin(args: SkinArgs, ui: &Ui) -> Result<(), Failure> {
+    let (w, h) = args.size;
+    ui.step("rendering the spectral skin and photographing it");
+    let photo = simulate_skin(w, h, args.seed);
+    let files = skin_photo_files(&args.output, &photo, args.seed)?;
+    write_all_atomic(&files)?;
+    ui.clear();
+    ui.say(&format!(
+        "wrote {0}/skin.tiff ({w}x{h}, 16-bit linear), white.tiff, dark.tiff, truth-{{melanin,hemoglobin,shading}}.tiff and truth.json",
+        args.output.display()
+    ));
+    ui.say(&format!(
+        "separate it with: skincal basis {0}/skin.tiff --white {0}/white.tiff --dark {0}/dark.tiff -o basis.json",
+        args.output.display()
+    ));
+    Ok(())
+}
+
+/// The files of a simulated skin photo: the three frames, the truth maps
+/// (float TIFF: model concentrations and shading in density units) and truth.json.
+pub fn skin_photo_files(
+    dir: &Path,
+    photo: &SkinPhoto,
+    seed: u64,
+) -> Result<Vec<OutputFile>, Failure> {
+    let (w, h) = (photo.width, photo.height);
+    let model = SkinModel::default();
+    let truth = serde_json::json!({
+        "format": "skincal.skin-truth",
+        "schema_version": "1.0.0",
+        "seed": seed,
+        "model": model,
+        "units": "melanin and hemoglobin: model concentrations; melanosome fraction = melanin_fraction_base + melanin_fraction_per_unit * melanin, blood fraction likewise; shading: density (natural log)",
+        "reference_reflectance": skincal::sim::print_photo::REFERENCE_REFLECTANCE,
+    });
+    Ok(vec![
+        (dir.join("skin.tiff"), encode_rgb16_tiff(w, h, &photo.skin)?),
+        (
+            dir.join("white.tiff"),
+            encode_rgb16_tiff(w, h, &photo.white)?,
+        ),
+        (dir.join("dark.tiff"), encode_rgb16_tiff(w, h, &photo.dark)?),
+        (
+            dir.join("truth-melanin.tiff"),
+            encode_f32_tiff(w, h, &photo.maps.melanin)?,
+        ),
+        (
+            dir.join("truth-hemoglobin.tiff"),
+            encode_f32_tiff(w, h, &photo.maps.hemoglobin)?,
+        ),
+        (
+            dir.join("truth-shading.tiff"),
+            encode_f32_tiff(w, h, &photo.maps.shading)?,
+        ),
+        (
+            dir.join("truth.json"),
+            (serde_json::to_string_pretty(&truth).map_err(Failure::internal)? + "\n").into_bytes(),
+        ),
+    ])
+}
+
+fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = Instant::now();
+    let mut options = PrintPhotoOptions {
+        seed: args.seed,
+        ..Default::default()
+    };
+    options.printer = VirtualPrinter::by_name(&args.printer).ok_or_else(|| {
+        Failure::user(anyhow::anyhow!(
+            "unknown printer profile '{}': use ujf-like or dye-like",
+            args.printer
+        ))
+    })?;
+    if args.no_defects {
+        options.printer.defects = PrinterDefects::none();
+    }
+    if let Some((w, h)) = args.camera_size {
+        options.camera.width = w;
+        options.camera.height = h;
+    }
+    options.placement.rotation_deg = args.rotation;
+    options.camera.cross_polarised = !args.no_polariser;
+
+    ui.step("reading the target");
+    let manifest = read_manifest(&args.target)?;
+    let dir = args
+        .target
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let planes = read_planes(&manifest, &dir)?;
+    ui.step("printing and photographing");
+    let photo = print_and_photograph(&manifest, &planes, &options);
+    ui.step("writing");
+    let (w, h) = (photo.width, photo.height);
+    let out = &args.output;
+    let truth = serde_json::to_string_pretty(&photo.truth).map_err(Failure::internal)? + "\n";
+    write_all_atomic(&[
+        (
+            out.join("chart.tiff"),
+            encode_rgb16_tiff(w, h, &photo.chart)?,
+        ),
+        (
+            out.join("white.tiff"),
+            encode_rgb16_tiff(w, h, &photo.white)?,
+        ),
+        (out.join("dark.tiff"), encode_rgb16_tiff(w, h, &photo.dark)?),
+        (out.join("truth.json"), truth.into_bytes()),
+        (
+            out.join("preview.png"),
+            preview(&photo.chart, w, h, options.camera.exposure)?,
+        ),
+    ])?;
+    ui.clear();
+    ui.say(&format!(
+        "printed {} patches on '{}' and photographed them at {w}x{h} ({}polarised), seed {}",
+        manifest.patches.len(),
+        options.printer.name,
+        if options.camera.cross_polarised {
+            "cross-"
+        } else {
+            "NOT "
+        },
+        args.seed
+    ));
+    ui.say(&format!(
+        "wrote {0}/chart.tiff, {0}/white.tiff, {0}/dark.tiff and {0}/truth.json in {1:.1} s",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
+/// A 1/8-size sRGB preview of a raw frame (box average, scaled so the
+/// exposure's white is white), for people to look at.
+fn preview(frame: &[u16], w: usize, h: usize, exposure: f64) -> Result<Vec<u8>, Failure> {
+    const F: usize = 8;
+    let (pw, ph) = (w / F, h / F);
+    let scale = 1.0 / (65535.0 * exposure as f32 * (F * F) as f32);
+    let pixels: Vec<[f32; 3]> = (0..pw * ph)
+        .map(|i| {
+            let (px, py) = (i % pw, i / pw);
+            let mut acc = [0.0f32; 3];
+            for y in py * F..(py + 1) * F {
+                for x in px * F..(px + 1) * F {
+                    for c in 0..3 {
+                        acc[c] += frame[(y * w + x) * 3 + c] as f32;
+                    }
+                }
+            }
+            acc.map(|v| v * scale)
+        })
+        .collect();
+    Ok(encode_srgb_preview_png(pw, ph, &pixels)?)
+}
+
+fn parse_size(s: &str) -> Result<(usize, usize), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}' is not WIDTHxHEIGHT"))?;
+    match (w.trim().parse::<usize>(), h.trim().parse::<usize>()) {
+        (Ok(w), Ok(h)) if w >= 16 && h >= 16 && w * h <= 200_000_000 => Ok((w, h)),
+        _ => Err(format!(
+            "'{s}': give WIDTHxHEIGHT in pixels, each at least 16, at most 200 Mpx in all"
+        )),
+    }
+}

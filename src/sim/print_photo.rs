@@ -1,0 +1,574 @@
+//! Print a chart on the virtual printer and photograph it: reads the
+//! target's real 1-bit plates, turns the dots into ink coverage on a fine
+//! grid over the chart, applies the printer's defects and depth blur, mixes
+//! the inks spectrally, and takes the chart photo, a white-reference photo and
+//! a dark frame with the virtual camera.
+
+use std::path::{Path, PathBuf};
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::camera::{Camera, Homography, Placement};
+use super::printer::VirtualPrinter;
+use super::spectral::flat;
+use crate::target::Manifest;
+
+/// Why a print-photo cannot be simulated.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The manifest cannot be read or understood.
+    #[error("target manifest '{path}': {reason}")]
+    Manifest {
+        /// Its path.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A plate the manifest names is missing, unreadable or of the wrong size.
+    #[error("plate '{path}': {reason}")]
+    Plate {
+        /// Its path.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Reflectance of the white-reference reflector (a Spectralon-like target), flat.
+pub const REFERENCE_REFLECTANCE: f64 = 0.99;
+/// Reflectance of the table around the chart.
+const BACKDROP_REFLECTANCE: f64 = 0.08;
+
+/// Settings of one simulated print and photo.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PrintPhotoOptions {
+    /// The printer.
+    pub printer: VirtualPrinter,
+    /// The camera and its light.
+    pub camera: Camera,
+    /// Where the chart lands in the frame.
+    pub placement: Placement,
+    /// Side of a cell of the print grid, mm (default 0.05, finer than a camera pixel).
+    pub grid_mm: f64,
+    /// Seed of the defects and the noise.
+    pub seed: u64,
+}
+
+impl Default for PrintPhotoOptions {
+    fn default() -> Self {
+        Self {
+            printer: VirtualPrinter::ujf_like(),
+            camera: Camera::industrial_20mp(),
+            placement: Placement::default(),
+            grid_mm: 0.05,
+            seed: 1,
+        }
+    }
+}
+
+/// The 1-bit planes of the two pigment layers, `[layer][ink]` as 0/1 bytes per dot.
+pub struct LayerPlanes {
+    /// Plate width, dots.
+    pub width: usize,
+    /// Plate height, dots.
+    pub height: usize,
+    /// `[melanin, hemoglobin][C, M, Y, K]`, row-major, 1 = ink.
+    pub dots: [[Vec<u8>; 4]; 2],
+}
+
+/// Reads a manifest file.
+pub fn read_manifest(path: &Path) -> Result<Manifest, SimError> {
+    let err = |reason: String| SimError::Manifest {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let manifest: Manifest = serde_json::from_str(&text)
+        .map_err(|e| err(format!("not a skincal target manifest ({e})")))?;
+    if manifest.format != crate::target::manifest::MANIFEST_FORMAT {
+        return Err(err(format!(
+            "format is {:?}, expected {:?}",
+            manifest.format,
+            crate::target::manifest::MANIFEST_FORMAT
+        )));
+    }
+    Ok(manifest)
+}
+
+/// Reads the eight halftone plates the manifest's stack names, checking
+/// that each has the manifest's pixel size.
+pub fn read_planes(manifest: &Manifest, dir: &Path) -> Result<LayerPlanes, SimError> {
+    let (w, h) = (manifest.chart.width_px, manifest.chart.height_px);
+    let plates = |layer: &str| -> Result<Vec<String>, SimError> {
+        let step = manifest
+            .stack
+            .print_order
+            .iter()
+            .find(|s| s.layer == layer)
+            .ok_or_else(|| SimError::Manifest {
+                path: dir.join("manifest.json"),
+                reason: format!("its stack has no {layer} layer"),
+            })?;
+        if step.plates.len() != 4 {
+            return Err(SimError::Manifest {
+                path: dir.join("manifest.json"),
+                reason: format!("the {layer} layer must list 4 plates (C, M, Y, K)"),
+            });
+        }
+        Ok(step.plates.clone())
+    };
+    let names = [plates("melanin")?, plates("hemoglobin")?];
+    let jobs: Vec<(usize, usize, PathBuf)> = (0..2)
+        .flat_map(|l| (0..4).map(move |k| (l, k)))
+        .map(|(l, k)| (l, k, dir.join(&names[l][k])))
+        .collect();
+    let read: Vec<Result<Vec<u8>, SimError>> = jobs
+        .par_iter()
+        .map(|(_, _, p)| read_bilevel(p, w, h))
+        .collect();
+    let mut dots: [[Vec<u8>; 4]; 2] = Default::default();
+    for ((l, k, _), r) in jobs.iter().zip(read) {
+        dots[*l][*k] = r?;
+    }
+    Ok(LayerPlanes {
+        width: w,
+        height: h,
+        dots,
+    })
+}
+
+/// Decodes a 1-bit plate (ink = 1) of the expected size into one byte per dot.
+fn read_bilevel(path: &Path, width: usize, height: usize) -> Result<Vec<u8>, SimError> {
+    let err = |reason: String| SimError::Plate {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(|e| err(format!("cannot open it ({e})")))?;
+    let mut dec = tiff::decoder::Decoder::new(std::io::BufReader::new(file))
+        .map_err(|e| err(format!("not a TIFF ({e})")))?;
+    let (fw, fh) = dec.dimensions().map_err(|e| err(e.to_string()))?;
+    if (fw as usize, fh as usize) != (width, height) {
+        return Err(err(format!(
+            "it is {fw}x{fh} dots but the manifest says {width}x{height}"
+        )));
+    }
+    let bytes = match dec
+        .read_image()
+        .map_err(|e| err(format!("cannot decode it ({e})")))?
+    {
+        tiff::decoder::DecodingResult::U8(v) => v,
+        _ => return Err(err("it is not a 1-bit plate".into())),
+    };
+    let row_bytes = width.div_ceil(8);
+    if bytes.len() != row_bytes * height {
+        return Err(err("it is not a 1-bit plate".into()));
+    }
+    let mut dots = vec![0u8; width * height];
+    dots.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        let packed = &bytes[y * row_bytes..(y + 1) * row_bytes];
+        for (x, d) in row.iter_mut().enumerate() {
+            // The tiff decoder normalises bilevel data to BlackIsZero
+            // (a WhiteIsZero file comes back inverted): 0 = black = ink.
+            *d = 1 - ((packed[x / 8] >> (7 - x % 8)) & 1);
+        }
+    });
+    Ok(dots)
+}
+
+/// The noise-free print as camera RGB relative to a perfect white, on the grid.
+pub struct PrintImage {
+    /// Grid width, cells.
+    pub width: usize,
+    /// Grid height, cells.
+    pub height: usize,
+    /// Cell side, mm.
+    pub cell_mm: f64,
+    /// Linear RGB per cell (0..1).
+    pub rgb: Vec<[f32; 3]>,
+}
+
+impl PrintImage {
+    /// Bilinear sample at chart position (mm); `None` outside the chart.
+    pub fn sample(&self, x_mm: f64, y_mm: f64) -> Option<[f32; 3]> {
+        let (fx, fy) = (x_mm / self.cell_mm - 0.5, y_mm / self.cell_mm - 0.5);
+        if !(fx >= -0.5
+            && fy >= -0.5
+            && fx < self.width as f64 - 0.5
+            && fy < self.height as f64 - 0.5)
+        {
+            return None;
+        }
+        let (x0, y0) = (fx.floor().max(0.0) as usize, fy.floor().max(0.0) as usize);
+        let (x1, y1) = ((x0 + 1).min(self.width - 1), (y0 + 1).min(self.height - 1));
+        let (tx, ty) = (
+            (fx - x0 as f64).clamp(0.0, 1.0) as f32,
+            (fy - y0 as f64).clamp(0.0, 1.0) as f32,
+        );
+        let at = |x: usize, y: usize| self.rgb[y * self.width + x];
+        let (a, b, c, d) = (at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1));
+        Some(std::array::from_fn(|k| {
+            (a[k] * (1.0 - tx) + b[k] * tx) * (1.0 - ty) + (c[k] * (1.0 - tx) + d[k] * tx) * ty
+        }))
+    }
+
+    /// Mean RGB over a rectangle in mm.
+    pub fn mean(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> [f64; 3] {
+        let c = |mm: f64, n: usize| ((mm / self.cell_mm).round().max(0.0) as usize).min(n);
+        let (gx0, gx1, gy0, gy1) = (
+            c(x0, self.width),
+            c(x1, self.width),
+            c(y0, self.height),
+            c(y1, self.height),
+        );
+        let mut acc = [0.0f64; 3];
+        let mut n = 0usize;
+        for y in gy0..gy1 {
+            for x in gx0..gx1 {
+                let v = self.rgb[y * self.width + x];
+                for k in 0..3 {
+                    acc[k] += v[k] as f64;
+                }
+                n += 1;
+            }
+        }
+        acc.map(|a| a / n.max(1) as f64)
+    }
+}
+
+/// Prints the chart: coverage from the dots, defects, depth blur, spectral mixing.
+pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOptions) -> PrintImage {
+    let cell = options.grid_mm;
+    let gw = (manifest.chart.width_mm / cell).ceil() as usize;
+    let gh = (manifest.chart.height_mm / cell).ceil() as usize;
+    let p = &options.printer;
+    let d = &p.defects;
+    let dpi = manifest.chart.dpi;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
+    let streak_rows: [Vec<usize>; 2] = std::array::from_fn(|_| {
+        let count = (d.streaks_per_100mm * manifest.chart.height_mm / 100.0).round() as usize;
+        (0..count)
+            .map(|_| rng.gen_range(0..planes.height))
+            .collect()
+    });
+    let spec = &manifest.spec.stack;
+    // Depth of each layer below the surface, in clear layers.
+    let depth = [spec.n1, spec.n1 + spec.n2];
+    let coverage: Vec<[Vec<f32>; 4]> = (0..2)
+        .map(|layer| {
+            let offset = if layer == 1 {
+                d.registration_mm
+            } else {
+                [0.0, 0.0]
+            };
+            let mut maps: [Vec<f32>; 4] = std::array::from_fn(|ink| {
+                coverage_grid(
+                    &planes.dots[layer][ink],
+                    planes.width,
+                    planes.height,
+                    dpi,
+                    cell,
+                    gw,
+                    gh,
+                    offset,
+                    &streak_rows[layer],
+                )
+            });
+            for map in &mut maps {
+                apply_banding(map, gw, cell, d.banding_amplitude, d.banding_period_mm);
+                let sigma_cells = p.blur_per_clear_mm * (depth[layer] as f64).sqrt() / cell;
+                gaussian_blur(map, gw, gh, sigma_cells);
+            }
+            maps
+        })
+        .collect();
+    let primaries = p.primaries();
+    let clear_layers = spec.n1 + spec.n2 + spec.n3;
+    let camera = &options.camera;
+    let rgb: Vec<[f32; 3]> = (0..gw * gh)
+        .into_par_iter()
+        .map(|i| {
+            let cov = |l: usize| std::array::from_fn(|k| coverage[l][k][i] as f64);
+            let t_mel = p.layer_transmittance(&primaries, cov(0));
+            let t_hem = p.layer_transmittance(&primaries, cov(1));
+            let r = p.stack_reflectance(&t_mel, &t_hem, clear_layers, spec.white);
+            camera.rgb_of(&r).map(|v| v as f32)
+        })
+        .collect();
+    PrintImage {
+        width: gw,
+        height: gh,
+        cell_mm: cell,
+        rgb,
+    }
+}
+
+/// Share of inked dots per grid cell, with the layer shifted by `offset_mm`
+/// (registration error) and the streak rows printed empty.
+#[allow(clippy::too_many_arguments)]
+fn coverage_grid(
+    dots: &[u8],
+    width: usize,
+    height: usize,
+    dpi: [u32; 2],
+    cell_mm: f64,
+    gw: usize,
+    gh: usize,
+    offset_mm: [f64; 2],
+    streak_rows: &[usize],
+) -> Vec<f32> {
+    let to_cell = |i: usize, d: u32, off: f64, n: usize| {
+        let mm = (i as f64 + 0.5) / d as f64 * 25.4 + off;
+        let c = (mm / cell_mm).floor();
+        if c >= 0.0 && (c as usize) < n {
+            c as usize
+        } else {
+            usize::MAX
+        }
+    };
+    let col: Vec<usize> = (0..width)
+        .map(|x| to_cell(x, dpi[0], offset_mm[0], gw))
+        .collect();
+    let mut ink = vec![0u32; gw * gh];
+    let mut total = vec![0u32; gw * gh];
+    for y in 0..height {
+        let gy = to_cell(y, dpi[1], offset_mm[1], gh);
+        if gy == usize::MAX {
+            continue;
+        }
+        let streak = streak_rows.contains(&y);
+        let row = &dots[y * width..(y + 1) * width];
+        let base = gy * gw;
+        for (x, &dot) in row.iter().enumerate() {
+            let gx = col[x];
+            if gx != usize::MAX {
+                total[base + gx] += 1;
+                if !streak {
+                    ink[base + gx] += dot as u32;
+                }
+            }
+        }
+    }
+    ink.iter()
+        .zip(&total)
+        .map(|(&i, &t)| if t > 0 { i as f32 / t as f32 } else { 0.0 })
+        .collect()
+}
+
+/// Coverage times `1 + a sin(2π y / period)`, clamped to 0..1: the periodic
+/// density variation of a head's passes along the feed.
+fn apply_banding(map: &mut [f32], gw: usize, cell_mm: f64, amplitude: f64, period_mm: f64) {
+    if amplitude == 0.0 {
+        return;
+    }
+    for (y, row) in map.chunks_mut(gw).enumerate() {
+        let f = 1.0
+            + amplitude
+                * (2.0 * std::f64::consts::PI * (y as f64 + 0.5) * cell_mm / period_mm).sin();
+        for v in row {
+            *v = (*v * f as f32).clamp(0.0, 1.0);
+        }
+    }
+}
+
+/// Separable Gaussian blur (sigma in cells), edges clamped; keeps the mean
+/// of a field that is constant near the edges.
+pub fn gaussian_blur(map: &mut [f32], w: usize, h: usize, sigma: f64) {
+    if sigma < 0.05 {
+        return;
+    }
+    let r = (3.0 * sigma).ceil() as isize;
+    let mut kernel: Vec<f32> = (-r..=r)
+        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32)
+        .collect();
+    let sum: f32 = kernel.iter().sum();
+    kernel.iter_mut().for_each(|k| *k /= sum);
+    let mut tmp = vec![0.0f32; map.len()];
+    tmp.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        let row = &map[y * w..(y + 1) * w];
+        for x in 0..w {
+            out[x] = (-r..=r)
+                .map(|i| {
+                    kernel[(i + r) as usize]
+                        * row[(x as isize + i).clamp(0, w as isize - 1) as usize]
+                })
+                .sum();
+        }
+    });
+    map.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+        for x in 0..w {
+            out[x] = (-r..=r)
+                .map(|i| {
+                    kernel[(i + r) as usize]
+                        * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x]
+                })
+                .sum();
+        }
+    });
+}
+
+/// Where a fiducial or patch landed in the photo.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlacedShape {
+    /// Fiducial name or patch id.
+    pub name: String,
+    /// Corners in photo pixels: top-left, top-right, bottom-right, bottom-left (chart orientation).
+    pub corners_px: [[f64; 2]; 4],
+    /// Centre in photo pixels.
+    pub centre_px: [f64; 2],
+}
+
+/// One patch's truth.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PatchTruth {
+    /// Patch id of the manifest.
+    pub id: usize,
+    /// Where it landed.
+    pub placed: PlacedShape,
+    /// True mean linear RGB of the inner 60 % of the patch as printed,
+    /// relative to the white-reference reflector (what flat-fielding should give).
+    pub linear_rgb: [f64; 3],
+}
+
+/// `truth.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PhotoTruth {
+    /// Always `skincal.photo-truth`.
+    pub format: String,
+    /// Semver.
+    pub schema_version: String,
+    /// Chart mm to photo pixels.
+    pub homography: Homography,
+    /// The fiducials in the photo.
+    pub fiducials: Vec<PlacedShape>,
+    /// Every patch.
+    pub patches: Vec<PatchTruth>,
+    /// Reflectance of the white-reference reflector.
+    pub reference_reflectance: f64,
+    /// Everything the simulation used.
+    pub settings: PrintPhotoOptions,
+}
+
+/// The three frames and the truth.
+pub struct PrintPhoto {
+    /// Frame width, pixels.
+    pub width: usize,
+    /// Frame height, pixels.
+    pub height: usize,
+    /// Photo of the chart, 16-bit RGB (12-bit data in the top bits).
+    pub chart: Vec<u16>,
+    /// Photo of the white reference.
+    pub white: Vec<u16>,
+    /// Dark frame.
+    pub dark: Vec<u16>,
+    /// Where everything is, and the true colours.
+    pub truth: PhotoTruth,
+}
+
+/// Prints and photographs a chart.
+pub fn print_and_photograph(
+    manifest: &Manifest,
+    planes: &LayerPlanes,
+    options: &PrintPhotoOptions,
+) -> PrintPhoto {
+    let printed = print(manifest, planes, options);
+    let cam = &options.camera;
+    let frame = (cam.width, cam.height);
+    let h = Homography::place(
+        manifest.chart.width_mm,
+        manifest.chart.height_mm,
+        frame,
+        &options.placement,
+    );
+    let inv = h.inverse().expect("a placement homography is invertible");
+    let backdrop = cam.rgb_of(&flat(BACKDROP_REFLECTANCE)).map(|v| v as f32);
+    let (hot_x, hot_y, hot_r) = (
+        0.35 * frame.0 as f64,
+        0.4 * frame.1 as f64,
+        0.12 * frame.0.min(frame.1) as f64,
+    );
+    let chart = cam.capture(options.seed.wrapping_add(1), |x, y| {
+        let [mx, my] = inv.apply(x, y);
+        let rgb = printed.sample(mx, my).unwrap_or(backdrop);
+        let specular = (-((x - hot_x).powi(2) + (y - hot_y).powi(2)) / (2.0 * hot_r * hot_r)).exp();
+        (rgb.map(f64::from), specular)
+    });
+    let reference = cam.rgb_of(&flat(REFERENCE_REFLECTANCE));
+    let white = cam.capture(options.seed.wrapping_add(2), |_, _| (reference, 0.0));
+    let dark = {
+        let mut dark_cam = cam.clone();
+        dark_cam.exposure = 0.0;
+        dark_cam.capture(options.seed.wrapping_add(3), |_, _| ([0.0; 3], 0.0))
+    };
+    let place = |name: String, x: f64, y: f64, s: f64| {
+        let corners = [[x, y], [x + s, y], [x + s, y + s], [x, y + s]].map(|[a, b]| h.apply(a, b));
+        PlacedShape {
+            name,
+            corners_px: corners,
+            centre_px: h.apply(x + s / 2.0, y + s / 2.0),
+        }
+    };
+    let fiducials = manifest
+        .fiducials
+        .iter()
+        .map(|f| place(f.name.clone(), f.x_mm, f.y_mm, f.size_mm))
+        .collect();
+    let patches = manifest
+        .patches
+        .iter()
+        .map(|p| {
+            let inset = 0.2 * p.size_mm;
+            let rgb = printed.mean(
+                p.x_mm + inset,
+                p.y_mm + inset,
+                p.x_mm + p.size_mm - inset,
+                p.y_mm + p.size_mm - inset,
+            );
+            PatchTruth {
+                id: p.id,
+                placed: place(p.id.to_string(), p.x_mm, p.y_mm, p.size_mm),
+                linear_rgb: std::array::from_fn(|k| rgb[k] / reference[k]),
+            }
+        })
+        .collect();
+    PrintPhoto {
+        width: cam.width,
+        height: cam.height,
+        chart,
+        white,
+        dark,
+        truth: PhotoTruth {
+            format: "skincal.photo-truth".into(),
+            schema_version: "1.0.0".into(),
+            homography: h,
+            fiducials,
+            patches,
+            reference_reflectance: REFERENCE_REFLECTANCE,
+            settings: options.clone(),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blur_keeps_the_mean_and_spreads_an_edge() {
+        let (w, h) = (40, 30);
+        let mut map: Vec<f32> = (0..w * h)
+            .map(|i| if (i % w) < 20 { 1.0 } else { 0.0 })
+            .collect();
+        let before: f32 = map.iter().sum();
+        gaussian_blur(&mut map, w, h, 2.0);
+        let after: f32 = map.iter().sum();
+        assert!(
+            (before - after).abs() / before < 1e-4,
+            "{before} vs {after}"
+        );
+        // The edge is now a ramp.
+        assert!(map[19] < 0.9 && map[20] > 0.1);
+    }
+}

@@ -1,0 +1,256 @@
+//! The virtual UV inkjet printer: ink layers on a white reflector.
+//!
+//! Optics, per wavelength band:
+//! - An ink at full coverage in one layer transmits `T_i = exp(-A_i)` with a
+//!   smooth absorbance band `A_i(λ)`; overprinted inks in one layer multiply
+//!   (Beer–Lambert).
+//! - Within a layer the 16 overprints of C, M, Y, K are mixed with the
+//!   Demichel weights of the fractional coverages (Demichel 1924; Wyble &
+//!   Berns 2000, "A critical review of spectral models applied to binary
+//!   color printing", Color Res. Appl. 25), with the Yule–Nielsen factor `n`
+//!   (Yule & Nielsen 1951): `T^(1/n) = Σ_s w_s T_s^(1/n)`. `n > 1` models the
+//!   optical dot gain of light scattered sideways under the dots.
+//! - Layers and clear layers combine by double-pass transmission over the
+//!   white ink: `R = R_white · (T_clear^(n1+n2+n3) · T_mel · T_hem)²`
+//!   (light goes down through every layer and back up).
+//! - Lateral light spread: a layer under `n` clear layers is seen through a
+//!   Gaussian blur of standard deviation `blur_per_clear_mm · sqrt(n)`
+//!   (diffusion: the spread grows with the square root of the depth).
+
+use serde::{Deserialize, Serialize};
+
+use super::spectral::{BANDS, Spectrum, add, flat, from_fn, gaussian};
+
+/// Printer imperfections, each with a strength (0 = off).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PrinterDefects {
+    /// Relative amplitude of coverage banding along the feed (y) direction, e.g. 0.02.
+    pub banding_amplitude: f64,
+    /// Period of the banding, mm.
+    pub banding_period_mm: f64,
+    /// Missing-nozzle white streaks per 100 mm of feed, per layer (each one dot row).
+    pub streaks_per_100mm: f64,
+    /// Registration error of the hemoglobin layer relative to the melanin layer, mm (x, y).
+    pub registration_mm: [f64; 2],
+}
+
+impl PrinterDefects {
+    /// No defects at all.
+    pub fn none() -> Self {
+        Self {
+            banding_amplitude: 0.0,
+            banding_period_mm: 10.0,
+            streaks_per_100mm: 0.0,
+            registration_mm: [0.0, 0.0],
+        }
+    }
+}
+
+/// A named printer: ink spectra, white and clear inks, dot gain, depth blur, defects.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct VirtualPrinter {
+    /// Profile name, recorded in `truth.json`.
+    pub name: String,
+    /// Absorbance (natural log) of C, M, Y, K at full coverage in one layer.
+    pub ink_absorbance: [Spectrum; 4],
+    /// Reflectance of the white ink reflector (0..1).
+    pub white_reflectance: Spectrum,
+    /// Absorbance of one clear layer.
+    pub clear_absorbance: Spectrum,
+    /// Lateral spread per clear layer, mm (Gaussian sigma at one layer).
+    pub blur_per_clear_mm: f64,
+    /// Yule–Nielsen factor n (1 = no optical dot gain).
+    pub yule_nielsen_n: f64,
+    /// Imperfections.
+    pub defects: PrinterDefects,
+}
+
+impl VirtualPrinter {
+    /// A UJF-3042HG-like printer with pigment UV inks. Ink bands: cyan absorbs
+    /// red (peak ~620 nm), magenta green (~540 nm), yellow blue (~440 nm), each
+    /// with the unwanted side absorptions real inks have; K broadband.
+    /// White ink ~0.87 reflectance, a little lower in the blue (TiO2 pigment
+    /// with a UV-curing binder); clear ink ~1 % absorbance per layer, more in the blue.
+    pub fn ujf_like() -> Self {
+        let cyan = add(&gaussian(625.0, 55.0, 2.4), &gaussian(450.0, 40.0, 0.25));
+        let magenta = add(&gaussian(540.0, 35.0, 2.2), &gaussian(430.0, 30.0, 0.45));
+        let yellow = add(&gaussian(435.0, 35.0, 2.3), &gaussian(520.0, 25.0, 0.12));
+        let black = add(&flat(2.6), &gaussian(420.0, 60.0, 0.3));
+        Self {
+            name: "ujf-like".into(),
+            ink_absorbance: [cyan, magenta, yellow, black],
+            white_reflectance: from_fn(|l| 0.88 - 0.06 * (-(l - 400.0) / 40.0).exp()),
+            clear_absorbance: from_fn(|l| 0.006 + 0.02 * (-(l - 400.0) / 50.0).exp()),
+            blur_per_clear_mm: 0.03,
+            yule_nielsen_n: 1.8,
+            defects: PrinterDefects {
+                banding_amplitude: 0.015,
+                banding_period_mm: 7.0,
+                streaks_per_100mm: 1.0,
+                registration_mm: [0.04, -0.03],
+            },
+        }
+    }
+
+    /// A second, different printer for tests: narrower dye-like inks, a
+    /// bluer white, stronger dot gain and more spread.
+    pub fn dye_like() -> Self {
+        let cyan = gaussian(610.0, 45.0, 2.8);
+        let magenta = gaussian(550.0, 30.0, 2.5);
+        let yellow = gaussian(450.0, 30.0, 2.6);
+        let black = flat(3.0);
+        Self {
+            name: "dye-like".into(),
+            ink_absorbance: [cyan, magenta, yellow, black],
+            white_reflectance: from_fn(|l| 0.85 + 0.03 * (-(l - 400.0) / 60.0).exp()),
+            clear_absorbance: flat(0.01),
+            blur_per_clear_mm: 0.05,
+            yule_nielsen_n: 2.5,
+            defects: PrinterDefects::none(),
+        }
+    }
+
+    /// Looks a profile up by name: `ujf-like` (default) or `dye-like`.
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name {
+            "ujf-like" => Some(Self::ujf_like()),
+            "dye-like" => Some(Self::dye_like()),
+            _ => None,
+        }
+    }
+
+    /// The 16 overprint transmittances raised to `1/n`, indexed by the ink
+    /// bit set (bit 0 = C .. bit 3 = K).
+    pub fn primaries(&self) -> Box<[Spectrum; 16]> {
+        let n = self.yule_nielsen_n;
+        Box::new(std::array::from_fn(|set| {
+            std::array::from_fn(|b| {
+                let a: f64 = (0..4)
+                    .filter(|i| set & (1 << i) != 0)
+                    .map(|i| self.ink_absorbance[i][b])
+                    .sum();
+                (-a / n).exp()
+            })
+        }))
+    }
+
+    /// Transmittance of one layer with ink coverages `cov` (C, M, Y, K in 0..1).
+    pub fn layer_transmittance(&self, primaries: &[Spectrum; 16], cov: [f64; 4]) -> Spectrum {
+        let mut acc = [0.0; BANDS];
+        for (set, p) in primaries.iter().enumerate() {
+            let w: f64 = (0..4)
+                .map(|i| {
+                    if set & (1 << i) != 0 {
+                        cov[i]
+                    } else {
+                        1.0 - cov[i]
+                    }
+                })
+                .product();
+            if w > 0.0 {
+                for b in 0..BANDS {
+                    acc[b] += w * p[b];
+                }
+            }
+        }
+        acc.map(|t| t.powf(self.yule_nielsen_n))
+    }
+
+    /// Reflectance of a stack: white, clear x `clear_layers` in all, and the
+    /// two pigment layers' transmittances, double pass.
+    pub fn stack_reflectance(
+        &self,
+        melanin: &Spectrum,
+        hemoglobin: &Spectrum,
+        clear_layers: u32,
+        white: bool,
+    ) -> Spectrum {
+        std::array::from_fn(|b| {
+            let clear = (-self.clear_absorbance[b] * clear_layers as f64).exp();
+            let t = clear * melanin[b] * hemoglobin[b];
+            let base = if white {
+                self.white_reflectance[b]
+            } else {
+                0.05
+            };
+            base * t * t
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reflect(p: &VirtualPrinter, mel: [f64; 4], hem: [f64; 4]) -> Spectrum {
+        let prim = p.primaries();
+        p.stack_reflectance(
+            &p.layer_transmittance(&prim, mel),
+            &p.layer_transmittance(&prim, hem),
+            0,
+            true,
+        )
+    }
+
+    fn mean(s: &Spectrum) -> f64 {
+        s.iter().sum::<f64>() / BANDS as f64
+    }
+
+    #[test]
+    fn no_ink_is_the_white_ink() {
+        for p in [VirtualPrinter::ujf_like(), VirtualPrinter::dye_like()] {
+            let r = reflect(&p, [0.0; 4], [0.0; 4]);
+            for (r, w) in r.iter().zip(&p.white_reflectance) {
+                assert!((r - w).abs() < 1e-12);
+            }
+            assert!(
+                p.white_reflectance
+                    .iter()
+                    .all(|&w| (0.8..0.92).contains(&w))
+            );
+        }
+    }
+
+    #[test]
+    fn more_ink_is_never_brighter_and_full_k_is_darkest() {
+        let p = VirtualPrinter::ujf_like();
+        for ink in 0..4 {
+            let mut last = reflect(&p, [0.0; 4], [0.0; 4]);
+            for step in 1..=10 {
+                let mut cov = [0.0; 4];
+                cov[ink] = step as f64 / 10.0;
+                let r = reflect(&p, cov, [0.0; 4]);
+                assert!(
+                    r.iter().zip(&last).all(|(a, b)| a <= &(b + 1e-15)),
+                    "ink {ink} step {step}"
+                );
+                last = r;
+            }
+        }
+        let k = mean(&reflect(&p, [0.0, 0.0, 0.0, 1.0], [0.0; 4]));
+        for ink in 0..3 {
+            let mut cov = [0.0; 4];
+            cov[ink] = 1.0;
+            assert!(mean(&reflect(&p, cov, [0.0; 4])) > k);
+        }
+    }
+
+    #[test]
+    fn half_coverage_shows_dot_gain() {
+        // Yule–Nielsen n > 1: 50 % coverage is darker than the linear
+        // (Murray–Davies) mix of paper and solid, and lighter than the solid.
+        let p = VirtualPrinter::ujf_like();
+        let (w, full) = (
+            reflect(&p, [0.0; 4], [0.0; 4]),
+            reflect(&p, [0.0, 1.0, 0.0, 0.0], [0.0; 4]),
+        );
+        let half = reflect(&p, [0.0, 0.5, 0.0, 0.0], [0.0; 4]);
+        let b = 14; // 540 nm, magenta's band
+        let linear = 0.5 * (w[b] + full[b]);
+        assert!(
+            half[b] < linear - 0.02 && half[b] > full[b],
+            "{} vs linear {linear}",
+            half[b]
+        );
+    }
+}

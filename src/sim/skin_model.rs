@@ -1,0 +1,305 @@
+//! A spectral two-layer skin model, photographed by the virtual camera.
+//!
+//! - Epidermis (thickness `d_epi`) with melanosomes of volume fraction
+//!   `f_mel`: `μa_epi = f_mel μa_mel + (1 - f_mel) μa_base`, with the melanosome
+//!   absorption `μa_mel = 6.6e11 λ^-3.33 cm⁻¹` (λ in nm) and the baseline
+//!   `μa_base = 0.244 + 85.3 exp(-(λ - 154) / 66.2) cm⁻¹` (Jacques 1998,
+//!   "Skin optics", Oregon Medical Laser Center News). It transmits
+//!   `T_epi = exp(-μa_epi d_epi)` each way (Lambert–Beer).
+//! - Dermis (semi-infinite) with blood of volume fraction `B` and oxygen
+//!   saturation `S`: `μa_derm = B μa_blood + (1 - B) μa_base`,
+//!   `μa_blood = 2.303 (S ε_HbO2 + (1 - S) ε_Hb) · 150 g/L / 64 500 g/mol`
+//!   with Prahl's tabulated molar extinction coefficients (S. Prahl,
+//!   "Optical absorption of hemoglobin", OMLC 1999; transcribed at 10 nm), and
+//!   reduced scattering `μs' = 45.3 (λ / 500 nm)^-1.292 cm⁻¹` (Jacques 2013,
+//!   "Optical properties of biological tissues: a review", Phys. Med. Biol. 58).
+//!   The blood lies under a bloodless papillary dermis (thickness
+//!   `d_pap`), which scatters much of the blue light back before it reaches
+//!   the blood — why skin's hemoglobin vector has G ≥ B. Both are Kubelka–Munk
+//!   layers with `K = 2 μa`, `S = μs'` (Kubelka 1948; the factor 2 is the usual
+//!   diffuse-light correction): the papillary layer finite, the blood dermis
+//!   infinitely thick, `R = 1 + K/S - sqrt((K/S)² + 2 K/S)`, combined with
+//!   their inter-reflections.
+//! - Skin: `R_skin = T_epi² R_derm` (the surface reflection is removed by the
+//!   cross-polarisers), times the shading `exp(-k)`.
+//!
+//! This model is not linear in optical density: see the test
+//! `density_is_not_linear_in_concentration` for the size of the deviation.
+
+use serde::{Deserialize, Serialize};
+
+use super::camera::Camera;
+use super::skin::SkinMaps;
+use super::spectral::{BANDS, Spectrum, from_fn, wavelength};
+
+/// Prahl's molar extinction coefficients (cm⁻¹/M) at 400..700 nm, 10 nm:
+/// oxy-hemoglobin, then deoxy-hemoglobin.
+const EPSILON_HBO2: Spectrum = [
+    266232.0, 466840.0, 480360.0, 246072.0, 102580.0, 62816.0, 44480.0, 33209.2, 26629.2, 23684.4,
+    20932.8, 20035.2, 24202.4, 39956.8, 53236.0, 43016.0, 32613.2, 44496.0, 50104.0, 14400.8,
+    3200.0, 1506.0, 942.0, 610.0, 442.0, 368.0, 319.6, 294.0, 277.6, 276.0, 290.0,
+];
+const EPSILON_HB: Spectrum = [
+    223296.0, 303956.0, 407560.0, 528600.0, 413280.0, 103292.0, 23388.8, 16156.4, 14550.0, 16684.0,
+    20035.2, 25773.6, 31589.6, 39036.4, 46592.0, 53412.0, 53788.0, 45072.0, 37020.0, 28324.4,
+    14677.2, 9443.6, 6509.6, 5148.8, 4345.2, 3750.12, 3226.56, 2795.12, 2407.92, 2051.96, 1794.28,
+];
+
+/// Parameters of the two-layer skin.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SkinModel {
+    /// Epidermis thickness, cm (default 0.006 = 60 µm).
+    pub epidermis_cm: f64,
+    /// Melanosome volume fraction at melanin concentration 0 (default 0.01).
+    pub melanin_fraction_base: f64,
+    /// Added melanosome fraction per unit melanin concentration (default 0.10).
+    pub melanin_fraction_per_unit: f64,
+    /// Blood volume fraction at hemoglobin concentration 0 (default 0.002).
+    pub blood_fraction_base: f64,
+    /// Added blood fraction per unit hemoglobin concentration (default 0.06).
+    pub blood_fraction_per_unit: f64,
+    /// Oxygen saturation of the blood (0..1, default 0.75).
+    pub oxygen_saturation: f64,
+    /// Thickness of the bloodless papillary dermis above the blood, cm (default 0.01).
+    pub papillary_cm: f64,
+}
+
+impl Default for SkinModel {
+    fn default() -> Self {
+        Self {
+            epidermis_cm: 0.006,
+            melanin_fraction_base: 0.01,
+            melanin_fraction_per_unit: 0.10,
+            blood_fraction_base: 0.002,
+            blood_fraction_per_unit: 0.06,
+            oxygen_saturation: 0.75,
+            papillary_cm: 0.01,
+        }
+    }
+}
+
+/// Per-band constants of the model, computed once.
+pub struct SkinSpectra {
+    mu_mel: Spectrum,
+    mu_base: Spectrum,
+    mu_blood: Spectrum,
+    mu_s: Spectrum,
+    /// Reflectance and transmittance of the papillary layer (no pixel dependence).
+    papillary: [(f64, f64); BANDS],
+}
+
+impl SkinModel {
+    /// Melanosome volume fraction of a melanin concentration.
+    pub fn melanin_fraction(&self, c_m: f64) -> f64 {
+        (self.melanin_fraction_base + self.melanin_fraction_per_unit * c_m).clamp(0.0, 1.0)
+    }
+
+    /// Blood volume fraction of a hemoglobin concentration.
+    pub fn blood_fraction(&self, c_h: f64) -> f64 {
+        (self.blood_fraction_base + self.blood_fraction_per_unit * c_h).clamp(0.0, 1.0)
+    }
+
+    /// The absorption and scattering spectra (cm⁻¹).
+    pub fn spectra(&self) -> SkinSpectra {
+        let s = self.oxygen_saturation;
+        let mu_base = from_fn(|l| 0.244 + 85.3 * (-(l - 154.0) / 66.2).exp());
+        let mu_s = from_fn(|l| 45.3 * (l / 500.0).powf(-1.292));
+        SkinSpectra {
+            mu_mel: from_fn(|l| 6.6e11 * l.powf(-3.33)),
+            mu_blood: std::array::from_fn(|b| {
+                2.303 * (s * EPSILON_HBO2[b] + (1.0 - s) * EPSILON_HB[b]) * 150.0 / 64_500.0
+            }),
+            papillary: std::array::from_fn(|b| {
+                kubelka_munk_layer(2.0 * mu_base[b], mu_s[b], self.papillary_cm)
+            }),
+            mu_base,
+            mu_s,
+        }
+    }
+
+    /// Diffuse reflectance of skin with concentrations `c_m`, `c_h` (no shading).
+    pub fn reflectance(&self, sp: &SkinSpectra, c_m: f64, c_h: f64) -> Spectrum {
+        let (f, bl) = (self.melanin_fraction(c_m), self.blood_fraction(c_h));
+        std::array::from_fn(|b| {
+            let epi = f * sp.mu_mel[b] + (1.0 - f) * sp.mu_base[b];
+            let t = (-epi * self.epidermis_cm).exp();
+            let (r1, t1) = sp.papillary[b];
+            let r2 = kubelka_munk_infinite(
+                2.0 * (bl * sp.mu_blood[b] + (1.0 - bl) * sp.mu_base[b]),
+                sp.mu_s[b],
+            );
+            // Papillary layer over the blood-filled dermis, with the
+            // multiple reflections between them (Kubelka 1954).
+            let r_derm = r1 + t1 * t1 * r2 / (1.0 - r1 * r2);
+            t * t * r_derm
+        })
+    }
+}
+
+/// A photographed synthetic skin: the photo, its references and the truth.
+pub struct SkinPhoto {
+    /// Width, pixels.
+    pub width: usize,
+    /// Height, pixels.
+    pub height: usize,
+    /// The polarised skin photo, 16-bit RGB (12-bit data).
+    pub skin: Vec<u16>,
+    /// White reference (the reflector of [`crate::sim::print_photo::REFERENCE_REFLECTANCE`]).
+    pub white: Vec<u16>,
+    /// Dark frame.
+    pub dark: Vec<u16>,
+    /// The maps it was rendered from.
+    pub maps: SkinMaps,
+}
+
+/// Renders `maps` with the spectral model and photographs it (cross-polarised).
+pub fn photograph_skin(
+    maps: SkinMaps,
+    w: usize,
+    h: usize,
+    model: &SkinModel,
+    camera: &Camera,
+    seed: u64,
+) -> SkinPhoto {
+    let mut cam = camera.clone();
+    cam.width = w;
+    cam.height = h;
+    cam.cross_polarised = true;
+    let sp = model.spectra();
+    let pixel = |x: f64, y: f64| (y as usize).min(h - 1) * w + (x as usize).min(w - 1);
+    let skin = cam.capture(seed.wrapping_add(1), |x, y| {
+        let i = pixel(x, y);
+        let r = model.reflectance(&sp, maps.melanin[i] as f64, maps.hemoglobin[i] as f64);
+        let shade = (-(maps.shading[i] as f64)).exp();
+        (cam.rgb_of(&r).map(|v| v * shade), 0.0)
+    });
+    let reference = cam.rgb_of(&crate::sim::spectral::flat(
+        crate::sim::print_photo::REFERENCE_REFLECTANCE,
+    ));
+    let white = cam.capture(seed.wrapping_add(2), |_, _| (reference, 0.0));
+    let mut dark_cam = cam.clone();
+    dark_cam.exposure = 0.0;
+    let dark = dark_cam.capture(seed.wrapping_add(3), |_, _| ([0.0; 3], 0.0));
+    SkinPhoto {
+        width: w,
+        height: h,
+        skin,
+        white,
+        dark,
+        maps,
+    }
+}
+
+/// The default synthetic skin photo: palm-like maps (see
+/// [`crate::sim::skin::skin_maps`], shading 0.25 at the corners, redness 0.35), the default
+/// model, the industrial camera's optics and light with the studio sensor
+/// noise ([`super::noise::SensorNoise::studio_14bit`]).
+pub fn simulate_skin(width: usize, height: usize, seed: u64) -> SkinPhoto {
+    let mut rng = <rand_xoshiro::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(seed);
+    let maps = super::skin::skin_maps(&mut rng, width, height, 0.25, 0.35);
+    let mut camera = Camera::industrial_20mp();
+    camera.noise = super::noise::SensorNoise::studio_14bit();
+    photograph_skin(maps, width, height, &SkinModel::default(), &camera, seed)
+}
+
+/// Kubelka–Munk reflectance of an infinitely thick layer (absorption K, scattering S).
+fn kubelka_munk_infinite(k: f64, s: f64) -> f64 {
+    let ks = k / s;
+    1.0 + ks - (ks * ks + 2.0 * ks).sqrt()
+}
+
+/// Kubelka–Munk reflectance and transmittance of a layer of thickness `d`
+/// (Kubelka 1948, "New contributions to the optics of intensely
+/// light-scattering materials", JOSA 38): with `a = 1 + K/S`, `b = sqrt(a² - 1)`,
+/// `R = sinh(bSd) / (a sinh(bSd) + b cosh(bSd))`, `T = b / (a sinh(bSd) + b cosh(bSd))`.
+fn kubelka_munk_layer(k: f64, s: f64, d: f64) -> (f64, f64) {
+    let a = 1.0 + k / s;
+    let b = (a * a - 1.0).sqrt();
+    let x = b * s * d;
+    let den = a * x.sinh() + b * x.cosh();
+    (x.sinh() / den, b / den)
+}
+
+/// Wavelengths of the bands (nm), for reports.
+pub fn wavelengths() -> [f64; BANDS] {
+    std::array::from_fn(wavelength)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn density(cam: &Camera, m: &SkinModel, c_m: f64, c_h: f64) -> [f64; 3] {
+        cam.rgb_of(&m.reflectance(&m.spectra(), c_m, c_h))
+            .map(|v| -v.ln())
+    }
+
+    #[test]
+    fn skin_looks_like_skin() {
+        let cam = Camera::industrial_20mp();
+        let m = SkinModel::default();
+        let rgb = cam.rgb_of(&m.reflectance(&m.spectra(), 0.3, 0.3));
+        // Light skin: R > G > B, reflectance tens of percent.
+        assert!(rgb[0] > rgb[1] && rgb[1] > rgb[2], "{rgb:?}");
+        assert!(rgb[0] > 0.3 && rgb[0] < 0.8 && rgb[2] > 0.05, "{rgb:?}");
+        // Melanin darkens blue most (B > G in density), blood green at least as much as blue.
+        let d0 = density(&cam, &m, 0.2, 0.2);
+        let dm = density(&cam, &m, 0.7, 0.2);
+        let dh = density(&cam, &m, 0.2, 0.7);
+        assert!(dm[2] - d0[2] > dm[1] - d0[1], "melanin {dm:?} vs {d0:?}");
+        assert!(
+            dh[1] - d0[1] >= dh[2] - d0[2],
+            "hemoglobin {dh:?} vs {d0:?}"
+        );
+    }
+
+    #[test]
+    fn density_is_not_linear_in_concentration() {
+        // In a linear model d(c) - d(0) would be proportional to c in every
+        // channel and independent of the other pigment. Measured here: how
+        // much a pigment step changes when the other pigment is high instead
+        // of low (cross-talk), and how far doubling a step is from doubling
+        // the density (saturation), relative to the step.
+        let cam = Camera::industrial_20mp();
+        let m = SkinModel::default();
+        let d = |c_m: f64, c_h: f64| density(&cam, &m, c_m, c_h);
+        let diff = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|k| b[k] - a[k]);
+        let rel = |a: [f64; 3], b: [f64; 3]| {
+            let n = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+            a.iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / n
+        };
+        let mel_cross = rel(
+            diff(d(0.2, 0.1), d(0.6, 0.1)),
+            diff(d(0.2, 0.9), d(0.6, 0.9)),
+        );
+        let mel_sat = rel(
+            diff(d(0.2, 0.1), d(0.6, 0.1)).map(|v| 2.0 * v),
+            diff(d(0.2, 0.1), d(1.0, 0.1)),
+        );
+        let hem_cross = rel(
+            diff(d(0.1, 0.2), d(0.1, 0.6)),
+            diff(d(0.9, 0.2), d(0.9, 0.6)),
+        );
+        let hem_sat = rel(
+            diff(d(0.1, 0.2), d(0.1, 0.6)).map(|v| 2.0 * v),
+            diff(d(0.1, 0.2), d(0.1, 1.0)),
+        );
+        eprintln!(
+            "skin model nonlinearity: melanin cross-talk {:.1} %, saturation {:.1} %; hemoglobin cross-talk {:.1} %, saturation {:.1} %",
+            100.0 * mel_cross,
+            100.0 * mel_sat,
+            100.0 * hem_cross,
+            100.0 * hem_sat
+        );
+        assert!(
+            mel_cross > 0.002 && mel_sat > 0.002,
+            "melanin is linear: {mel_cross} {mel_sat}"
+        );
+        assert!(hem_sat > 0.05, "hemoglobin is nearly linear: {hem_sat}");
+    }
+}
