@@ -124,7 +124,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     ui.clear();
 
     ui.say(&format!(
-        "synthetic skin photo: {w}x{h} pixels, spectral two-layer skin model, 12-bit camera, seed {}",
+        "synthetic skin photo: {w}x{h} pixels, spectral two-layer skin model, 14-bit camera with vignetting, seed {}",
         args.seed
     ));
     print_basis(ui, &basis, &report);

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::camera::{Camera, Homography, Placement};
 use super::printer::VirtualPrinter;
-use super::spectral::flat;
+use super::spectral::{BANDS, Spectrum, flat};
 use crate::target::Manifest;
 
 /// Why a print-photo cannot be simulated.
@@ -51,7 +51,8 @@ pub struct PrintPhotoOptions {
     pub camera: Camera,
     /// Where the chart lands in the frame.
     pub placement: Placement,
-    /// Side of a cell of the print grid, mm (default 0.05, finer than a camera pixel).
+    /// Finest cell side of the print grid, mm (default 0.05). The grid is
+    /// coarsened to 1.5 cells per camera pixel when the camera is coarser.
     pub grid_mm: f64,
     /// Seed of the defects and the noise.
     pub seed: u64,
@@ -254,8 +255,6 @@ pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOpti
             .collect()
     });
     let spec = &manifest.spec.stack;
-    // Depth of each layer below the surface, in clear layers.
-    let depth = [spec.n1, spec.n1 + spec.n2];
     let coverage: Vec<[Vec<f32>; 4]> = (0..2)
         .map(|layer| {
             let offset = if layer == 1 {
@@ -263,8 +262,8 @@ pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOpti
             } else {
                 [0.0, 0.0]
             };
-            let mut maps: [Vec<f32>; 4] = std::array::from_fn(|ink| {
-                coverage_grid(
+            std::array::from_fn(|ink| {
+                let mut map = coverage_grid(
                     &planes.dots[layer][ink],
                     planes.width,
                     planes.height,
@@ -274,29 +273,70 @@ pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOpti
                     gh,
                     offset,
                     &streak_rows[layer],
-                )
-            });
-            for map in &mut maps {
-                apply_banding(map, gw, cell, d.banding_amplitude, d.banding_period_mm);
-                let sigma_cells = p.blur_per_clear_mm * (depth[layer] as f64).sqrt() / cell;
-                gaussian_blur(map, gw, gh, sigma_cells);
-            }
-            maps
+                );
+                apply_banding(&mut map, gw, cell, d.banding_amplitude, d.banding_period_mm);
+                map
+            })
         })
         .collect();
     let primaries = p.primaries();
-    let clear_layers = spec.n1 + spec.n2 + spec.n3;
     let camera = &options.camera;
-    let rgb: Vec<[f32; 3]> = (0..gw * gh)
-        .into_par_iter()
-        .map(|i| {
-            let cov = |l: usize| std::array::from_fn(|k| coverage[l][k][i] as f64);
-            let t_mel = p.layer_transmittance(&primaries, cov(0));
-            let t_hem = p.layer_transmittance(&primaries, cov(1));
-            let r = p.stack_reflectance(&t_mel, &t_hem, clear_layers, spec.white);
-            camera.rgb_of(&r).map(|v| v as f32)
+    // Light spreads sideways in clear layers (see the module docs of
+    // `printer`): the light returned by everything under the n2 clear layers
+    // is blurred per band before it passes the melanin layer again; the
+    // n1 clear layers on top blur the whole picture, which commutes with the
+    // camera's band integration, so that blur is applied to the RGB.
+    let sigma_under = p.blur_per_clear_mm * (spec.n2 as f64).sqrt() / cell;
+    let sigma_top = p.blur_per_clear_mm * (spec.n1 as f64).sqrt() / cell;
+    let clear_pass = |n: u32| -> Spectrum {
+        std::array::from_fn(|b| (-2.0 * p.clear_absorbance[b] * n as f64).exp())
+    };
+    let (above, below) = (clear_pass(spec.n1 + spec.n2), clear_pass(spec.n3));
+    let white: Spectrum = std::array::from_fn(|b| {
+        if spec.white {
+            p.white_reflectance[b]
+        } else {
+            0.05
+        }
+    });
+    let cov_at =
+        |l: usize, i: usize| -> [f64; 4] { std::array::from_fn(|k| coverage[l][k][i] as f64) };
+    let kernel = gaussian_kernel(sigma_under);
+    let r = kernel.len() / 2;
+    let tiles: Vec<usize> = (0..gh).step_by(TILE_ROWS).collect();
+    let mut rgb: Vec<[f32; 3]> = tiles
+        .par_iter()
+        .flat_map_iter(|&y0| {
+            let y1 = (y0 + TILE_ROWS).min(gh);
+            let (h0, h1) = (y0.saturating_sub(r), (y1 + r).min(gh));
+            // Light returned from under the n2 clear layers, per band.
+            let mut under: Vec<[f32; BANDS]> = (h0 * gw..h1 * gw)
+                .map(|i| {
+                    let t = p.layer_transmittance(&primaries, cov_at(1, i));
+                    std::array::from_fn(|b| (t[b] * t[b] * white[b] * below[b]) as f32)
+                })
+                .collect();
+            blur_bands(&mut under, gw, h1 - h0, &kernel);
+            (y0..y1)
+                .flat_map(|y| (0..gw).map(move |x| (x, y)))
+                .map(|(x, y)| {
+                    let i = y * gw + x;
+                    let t = p.layer_transmittance(&primaries, cov_at(0, i));
+                    let u = &under[(y - h0) * gw + x];
+                    let reflectance: Spectrum =
+                        std::array::from_fn(|b| t[b] * t[b] * above[b] * u[b] as f64);
+                    camera.rgb_of(&reflectance).map(|v| v as f32)
+                })
+                .collect::<Vec<_>>()
         })
         .collect();
+    for ch in 0..3 {
+        let mut plane: Vec<f32> = rgb.iter().map(|v| v[ch]).collect();
+        gaussian_blur(&mut plane, gw, gh, sigma_top);
+        for (v, b) in rgb.iter_mut().zip(plane) {
+            v[ch] = b;
+        }
+    }
     PrintImage {
         width: gw,
         height: gh,
@@ -369,6 +409,55 @@ fn apply_banding(map: &mut [f32], gw: usize, cell_mm: f64, amplitude: f64, perio
                 * (2.0 * std::f64::consts::PI * (y as f64 + 0.5) * cell_mm / period_mm).sin();
         for v in row {
             *v = (*v * f as f32).clamp(0.0, 1.0);
+        }
+    }
+}
+
+/// Rows of the print grid handled per parallel tile.
+const TILE_ROWS: usize = 64;
+
+/// A normalised Gaussian kernel (radius 3 sigma); `[1]` for sigma < 0.05 cells.
+fn gaussian_kernel(sigma: f64) -> Vec<f32> {
+    if sigma < 0.05 {
+        return vec![1.0];
+    }
+    let r = (3.0 * sigma).ceil() as isize;
+    let k: Vec<f64> = (-r..=r)
+        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let sum: f64 = k.iter().sum();
+    k.iter().map(|v| (v / sum) as f32).collect()
+}
+
+/// Separable blur of a field of spectra, in place, edges clamped.
+fn blur_bands(field: &mut [[f32; BANDS]], w: usize, h: usize, kernel: &[f32]) {
+    if kernel.len() == 1 {
+        return;
+    }
+    let r = (kernel.len() / 2) as isize;
+    let mut tmp = vec![[0.0f32; BANDS]; field.len()];
+    let acc = |out: &mut [f32; BANDS], src: &[f32; BANDS], k: f32| {
+        for b in 0..BANDS {
+            out[b] += k * src[b];
+        }
+    };
+    for y in 0..h {
+        for x in 0..w {
+            let out = &mut tmp[y * w + x];
+            for (j, &k) in kernel.iter().enumerate() {
+                let sx = (x as isize + j as isize - r).clamp(0, w as isize - 1) as usize;
+                acc(out, &field[y * w + sx], k);
+            }
+        }
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let mut out = [0.0f32; BANDS];
+            for (j, &k) in kernel.iter().enumerate() {
+                let sy = (y as isize + j as isize - r).clamp(0, h as isize - 1) as usize;
+                acc(&mut out, &tmp[sy * w + x], k);
+            }
+            field[y * w + x] = out;
         }
     }
 }
@@ -473,7 +562,6 @@ pub fn print_and_photograph(
     planes: &LayerPlanes,
     options: &PrintPhotoOptions,
 ) -> PrintPhoto {
-    let printed = print(manifest, planes, options);
     let cam = &options.camera;
     let frame = (cam.width, cam.height);
     let h = Homography::place(
@@ -482,6 +570,19 @@ pub fn print_and_photograph(
         frame,
         &options.placement,
     );
+    // Millimetres per camera pixel at the chart centre; the print grid needs
+    // no more than 1.5 cells per camera pixel.
+    let (cx, cy) = (
+        manifest.chart.width_mm / 2.0,
+        manifest.chart.height_mm / 2.0,
+    );
+    let [u0, v0] = h.apply(cx, cy);
+    let [u1, v1] = h.apply(cx + 1.0, cy);
+    let mm_per_px = 1.0 / (u1 - u0).hypot(v1 - v0);
+    let mut effective = options.clone();
+    effective.grid_mm = options.grid_mm.max(mm_per_px / 1.5);
+    let options = &effective;
+    let printed = print(manifest, planes, options);
     let inv = h.inverse().expect("a placement homography is invertible");
     let backdrop = cam.rgb_of(&flat(BACKDROP_REFLECTANCE)).map(|v| v as f32);
     let (hot_x, hot_y, hot_r) = (

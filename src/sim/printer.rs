@@ -13,9 +13,13 @@
 //! - Layers and clear layers combine by double-pass transmission over the
 //!   white ink: `R = R_white · (T_clear^(n1+n2+n3) · T_mel · T_hem)²`
 //!   (light goes down through every layer and back up).
-//! - Lateral light spread: a layer under `n` clear layers is seen through a
-//!   Gaussian blur of standard deviation `blur_per_clear_mm · sqrt(n)`
-//!   (diffusion: the spread grows with the square root of the depth).
+//! - Lateral light spread: light crossing `n` clear layers spreads sideways
+//!   with a Gaussian of standard deviation `blur_per_clear_mm · sqrt(n)`
+//!   (diffusion: the spread grows with the square root of the depth). The
+//!   light returned from under the n2 clear layers (hemoglobin layer, n3
+//!   clear, white) is blurred per band before it passes the melanin layer
+//!   again, and the n1 clear layers on top blur the whole picture
+//!   (`sim::print_photo::print`). Blurring light, not ink, keeps the mean.
 
 use serde::{Deserialize, Serialize};
 

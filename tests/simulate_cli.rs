@@ -1,0 +1,265 @@
+//! The virtual lab through the binary: print-photo of a real target, its
+//! truth, determinism, bad manifests; the spectral skin separated by the
+//! foundation's commands.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{assert_user_error, path, skincal, stderr, write_basis};
+use skincal::capture::{Samples, load_rgb};
+
+/// A default-spec target at 60 x 100 dpi in `dir/chart`.
+fn low_dpi_target(dir: &Path) -> PathBuf {
+    let basis = write_basis(dir);
+    let out = dir.join("chart");
+    let o = skincal(&[
+        "target",
+        "--basis",
+        path(&basis),
+        "--dpi",
+        "60,100",
+        "-o",
+        path(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    out
+}
+
+fn codes(p: &Path) -> (usize, usize, Vec<u16>) {
+    let img = load_rgb(p, "photo").unwrap();
+    let Samples::U16 { data, .. } = img.samples else {
+        panic!("not 16-bit")
+    };
+    (img.width, img.height, data)
+}
+
+fn read_f32_tiff(p: &Path) -> Vec<f32> {
+    let mut dec = tiff::decoder::Decoder::new(std::fs::File::open(p).unwrap()).unwrap();
+    match dec.read_image().unwrap() {
+        tiff::decoder::DecodingResult::F32(v) => v,
+        _ => panic!("{} is not float", p.display()),
+    }
+}
+
+#[test]
+fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let chart = low_dpi_target(dir.path());
+    let manifest = chart.join("manifest.json");
+    let run = |seed: &str, size: &str, out: &Path| {
+        let o = skincal(&[
+            "simulate",
+            "print-photo",
+            "--target",
+            path(&manifest),
+            "--camera-size",
+            size,
+            "--seed",
+            seed,
+            "-o",
+            path(out),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let (a, b, c, d) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("c"),
+        dir.path().join("d"),
+    );
+    run("5", "400x300", &b);
+    run("5", "400x300", &c);
+    run("6", "400x300", &d);
+    for f in ["chart.tiff", "white.tiff", "dark.tiff"] {
+        assert_eq!(
+            std::fs::read(b.join(f)).unwrap(),
+            std::fs::read(c.join(f)).unwrap(),
+            "{f} differs for the same seed"
+        );
+    }
+    assert_ne!(
+        std::fs::read(b.join("chart.tiff")).unwrap(),
+        std::fs::read(d.join("chart.tiff")).unwrap()
+    );
+
+    run("5", "1600x1200", &a);
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("truth.json")).unwrap()).unwrap();
+    let patches = truth["patches"].as_array().unwrap();
+    assert_eq!(patches.len(), 900);
+    assert_eq!(truth["fiducials"].as_array().unwrap().len(), 5);
+    let (w, h, img) = codes(&a.join("chart.tiff"));
+    let (_, _, white) = codes(&a.join("white.tiff"));
+    let (_, _, dark) = codes(&a.join("dark.tiff"));
+    // Flat-field an 11 x 11 window (about 2 mm: the halftone of a 60 x 100 dpi
+    // plate is coarse) at each patch centre and compare with the truth.
+    let mut worst = 0.0f64;
+    let mut sum = 0.0;
+    for p in patches {
+        let cx = p["placed"]["centre_px"][0].as_f64().unwrap() as usize;
+        let cy = p["placed"]["centre_px"][1].as_f64().unwrap() as usize;
+        assert!(cx < w && cy < h);
+        for ch in 0..3 {
+            let mut v = 0.0;
+            for y in cy - 5..=cy + 5 {
+                for x in cx - 5..=cx + 5 {
+                    let i = (y * w + x) * 3 + ch;
+                    v += (img[i] as f64 - dark[i] as f64) / (white[i] as f64 - dark[i] as f64);
+                }
+            }
+            let err = (v / 121.0 - p["linear_rgb"][ch].as_f64().unwrap()).abs();
+            worst = worst.max(err);
+            sum += err;
+        }
+    }
+    let mean = sum / (900.0 * 3.0);
+    eprintln!(
+        "flat-fielded patch centres vs truth.json: mean abs error {mean:.4}, worst {worst:.4}"
+    );
+    assert!(
+        mean < 0.01 && worst < 0.06,
+        "flat-fielded patches vs truth: mean error {mean:.4}, worst {worst:.4}"
+    );
+}
+
+#[test]
+fn bad_manifests_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let chart = low_dpi_target(dir.path());
+    let manifest = chart.join("manifest.json");
+    let out = dir.path().join("photo");
+    let args = |m: &Path| {
+        vec![
+            "simulate",
+            "print-photo",
+            "--target",
+            path(m),
+            "--camera-size",
+            "400x300",
+            "-o",
+            path(&out),
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>()
+    };
+    let run = |m: &Path| {
+        let a = args(m);
+        skincal(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+
+    std::fs::rename(chart.join("melanin-C.tiff"), chart.join("moved.tiff")).unwrap();
+    assert_user_error(&run(&manifest), "melanin-C.tiff", &out);
+    std::fs::rename(chart.join("moved.tiff"), chart.join("melanin-C.tiff")).unwrap();
+
+    let small = skincal::target::tiff_out::encode_bilevel(
+        &skincal::halftone::BitPlane::new(10, 10),
+        [60, 100],
+    )
+    .unwrap();
+    std::fs::write(chart.join("hemoglobin-Y.tiff"), small).unwrap();
+    assert_user_error(&run(&manifest), "hemoglobin-Y.tiff", &out);
+    assert_user_error(&run(&manifest), "10x10", &out);
+
+    let not_manifest = dir.path().join("basis.json");
+    assert_user_error(&run(&not_manifest), "not a skincal target manifest", &out);
+    assert_user_error(&run(&dir.path().join("missing.json")), "missing.json", &out);
+}
+
+#[test]
+fn simulated_skin_separates_into_maps_that_follow_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let skin = dir.path().join("skin");
+    let o = skincal(&["simulate", "skin", "--size", "640x480", "-o", path(&skin)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let again = dir.path().join("again");
+    assert!(
+        skincal(&["simulate", "skin", "--size", "640x480", "-o", path(&again)])
+            .status
+            .success()
+    );
+    assert_eq!(
+        std::fs::read(skin.join("skin.tiff")).unwrap(),
+        std::fs::read(again.join("skin.tiff")).unwrap()
+    );
+
+    let (img, white, dark) = (
+        skin.join("skin.tiff"),
+        skin.join("white.tiff"),
+        skin.join("dark.tiff"),
+    );
+    let basis = dir.path().join("basis.json");
+    let refs = ["--white", path(&white), "--dark", path(&dark)];
+    let mut a = vec!["basis", path(&img)];
+    a.extend(refs);
+    a.extend(["-o", path(&basis)]);
+    let o = skincal(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let maps = dir.path().join("maps");
+    let mut a = vec!["separate", path(&img), "--basis", path(&basis)];
+    a.extend(refs);
+    a.extend(["-o", path(&maps)]);
+    let o = skincal(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["melanin", "hemoglobin", "shading"] {
+        let got = read_f32_tiff(&maps.join(format!("{name}.tiff")));
+        let truth = read_f32_tiff(&skin.join(format!("truth-{name}.tiff")));
+        let r = skincal::stats::pearson(&got, &truth).unwrap();
+        assert!(r > 0.9, "{name}: r = {r:.4}");
+    }
+}
+
+#[test]
+fn more_clear_layers_blur_the_lower_layer_but_keep_its_tone() {
+    use skincal::sim::print_photo::{PrintPhotoOptions, print, read_manifest, read_planes};
+    let dir = tempfile::tempdir().unwrap();
+    let chart = low_dpi_target(dir.path());
+    let manifest = read_manifest(&chart.join("manifest.json")).unwrap();
+    let planes = read_planes(&manifest, &chart).unwrap();
+    let mut options = PrintPhotoOptions::default();
+    options.printer.defects = skincal::sim::printer::PrinterDefects::none();
+    options.printer.clear_absorbance = [0.0; 31];
+    options.grid_mm = 0.1;
+    let printed = |n2: u32| {
+        let mut m = manifest.clone();
+        m.spec.stack.n2 = n2;
+        print(&m, &planes, &options)
+    };
+    let (thin, thick) = (printed(0), printed(12));
+    // Inside each patch: the same mean, less texture under 12 clear layers.
+    let (mut mean_diff, mut var_thin, mut var_thick) = (0.0f64, 0.0f64, 0.0f64);
+    for p in &manifest.patches {
+        let inset = 0.25 * p.size_mm;
+        let (x0, y0, x1, y1) = (
+            p.x_mm + inset,
+            p.y_mm + inset,
+            p.x_mm + p.size_mm - inset,
+            p.y_mm + p.size_mm - inset,
+        );
+        let (a, b) = (thin.mean(x0, y0, x1, y1), thick.mean(x0, y0, x1, y1));
+        mean_diff = mean_diff.max((a[1] - b[1]).abs());
+        let var = |img: &skincal::sim::print_photo::PrintImage, m: f64| {
+            let mut acc = 0.0;
+            let mut n = 0.0;
+            let mut y = y0;
+            while y < y1 {
+                let mut x = x0;
+                while x < x1 {
+                    acc += (img.sample(x, y).unwrap()[1] as f64 - m).powi(2);
+                    n += 1.0;
+                    x += 0.1;
+                }
+                y += 0.1;
+            }
+            acc / n
+        };
+        var_thin += var(&thin, a[1]);
+        var_thick += var(&thick, b[1]);
+    }
+    assert!(
+        var_thick < 0.8 * var_thin,
+        "texture variance {var_thick} vs {var_thin}"
+    );
+    assert!(mean_diff < 0.02, "patch means moved by {mean_diff}");
+}
