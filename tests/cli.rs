@@ -140,15 +140,26 @@ fn demo_runs_on_the_embedded_default() {
 fn help_lists_commands_and_examples() {
     let o = skincal(&["--help"]);
     let text = String::from_utf8_lossy(&o.stdout);
-    for word in ["basis", "separate", "demo", "Examples"] {
+    for word in [
+        "basis", "separate", "target", "simulate", "demo", "Examples",
+    ] {
         assert!(text.contains(word), "{word} missing from --help");
     }
-    for cmd in ["basis", "separate", "demo"] {
-        let o = skincal(&[cmd, "--help"]);
+    for cmd in [
+        &["basis"][..],
+        &["separate"],
+        &["target"],
+        &["simulate", "print-photo"],
+        &["simulate", "skin"],
+        &["demo"],
+    ] {
+        let mut args = cmd.to_vec();
+        args.push("--help");
+        let o = skincal(&args);
         assert!(o.status.success());
         assert!(
             String::from_utf8_lossy(&o.stdout).contains("Example"),
-            "{cmd} --help has no example"
+            "{cmd:?} --help has no example"
         );
     }
 }

@@ -19,12 +19,12 @@ pub use failure::Failure;
 /// skincal — calibrate a layered UV inkjet printer to print human skin.
 ///
 /// Separates melanin and hemoglobin from skin photos (Tsumura's PCA + ICA
-/// method with shading removal) and makes the printable two-layer pigment
-/// chart. Start with `skincal demo`.
+/// method with shading removal), makes the printable two-layer pigment chart,
+/// and simulates printing and photographing it. Start with `skincal demo`.
 #[derive(Debug, Parser)]
 #[command(name = "skincal", version, about, long_about, propagate_version = true)]
 #[command(
-    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps"
+    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos"
 )]
 struct Cli {
     /// No progress display and no informational messages (warnings and errors still print).
