@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use common::{assert_user_error, path, skincal, stderr, write_basis};
 use skincal::capture::{Samples, load_rgb};
 
-/// A default-spec target at 60 x 100 dpi in `dir/chart`.
+/// A default-spec target at 180 x 300 dpi (a quarter of the printer's) in `dir/chart`.
 fn low_dpi_target(dir: &Path) -> PathBuf {
     let basis = write_basis(dir);
     let out = dir.join("chart");
@@ -18,7 +18,7 @@ fn low_dpi_target(dir: &Path) -> PathBuf {
         "--basis",
         path(&basis),
         "--dpi",
-        "60,100",
+        "180,300",
         "-o",
         path(&out),
     ]);
@@ -92,7 +92,7 @@ fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
     let (w, h, img) = codes(&a.join("chart.tiff"));
     let (_, _, white) = codes(&a.join("white.tiff"));
     let (_, _, dark) = codes(&a.join("dark.tiff"));
-    // Flat-field an 11 x 11 window (about 2 mm: the halftone of a 60 x 100 dpi
+    // Flat-field an 11 x 11 window (about 2 mm: the halftone of a 180 x 300 dpi
     // plate is coarse) at each patch centre and compare with the truth.
     let mut worst = 0.0f64;
     let mut sum = 0.0;

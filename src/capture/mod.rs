@@ -4,9 +4,11 @@
 //!
 //! Fits nothing.
 
+pub mod homography;
 pub mod image_file;
 pub mod radiometry;
 pub mod region;
+pub mod registration;
 
 pub use image_file::{RgbImage, Samples, load_rgb};
 pub use radiometry::{Densities, Radiometry, WhiteReference};

@@ -76,9 +76,14 @@ struct PrintPhotoArgs {
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     camera_size: Option<(usize, usize)>,
 
-    /// Chart rotation in the frame, degrees.
-    #[arg(long, default_value_t = 7.0)]
+    /// Chart rotation in the frame, degrees (any angle, negative allowed).
+    #[arg(long, default_value_t = 7.0, allow_negative_numbers = true)]
     rotation: f64,
+
+    /// The chart's longer side as a fraction of the frame's shorter side (0.3..1).
+    /// A rotated chart needs less than 1 / (cos a + sin a) to stay in the frame.
+    #[arg(long, default_value_t = 0.85, value_parser = parse_fill)]
+    fill: f64,
 
     /// Photograph without cross-polarisers (specular glare appears).
     #[arg(long)]
@@ -188,6 +193,7 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
         options.camera.height = h;
     }
     options.placement.rotation_deg = args.rotation;
+    options.placement.fill = args.fill;
     options.camera.cross_polarised = !args.no_polariser;
 
     ui.step("reading the target");
@@ -261,6 +267,13 @@ fn preview(frame: &[u16], w: usize, h: usize, exposure: f64) -> Result<Vec<u8>, 
         })
         .collect();
     Ok(encode_srgb_preview_png(pw, ph, &pixels)?)
+}
+
+fn parse_fill(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(f) if (0.3..=1.0).contains(&f) => Ok(f),
+        _ => Err(format!("'{s}' must be a fraction from 0.3 to 1")),
+    }
 }
 
 fn parse_size(s: &str) -> Result<(usize, usize), String> {

@@ -346,7 +346,10 @@ pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOpti
 }
 
 /// Share of inked dots per grid cell, with the layer shifted by `offset_mm`
-/// (registration error) and the streak rows printed empty.
+/// (registration error) and the streak rows printed empty. Each cell is
+/// sampled on a sub-grid at least twice as fine as the dots in each
+/// direction, so that cells smaller or larger than a dot both get their area
+/// coverage.
 #[allow(clippy::too_many_arguments)]
 fn coverage_grid(
     dots: &[u8],
@@ -359,42 +362,42 @@ fn coverage_grid(
     offset_mm: [f64; 2],
     streak_rows: &[usize],
 ) -> Vec<f32> {
-    let to_cell = |i: usize, d: u32, off: f64, n: usize| {
-        let mm = (i as f64 + 0.5) / d as f64 * 25.4 + off;
-        let c = (mm / cell_mm).floor();
-        if c >= 0.0 && (c as usize) < n {
-            c as usize
-        } else {
-            usize::MAX
-        }
+    let dot_mm = [25.4 / dpi[0] as f64, 25.4 / dpi[1] as f64];
+    let sub = [0, 1].map(|k| ((2.0 * cell_mm / dot_mm[k]).ceil() as usize).clamp(1, 16));
+    let mut streak = vec![false; height];
+    for &r in streak_rows {
+        streak[r] = true;
+    }
+    // Dot column (or none) of every sub-sample x position, and likewise rows.
+    let index = |n_cells: usize, k: usize, n_dots: usize| -> Vec<Option<usize>> {
+        (0..n_cells * sub[k])
+            .map(|j| {
+                let mm = (j as f64 + 0.5) * cell_mm / sub[k] as f64 - offset_mm[k];
+                let d = (mm / dot_mm[k]).floor();
+                (d >= 0.0 && (d as usize) < n_dots).then_some(d as usize)
+            })
+            .collect()
     };
-    let col: Vec<usize> = (0..width)
-        .map(|x| to_cell(x, dpi[0], offset_mm[0], gw))
-        .collect();
-    let mut ink = vec![0u32; gw * gh];
-    let mut total = vec![0u32; gw * gh];
-    for y in 0..height {
-        let gy = to_cell(y, dpi[1], offset_mm[1], gh);
-        if gy == usize::MAX {
-            continue;
-        }
-        let streak = streak_rows.contains(&y);
-        let row = &dots[y * width..(y + 1) * width];
-        let base = gy * gw;
-        for (x, &dot) in row.iter().enumerate() {
-            let gx = col[x];
-            if gx != usize::MAX {
-                total[base + gx] += 1;
-                if !streak {
-                    ink[base + gx] += dot as u32;
+    let (xs, ys) = (index(gw, 0, width), index(gh, 1, height));
+    let per_cell = (sub[0] * sub[1]) as f32;
+    let mut out = vec![0.0f32; gw * gh];
+    out.par_chunks_mut(gw).enumerate().for_each(|(gy, row)| {
+        for (gx, v) in row.iter_mut().enumerate() {
+            let mut ink = 0u32;
+            for sy in &ys[gy * sub[1]..(gy + 1) * sub[1]] {
+                let Some(y) = *sy else { continue };
+                if streak[y] {
+                    continue;
+                }
+                let line = &dots[y * width..(y + 1) * width];
+                for sx in xs[gx * sub[0]..(gx + 1) * sub[0]].iter().flatten() {
+                    ink += line[*sx] as u32;
                 }
             }
+            *v = ink as f32 / per_cell;
         }
-    }
-    ink.iter()
-        .zip(&total)
-        .map(|(&i, &t)| if t > 0 { i as f32 / t as f32 } else { 0.0 })
-        .collect()
+    });
+    out
 }
 
 /// Coverage times `1 + a sin(2π y / period)`, clamped to 0..1: the periodic

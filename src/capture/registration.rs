@@ -1,0 +1,285 @@
+//! Finding the chart in a photo: the four solid corner fiducials and the
+//! half-size orientation mark beside the top-left one (see `target::layout`)
+//! are the darkest compact blobs on the chart; their centres give a
+//! homography from chart millimetres to photo pixels at any rotation.
+//!
+//! Detection: after a 3 x 3 box filter, pixels darker than 4 % of the bright
+//! level (the 95th percentile of the flat-fielded luminance) form
+//! connected components (4-neighbourhood); components touching the frame
+//! border (the backdrop) or not compact are dropped; the four largest of
+//! similar area are the corners and a component of about a quarter of their
+//! area next to one of them is the orientation mark. That corner is the
+//! top-left; the mark points along the top edge to the top-right.
+
+use super::homography::PlaneHomography;
+use crate::stats::percentile;
+use crate::target::layout::Fiducial;
+
+/// Why the chart was not found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RegistrationError {
+    /// Too few fiducial-like blobs.
+    #[error(
+        "found {found} of the 4 corner fiducials in the photo: is the whole chart in the frame and lit? Give the corners by hand with --corners"
+    )]
+    FiducialsNotFound {
+        /// How many were found.
+        found: usize,
+    },
+    /// No orientation mark next to any corner.
+    #[error(
+        "found the 4 corner fiducials but no orientation mark beside any of them: is this a skincal chart? Give the corners by hand with --corners"
+    )]
+    NoOrientationMark,
+    /// The fiducials do not fit the chart's geometry.
+    #[error(
+        "the fiducials found do not match this chart's layout (reprojection residual {residual_px:.1} px): the photo may be of another chart; check --target, or give the corners by hand with --corners"
+    )]
+    LayoutMismatch {
+        /// Largest fiducial residual, pixels.
+        residual_px: f64,
+    },
+}
+
+/// A dark connected blob.
+#[derive(Debug, Clone, Copy)]
+struct Blob {
+    area: usize,
+    cx: f64,
+    cy: f64,
+    bbox: [usize; 4],
+}
+
+/// The registration result.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Registration {
+    /// Chart millimetres to photo pixels.
+    pub homography: PlaneHomography,
+    /// Detected centre (photo pixels) of each fiducial, in the manifest's order.
+    pub fiducial_centres_px: Vec<[f64; 2]>,
+    /// Reprojection residual of each fiducial centre, pixels.
+    pub residuals_px: Vec<f64>,
+}
+
+/// Mean linear value relative to white (`exp(-d)` averaged over R, G, B)
+/// of every pixel; masked pixels count as bright (saturation is far more
+/// common than a pixel at or below the density floor), so they can never
+/// look like a fiducial.
+pub fn luminance<S: crate::pigment::DensitySource + ?Sized>(densities: &S) -> Vec<f32> {
+    use rayon::prelude::*;
+    (0..densities.len())
+        .into_par_iter()
+        .map(|i| {
+            let d = densities.density(i);
+            let v = d.iter().map(|x| (-x).exp()).sum::<f32>() / 3.0;
+            if v.is_finite() { v } else { 1.0 }
+        })
+        .collect()
+}
+
+/// Largest accepted fiducial residual before the layout is called a mismatch, pixels.
+pub const MAX_RESIDUAL_PX: f64 = 3.0;
+
+/// Finds the chart in a flat-fielded luminance image (`v`, 1 = white,
+/// row-major `width x height`) given the manifest's fiducials (four corners
+/// `top-left`, `top-right`, `bottom-left`, `bottom-right`, then `orientation`).
+pub fn register(
+    luminance: &[f32],
+    width: usize,
+    height: usize,
+    fiducials: &[Fiducial],
+) -> Result<Registration, RegistrationError> {
+    let bright = percentile(luminance, 95.0).unwrap_or(1.0) as f32;
+    let smooth = box3(luminance, width, height);
+    let blobs = dark_blobs(&smooth, width, height, DARK_FRACTION * bright);
+    let mut squares: Vec<Blob> = blobs
+        .into_iter()
+        .filter(|b| {
+            let bw = b.bbox[1] - b.bbox[0];
+            let bh = b.bbox[3] - b.bbox[2];
+            let fill = b.area as f64 / (bw * bh).max(1) as f64;
+            b.area >= 12
+                && fill > 0.4
+                && (bw as f64 / bh.max(1) as f64) < 2.5
+                && (bh as f64 / bw.max(1) as f64) < 2.5
+        })
+        .collect();
+    squares.sort_by_key(|b| std::cmp::Reverse(b.area));
+    let corners = pick_corners(&squares).ok_or(RegistrationError::FiducialsNotFound {
+        found: squares.len().min(3),
+    })?;
+    let corner_area = corners.iter().map(|b| b.area).sum::<usize>() as f64 / 4.0;
+    // The orientation mark: about a quarter of a corner's area, near a corner.
+    let mark = squares
+        .iter()
+        .filter(|b| (0.12..0.45).contains(&(b.area as f64 / corner_area)))
+        .filter(|b| !corners.iter().any(|c| c.cx == b.cx && c.cy == b.cy))
+        .map(|b| {
+            let (i, d) = corners
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (i, (c.cx - b.cx).hypot(c.cy - b.cy)))
+                .min_by(|x, y| x.1.total_cmp(&y.1))
+                .expect("four corners");
+            (b, i, d)
+        })
+        .filter(|(_, _, d)| *d < 3.0 * corner_area.sqrt())
+        .min_by(|x, y| x.2.total_cmp(&y.2))
+        .ok_or(RegistrationError::NoOrientationMark)?;
+    let (mark_blob, tl_index, _) = mark;
+    let tl = corners[tl_index];
+    let others: Vec<Blob> = corners
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != tl_index)
+        .map(|(_, b)| *b)
+        .collect();
+    // Top-right: the other corner most in the direction of the mark; bottom-right: the farthest.
+    let dir = (mark_blob.cx - tl.cx, mark_blob.cy - tl.cy);
+    let along = |b: &Blob| {
+        let v = (b.cx - tl.cx, b.cy - tl.cy);
+        (v.0 * dir.0 + v.1 * dir.1) / (v.0.hypot(v.1) * dir.0.hypot(dir.1)).max(1e-12)
+    };
+    let br = *others
+        .iter()
+        .max_by(|a, b| {
+            (a.cx - tl.cx)
+                .hypot(a.cy - tl.cy)
+                .total_cmp(&(b.cx - tl.cx).hypot(b.cy - tl.cy))
+        })
+        .expect("three corners");
+    let rest: Vec<Blob> = others
+        .iter()
+        .filter(|b| b.cx != br.cx || b.cy != br.cy)
+        .copied()
+        .collect();
+    let (tr, bl) = if along(&rest[0]) >= along(&rest[1]) {
+        (rest[0], rest[1])
+    } else {
+        (rest[1], rest[0])
+    };
+
+    let by_name = |name: &str| -> Option<Blob> {
+        match name {
+            "top-left" => Some(tl),
+            "top-right" => Some(tr),
+            "bottom-left" => Some(bl),
+            "bottom-right" => Some(br),
+            "orientation" => Some(*mark_blob),
+            _ => None,
+        }
+    };
+    let mut plane = Vec::new();
+    let mut image = Vec::new();
+    for f in fiducials {
+        if let Some(b) = by_name(&f.name) {
+            plane.push([f.x_mm + f.size_mm / 2.0, f.y_mm + f.size_mm / 2.0]);
+            image.push([b.cx, b.cy]);
+        }
+    }
+    let homography =
+        PlaneHomography::fit(&plane, &image).ok_or(RegistrationError::LayoutMismatch {
+            residual_px: f64::INFINITY,
+        })?;
+    let residuals = homography.residuals(&plane, &image);
+    let worst = residuals.iter().copied().fold(0.0, f64::max);
+    if worst > MAX_RESIDUAL_PX {
+        return Err(RegistrationError::LayoutMismatch { residual_px: worst });
+    }
+    Ok(Registration {
+        homography,
+        fiducial_centres_px: image,
+        residuals_px: residuals,
+    })
+}
+
+/// Fiducial pixels are darker than this fraction of the bright level: solid
+/// K over white ink returns well under 1 % of white, a dark table or cloth
+/// around the chart 5-10 %.
+const DARK_FRACTION: f32 = 0.04;
+
+/// 3 x 3 box filter (edges clamped): keeps sensor noise from splitting blobs.
+fn box3(v: &[f32], w: usize, h: usize) -> Vec<f32> {
+    use rayon::prelude::*;
+    (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let (x, y) = ((i % w) as isize, (i / w) as isize);
+            let mut acc = 0.0;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let xx = (x + dx).clamp(0, w as isize - 1) as usize;
+                    let yy = (y + dy).clamp(0, h as isize - 1) as usize;
+                    acc += v[yy * w + xx];
+                }
+            }
+            acc / 9.0
+        })
+        .collect()
+}
+
+/// The four largest squares whose areas agree within a factor 1.6.
+fn pick_corners(squares: &[Blob]) -> Option<[Blob; 4]> {
+    squares.windows(4).find_map(|w| {
+        let (big, small) = (w[0].area as f64, w[3].area as f64);
+        (big / small < 1.6).then(|| [w[0], w[1], w[2], w[3]])
+    })
+}
+
+/// Connected components (4-neighbourhood) of pixels below `threshold` that
+/// do not touch the frame border, with area, centroid and bounding box.
+fn dark_blobs(v: &[f32], w: usize, h: usize, threshold: f32) -> Vec<Blob> {
+    let dark: Vec<bool> = v.iter().map(|&x| x < threshold).collect();
+    let mut seen = vec![false; w * h];
+    let mut blobs = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..w * h {
+        if !dark[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let (mut area, mut sx, mut sy, mut border) = (0usize, 0.0f64, 0.0f64, false);
+        let mut bbox = [usize::MAX, 0, usize::MAX, 0];
+        while let Some(i) = stack.pop() {
+            let (x, y) = (i % w, i / w);
+            area += 1;
+            sx += x as f64 + 0.5;
+            sy += y as f64 + 0.5;
+            bbox = [
+                bbox[0].min(x),
+                bbox[1].max(x + 1),
+                bbox[2].min(y),
+                bbox[3].max(y + 1),
+            ];
+            border |= x == 0 || y == 0 || x + 1 == w || y + 1 == h;
+            let mut visit = |j: usize| {
+                if dark[j] && !seen[j] {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            };
+            if x > 0 {
+                visit(i - 1);
+            }
+            if x + 1 < w {
+                visit(i + 1);
+            }
+            if y > 0 {
+                visit(i - w);
+            }
+            if y + 1 < h {
+                visit(i + w);
+            }
+        }
+        if !border {
+            blobs.push(Blob {
+                area,
+                cx: sx / area as f64,
+                cy: sy / area as f64,
+                bbox,
+            });
+        }
+    }
+    blobs
+}
