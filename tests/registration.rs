@@ -125,3 +125,149 @@ fn a_photo_without_a_chart_is_refused() {
 fn truth(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap()
 }
+
+/// Registers and reads a virtual-lab photo of a 180 x 300 dpi chart; returns
+/// the readings, the truth and the raw photo pieces for tampering.
+fn photograph_and_read(
+    dir: &Path,
+    tamper: impl Fn(&mut skincal::capture::RgbImage, &serde_json::Value),
+) -> (
+    Vec<skincal::capture::patches::PatchReading>,
+    serde_json::Value,
+) {
+    let basis_path = write_basis(dir);
+    let chart = dir.join("chart");
+    assert!(
+        skincal(&[
+            "target",
+            "--basis",
+            path(&basis_path),
+            "--dpi",
+            "180,300",
+            "-o",
+            path(&chart)
+        ])
+        .status
+        .success()
+    );
+    let photos = dir.join("photos");
+    let o = skincal(&[
+        "simulate",
+        "print-photo",
+        "--target",
+        path(&chart.join("manifest.json")),
+        "--camera-size",
+        "1600x1200",
+        "--rotation",
+        "17",
+        "--fill",
+        "0.7",
+        "-o",
+        path(&photos),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
+    let truth = truth(&photos);
+    let load = |name: &str| load_rgb(&photos.join(name), "photo").unwrap();
+    let mut image = load("chart.tiff");
+    tamper(&mut image, &truth);
+    let mut r = Radiometry::new(Transfer::Linear);
+    r.white = WhiteReference::Image(load("white.tiff"));
+    r.dark = Some(load("dark.tiff"));
+    let dens = densities(&image, &r).unwrap();
+    let reg = register(
+        &luminance(&dens),
+        image.width,
+        image.height,
+        &manifest.fiducials,
+    )
+    .unwrap();
+    let basis = skincal::sim::skin::reference_basis();
+    let readings = skincal::capture::patches::read_patches(
+        &dens,
+        image.width,
+        image.height,
+        &reg.homography,
+        &manifest.patches,
+        &basis,
+        &Default::default(),
+    );
+    (readings, truth)
+}
+
+#[test]
+fn patch_means_match_the_lab_truth_and_clean_patches_are_not_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    let (readings, truth) = photograph_and_read(dir.path(), |_, _| {});
+    assert_eq!(readings.len(), 900);
+    // The arithmetic mean is compared: the print's truth is an area mean, and
+    // where the camera resolves the halftone dots the pixel distribution is
+    // skewed, so a trimmed mean is biased (+0.009 in R measured here).
+    let (mut sum, mut worst, mut signed) = (0.0f64, 0.0f64, [0.0f64; 3]);
+    for (r, t) in readings.iter().zip(truth["patches"].as_array().unwrap()) {
+        for k in 0..3 {
+            let e = r.rgb[k].mean - t["linear_rgb"][k].as_f64().unwrap();
+            signed[k] += e / 900.0;
+            sum += e.abs();
+            worst = worst.max(e.abs());
+        }
+    }
+    eprintln!("signed mean error per channel {signed:?}");
+    let mean = sum / 2700.0;
+    eprintln!("patch trimmed means vs truth: mean abs error {mean:.4}, worst {worst:.4}");
+    assert!(mean < 0.005 && worst < 0.03, "mean {mean}, worst {worst}");
+    let flagged: Vec<usize> = readings
+        .iter()
+        .filter(|r| r.flags.any())
+        .map(|r| r.id)
+        .collect();
+    assert!(
+        flagged.len() <= 9,
+        "clean photo flagged {} patches: {flagged:?}",
+        flagged.len()
+    );
+}
+
+#[test]
+fn dust_over_a_few_patches_flags_those_patches() {
+    let dir = tempfile::tempdir().unwrap();
+    // A dark dust speck over the centre of patches 100, 450 and 800.
+    let dusty = [100usize, 450, 800];
+    let (readings, _) = photograph_and_read(dir.path(), |image, truth| {
+        let w = image.width;
+        let skincal::capture::Samples::U16 { data, .. } = &mut image.samples else {
+            unreachable!()
+        };
+        for id in dusty {
+            let c = &truth["patches"][id - 1]["placed"]["centre_px"];
+            let (cx, cy) = (
+                c[0].as_f64().unwrap() as isize,
+                c[1].as_f64().unwrap() as isize,
+            );
+            for y in cy - 2..=cy + 3 {
+                for x in cx - 3..=cx + 2 {
+                    for ch in 0..3 {
+                        data[(y as usize * w + x as usize) * 3 + ch] /= 4;
+                    }
+                }
+            }
+        }
+    });
+    for id in dusty {
+        assert!(
+            readings[id - 1].flags.any(),
+            "dusty patch {id} not flagged: {:?}",
+            readings[id - 1].flags
+        );
+    }
+    let others: Vec<usize> = readings
+        .iter()
+        .filter(|r| !dusty.contains(&r.id) && r.flags.any())
+        .map(|r| r.id)
+        .collect();
+    assert!(
+        others.len() <= 9,
+        "{} clean patches flagged: {others:?}",
+        others.len()
+    );
+}
