@@ -9,6 +9,9 @@
 //! - [`pigment`]: the melanin/hemoglobin basis, its estimation (PCA + FastICA)
 //!   and the per-pixel decomposition (Tsumura et al.).
 //! - [`stats`]: small order statistics shared by the stages.
+//! - [`table`]: the measurement table (polars: Parquet, CSV) and its CGATS form.
+//! - [`halftone`]: Floyd–Steinberg error diffusion to packed bit planes.
+//! - [`target`]: the printable chart: spec, layout, plates, manifest, CGATS.
 //! - [`sim`]: the virtual lab (synthetic skin for the demo and the tests). Never
 //!   used by production code paths.
 //! - [`io`]: atomic file writes.
@@ -20,4 +23,5 @@ pub mod io;
 pub mod pigment;
 pub mod sim;
 pub mod stats;
+pub mod table;
 pub mod target;

@@ -6,6 +6,7 @@
 
 pub mod homography;
 pub mod image_file;
+pub mod overlay;
 pub mod patches;
 pub mod radiometry;
 pub mod region;

@@ -381,9 +381,109 @@ fn flag_outliers(readings: &mut [PatchReading], patches: &[ManifestPatch], sigma
     }
 }
 
+/// One patch merged over several photos of the same chart.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MergedReading {
+    /// The merged reading: every statistic and pigment value is the median of
+    /// that value over the photos used; flags are those of the photos used.
+    pub reading: PatchReading,
+    /// Photos whose reading of this patch was used (unflagged ones if any).
+    pub photos_used: usize,
+    /// Largest minus smallest trimmed mean over the photos used, per channel.
+    pub disagreement: [f64; 3],
+}
+
+/// Merges the readings of several photos (each in manifest patch order).
+/// Per patch, photos that did not flag it are used; when all flagged it, all are.
+pub fn merge_readings(photos: &[Vec<PatchReading>]) -> Vec<MergedReading> {
+    let n = photos.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|i| {
+            let all: Vec<&PatchReading> = photos.iter().map(|p| &p[i]).collect();
+            let clean: Vec<&PatchReading> =
+                all.iter().copied().filter(|r| !r.flags.any()).collect();
+            let used = if clean.is_empty() { all } else { clean };
+            let med = |f: &dyn Fn(&PatchReading) -> f64| {
+                let mut v: Vec<f64> = used
+                    .iter()
+                    .map(|r| f(r))
+                    .filter(|x| x.is_finite())
+                    .collect();
+                v.sort_unstable_by(f64::total_cmp);
+                if v.is_empty() {
+                    f64::NAN
+                } else {
+                    median_sorted(&v)
+                }
+            };
+            let mut merged = used[0].clone();
+            for k in 0..3 {
+                merged.rgb[k] = ChannelStats {
+                    count: used.iter().map(|r| r.rgb[k].count).sum(),
+                    mean: med(&|r| r.rgb[k].mean),
+                    median: med(&|r| r.rgb[k].median),
+                    trimmed_mean: med(&|r| r.rgb[k].trimmed_mean),
+                    sd: med(&|r| r.rgb[k].sd),
+                    mad: med(&|r| r.rgb[k].mad),
+                };
+                merged.melanin_rgb[k] = med(&|r| r.melanin_rgb[k]);
+                merged.hemoglobin_rgb[k] = med(&|r| r.hemoglobin_rgb[k]);
+            }
+            merged.melanin = med(&|r| r.melanin);
+            merged.hemoglobin = med(&|r| r.hemoglobin);
+            merged.shading = med(&|r| r.shading);
+            merged.clipped_share = med(&|r| r.clipped_share);
+            merged.spread = med(&|r| r.spread);
+            merged.stray_share = med(&|r| r.stray_share);
+            let disagreement = std::array::from_fn(|k| {
+                let v: Vec<f64> = used.iter().map(|r| r.rgb[k].trimmed_mean).collect();
+                v.iter().copied().fold(f64::MIN, f64::max)
+                    - v.iter().copied().fold(f64::MAX, f64::min)
+            });
+            MergedReading {
+                reading: merged,
+                photos_used: used.len(),
+                disagreement,
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn merging_prefers_clean_photos_and_takes_medians() {
+        let reading = |v: f64, flagged: bool| PatchReading {
+            id: 1,
+            window_px: [[0.0; 2]; 4],
+            rgb: [ChannelStats::of(&mut [v, v, v], 0.0); 3],
+            clipped_share: 0.0,
+            spread: 0.0,
+            stray_share: 0.0,
+            melanin: v,
+            hemoglobin: v,
+            shading: 0.0,
+            melanin_rgb: [v; 3],
+            hemoglobin_rgb: [v; 3],
+            flags: PatchFlags {
+                nonuniform: flagged,
+                ..Default::default()
+            },
+        };
+        let photos = vec![
+            vec![reading(0.5, false)],
+            vec![reading(0.9, true)],
+            vec![reading(0.52, false)],
+            vec![reading(0.54, false)],
+        ];
+        let m = &merge_readings(&photos)[0];
+        assert_eq!(m.photos_used, 3);
+        assert!((m.reading.rgb[0].trimmed_mean - 0.52).abs() < 1e-12);
+        assert!((m.disagreement[0] - 0.04).abs() < 1e-12);
+        assert!(!m.reading.flags.any());
+    }
 
     #[test]
     fn robust_statistics_of_a_known_sample() {

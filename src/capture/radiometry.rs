@@ -40,6 +40,9 @@ pub struct Radiometry {
     pub saturation: f32,
     /// Lower bound on `v`, see [`DEFAULT_DENSITY_EPS`].
     pub eps: f32,
+    /// Reflectance factor of the white reference (0..1], default 1: `v` is
+    /// multiplied by it, so results are relative to a perfect white.
+    pub white_reflectance: f32,
 }
 
 impl Radiometry {
@@ -51,7 +54,66 @@ impl Radiometry {
             dark: None,
             saturation: 0.999,
             eps: DEFAULT_DENSITY_EPS,
+            white_reflectance: 1.0,
         }
+    }
+}
+
+/// Box-filters an image (radius `r`, edges clamped), per channel; integer
+/// samples are rounded back. Separable running sums: O(pixels) for any `r`.
+pub fn box_filter(image: &RgbImage, r: usize) -> RgbImage {
+    let (w, h) = (image.width, image.height);
+    let values: Vec<f32> = (0..w * h * 3).map(|i| image.normalised(i)).collect();
+    let pass = |src: &[f32], along_x: bool| -> Vec<f32> {
+        let mut out = vec![0.0f32; src.len()];
+        let (n, m) = if along_x { (w, h) } else { (h, w) };
+        // Each line (row or column) and channel independently.
+        let lines: Vec<(usize, usize)> = (0..m).flat_map(|l| (0..3).map(move |c| (l, c))).collect();
+        let results: Vec<Vec<(usize, f32)>> = lines
+            .par_iter()
+            .map(|&(l, c)| {
+                let idx = |k: usize| {
+                    if along_x {
+                        (l * w + k) * 3 + c
+                    } else {
+                        (k * w + l) * 3 + c
+                    }
+                };
+                let at = |k: isize| src[idx(k.clamp(0, n as isize - 1) as usize)];
+                let ri = r as isize;
+                let mut sum: f32 = (-ri..=ri).map(at).sum();
+                let norm = 1.0 / (2 * r + 1) as f32;
+                (0..n)
+                    .map(|k| {
+                        let v = sum * norm;
+                        sum += at(k as isize + ri + 1) - at(k as isize - ri);
+                        (idx(k), v)
+                    })
+                    .collect()
+            })
+            .collect();
+        for line in results {
+            for (i, v) in line {
+                out[i] = v;
+            }
+        }
+        out
+    };
+    let smoothed = pass(&pass(&values, true), false);
+    let samples = match &image.samples {
+        Samples::U16 { file_bits, .. } => Samples::U16 {
+            data: smoothed
+                .iter()
+                .map(|v| (v * 65535.0).round().clamp(0.0, 65535.0) as u16)
+                .collect(),
+            file_bits: *file_bits,
+        },
+        Samples::F32(_) => Samples::F32(smoothed),
+    };
+    RgbImage {
+        width: w,
+        height: h,
+        samples,
     }
 }
 
@@ -75,6 +137,8 @@ pub enum Densities<'a> {
         lut: Box<DensityLut>,
         /// Densities at or above `-ln(eps)` are masked.
         max_density: f32,
+        /// `-ln(white reflectance)`, added to every density.
+        offset: f32,
     },
     /// Densities computed per pixel (dark frame, or float input).
     Computed(Vec<[f32; 3]>),
@@ -97,11 +161,13 @@ impl DensitySource for Densities<'_> {
                 white,
                 lut,
                 max_density,
+                offset,
             } => FlatFieldSource {
                 rgb,
                 white,
                 lut,
                 max_density: *max_density,
+                offset: *offset,
             }
             .density(index),
             Densities::Computed(v) => v[index],
@@ -136,6 +202,7 @@ struct FlatFieldSource<'a> {
     white: &'a [u16],
     lut: &'a DensityLut,
     max_density: f32,
+    offset: f32,
 }
 
 impl DensitySource for FlatFieldSource<'_> {
@@ -146,7 +213,7 @@ impl DensitySource for FlatFieldSource<'_> {
     fn density(&self, index: usize) -> [f32; 3] {
         [0, 1, 2].map(|c| {
             let i = 3 * index + c;
-            let d = self.lut.get(self.rgb[i]) - self.lut.get(self.white[i]);
+            let d = self.lut.get(self.rgb[i]) - self.lut.get(self.white[i]) + self.offset;
             // NaN (masked input or reference) fails the comparison too.
             if d < self.max_density { d } else { f32::NAN }
         })
@@ -165,12 +232,14 @@ impl Densities<'_> {
                 white,
                 lut,
                 max_density,
+                offset,
             } => {
                 let source = FlatFieldSource {
                     rgb,
                     white,
                     lut,
                     max_density: *max_density,
+                    offset: *offset,
                 };
                 decomposer.decompose(width, height, &source)
             }
@@ -207,7 +276,7 @@ pub fn densities<'a>(
             let luts = Box::new([0, 1, 2].map(|c| {
                 DensityLut::new(
                     radiometry.transfer,
-                    white[c],
+                    white[c] / radiometry.white_reflectance,
                     saturation_code,
                     radiometry.eps,
                 )
@@ -236,6 +305,7 @@ pub fn densities<'a>(
                 white: white_codes,
                 lut,
                 max_density: -radiometry.eps.ln(),
+                offset: -radiometry.white_reflectance.ln(),
             })
         }
         _ => computed(image, radiometry).map(Densities::Computed),
@@ -301,7 +371,9 @@ fn computed(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, CaptureEr
                 }
                 let d = dark(i);
                 let v = match white(i) {
-                    Some(w) if w - d > 0.0 => (linear(image, i) - d) / (w - d),
+                    Some(w) if w - d > 0.0 => {
+                        r.white_reflectance * (linear(image, i) - d) / (w - d)
+                    }
                     _ => return f32::NAN,
                 };
                 optical_density(v, r.eps).unwrap_or(f32::NAN)
@@ -413,6 +485,30 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn white_reflectance_and_smoothing() {
+        let img = image(4, 4, vec![20000; 48]);
+        let mut r = Radiometry::new(Transfer::Linear);
+        r.white = WhiteReference::Image(image(4, 4, vec![40000; 48]));
+        let d1 = densities(&img, &r).unwrap().density(5)[1];
+        r.white_reflectance = 0.5;
+        let d2 = densities(&img, &r).unwrap().density(5)[1];
+        assert!((d2 - d1 - 2f32.ln()).abs() < 1e-5, "{d1} {d2}");
+        // A box filter keeps a constant image and flattens a spike.
+        let mut data = vec![30000u16; 7 * 7 * 3];
+        data[(3 * 7 + 3) * 3] = 30000 + 49 * 100;
+        let smooth = box_filter(&image(7, 7, data), 3);
+        let Samples::U16 { data: out, .. } = smooth.samples else {
+            panic!()
+        };
+        assert_eq!(out[1], 30000);
+        assert!(
+            (out[(3 * 7 + 3) * 3] as i32 - 30100).abs() <= 1,
+            "{}",
+            out[(3 * 7 + 3) * 3]
+        );
     }
 
     #[test]

@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use skincal::capture::radiometry::box_filter;
 use skincal::capture::{Radiometry, RgbImage, WhiteReference, load_rgb};
 use skincal::color::Transfer;
 
@@ -29,6 +30,14 @@ pub struct RadiometryArgs {
     /// [default: linear for 16-bit and float files, srgb for 8-bit files].
     #[arg(long, value_name = "CURVE")]
     pub transfer: Option<Transfer>,
+
+    /// Reflectance factor of the white reference (0..1]: results become relative to a perfect white.
+    #[arg(long, value_name = "FACTOR", default_value_t = 1.0, value_parser = parse_fraction)]
+    pub white_reflectance: f32,
+
+    /// Radius in pixels of the box filter that removes the white reference photo's noise (0 = off).
+    #[arg(long, value_name = "PX", default_value_t = 3)]
+    pub white_smooth: usize,
 
     /// Code values at or above this fraction of full scale are saturated and masked.
     #[arg(long, value_name = "FRACTION", default_value_t = 0.999, value_parser = parse_fraction)]
@@ -61,6 +70,7 @@ impl RadiometryArgs {
         }
         let mut radiometry = Radiometry::new(transfer);
         radiometry.saturation = self.saturation;
+        radiometry.white_reflectance = self.white_reflectance;
         let mut provenance = BTreeMap::from([
             ("image".to_string(), image_path.display().to_string()),
             ("transfer".to_string(), transfer.to_string()),
@@ -74,8 +84,15 @@ impl RadiometryArgs {
         }
         if let Some(path) = &self.white {
             ui.step(&format!("reading white reference {}", path.display()));
-            radiometry.white = WhiteReference::Image(load_rgb(path, "white reference")?);
+            let white = load_rgb(path, "white reference")?;
+            let white = if self.white_smooth > 0 {
+                box_filter(&white, self.white_smooth)
+            } else {
+                white
+            };
+            radiometry.white = WhiteReference::Image(white);
             provenance.insert("white".into(), path.display().to_string());
+            provenance.insert("white_smooth_px".into(), self.white_smooth.to_string());
         }
         if let Some(path) = &self.dark {
             ui.step(&format!("reading dark frame {}", path.display()));

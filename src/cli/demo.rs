@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::Args;
+use skincal::capture::radiometry::box_filter;
 use skincal::capture::{Radiometry, Region, RgbImage, Samples, WhiteReference};
 use skincal::color::{CmykConverter, Transfer};
 use skincal::io::write_all_atomic;
@@ -63,7 +64,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     };
     let image = frame(&photo.skin);
     let mut radiometry = Radiometry::new(Transfer::Linear);
-    radiometry.white = WhiteReference::Image(frame(&photo.white));
+    radiometry.white = WhiteReference::Image(box_filter(&frame(&photo.white), 3));
     radiometry.dark = Some(frame(&photo.dark));
     let region = Region::new(w, h, None, None)?;
 

@@ -5,6 +5,7 @@ mod args;
 mod basis;
 mod demo;
 mod failure;
+mod ingest;
 mod progress;
 mod separate;
 mod simulate;
@@ -41,6 +42,7 @@ enum Command {
     Separate(separate::SeparateArgs),
     Target(target::TargetArgs),
     Simulate(simulate::SimulateArgs),
+    Ingest(ingest::IngestArgs),
     Demo(demo::DemoArgs),
 }
 
@@ -53,6 +55,7 @@ pub fn main() -> ExitCode {
         Command::Separate(a) => separate::run(a, &ui),
         Command::Target(a) => target::run(a, &ui),
         Command::Simulate(a) => simulate::run(a, &ui),
+        Command::Ingest(a) => ingest::run(a, &ui),
         Command::Demo(a) => demo::run(a, &ui),
     };
     match result {

@@ -85,6 +85,10 @@ struct PrintPhotoArgs {
     #[arg(long, default_value_t = 0.85, value_parser = parse_fill)]
     fill: f64,
 
+    /// Offset of the chart centre from the frame centre, X,Y as fractions of the frame's shorter side.
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true, value_parser = parse_offset)]
+    offset: Option<[f64; 2]>,
+
     /// Photograph without cross-polarisers (specular glare appears).
     #[arg(long)]
     no_polariser: bool,
@@ -194,6 +198,9 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
     }
     options.placement.rotation_deg = args.rotation;
     options.placement.fill = args.fill;
+    if let Some(o) = args.offset {
+        options.placement.offset = o;
+    }
     options.camera.cross_polarised = !args.no_polariser;
 
     ui.step("reading the target");
@@ -267,6 +274,20 @@ fn preview(frame: &[u16], w: usize, h: usize, exposure: f64) -> Result<Vec<u8>, 
         })
         .collect();
     Ok(encode_srgb_preview_png(pw, ph, &pixels)?)
+}
+
+fn parse_offset(s: &str) -> Result<[f64; 2], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}' is not X,Y"))?;
+    match v.as_slice() {
+        [x, y] if x.abs() <= 1.0 && y.abs() <= 1.0 => Ok([*x, *y]),
+        _ => Err(format!(
+            "'{s}': give X,Y, each a fraction from -1 to 1 of the frame's shorter side"
+        )),
+    }
 }
 
 fn parse_fill(s: &str) -> Result<f64, String> {

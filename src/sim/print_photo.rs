@@ -80,23 +80,17 @@ pub struct LayerPlanes {
     pub dots: [[Vec<u8>; 4]; 2],
 }
 
-/// Reads a manifest file.
+/// Reads a manifest file (see [`Manifest::read`]).
 pub fn read_manifest(path: &Path) -> Result<Manifest, SimError> {
-    let err = |reason: String| SimError::Manifest {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-    let manifest: Manifest = serde_json::from_str(&text)
-        .map_err(|e| err(format!("not a skincal target manifest ({e})")))?;
-    if manifest.format != crate::target::manifest::MANIFEST_FORMAT {
-        return Err(err(format!(
-            "format is {:?}, expected {:?}",
-            manifest.format,
-            crate::target::manifest::MANIFEST_FORMAT
-        )));
-    }
-    Ok(manifest)
+    Manifest::read(path).map_err(|e| match e {
+        crate::target::TargetError::Manifest { path, reason } => {
+            SimError::Manifest { path, reason }
+        }
+        other => SimError::Manifest {
+            path: path.to_path_buf(),
+            reason: other.to_string(),
+        },
+    })
 }
 
 /// Reads the eight halftone plates the manifest's stack names, checking

@@ -127,4 +127,29 @@ impl Manifest {
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("manifest serialises") + "\n"
     }
+
+    /// Reads and checks a `manifest.json` (its format tag and major version).
+    pub fn read(path: &std::path::Path) -> Result<Self, super::TargetError> {
+        let err = |reason: String| super::TargetError::Manifest {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let manifest: Manifest = serde_json::from_str(&text)
+            .map_err(|e| err(format!("not a skincal target manifest ({e})")))?;
+        if manifest.format != MANIFEST_FORMAT {
+            return Err(err(format!(
+                "format is {:?}, expected {MANIFEST_FORMAT:?}",
+                manifest.format
+            )));
+        }
+        let major = MANIFEST_SCHEMA_VERSION.split('.').next();
+        if manifest.schema_version.split('.').next() != major {
+            return Err(err(format!(
+                "schema_version {:?} is not supported; this skincal reads {MANIFEST_SCHEMA_VERSION}",
+                manifest.schema_version
+            )));
+        }
+        Ok(manifest)
+    }
 }

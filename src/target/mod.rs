@@ -65,6 +65,14 @@ pub enum TargetError {
     /// An output could not be encoded.
     #[error("cannot encode {0}")]
     Encode(String),
+    /// A target manifest that cannot be read or understood.
+    #[error("target manifest '{path}': {reason}")]
+    Manifest {
+        /// Its path.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 impl TargetError {

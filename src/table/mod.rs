@@ -1,0 +1,228 @@
+//! The measurement table: one row per patch, written as Parquet and CSV with
+//! polars (pandas reads both with no glue), and as CGATS (`measurements.ti3`)
+//! for colour tools. Columns and units: `docs/measurements.md`.
+//!
+//! Computes no science: it lays out what ingest measured next to what the
+//! target designed.
+
+use polars::prelude::*;
+
+use crate::capture::patches::MergedReading;
+use crate::target::manifest::ManifestPatch;
+
+/// Why a table could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    /// The design and the measurements do not line up.
+    #[error("{0}")]
+    Mismatch(String),
+    /// polars failed to build or encode the table.
+    #[error("cannot write the measurement table: {0}")]
+    Encode(String),
+}
+
+const CHANNELS: [&str; 3] = ["r", "g", "b"];
+const INKS: [&str; 4] = ["c", "m", "y", "k"];
+
+/// The measurement table of a chart: design columns from the manifest,
+/// measured columns from the merged readings (same order, same ids).
+pub fn measurements_frame(
+    patches: &[ManifestPatch],
+    readings: &[MergedReading],
+) -> Result<DataFrame, TableError> {
+    if patches.len() != readings.len()
+        || patches
+            .iter()
+            .zip(readings)
+            .any(|(p, r)| p.id != r.reading.id)
+    {
+        return Err(TableError::Mismatch(
+            "the readings do not follow the manifest's patches".into(),
+        ));
+    }
+    let mut cols: Vec<Column> = Vec::new();
+    let int = |name: &str, f: &dyn Fn(&ManifestPatch) -> usize| {
+        Column::new(
+            name.into(),
+            patches.iter().map(|p| f(p) as i64).collect::<Vec<_>>(),
+        )
+    };
+    cols.push(int("id", &|p| p.id));
+    cols.push(Column::new(
+        "location".into(),
+        patches
+            .iter()
+            .map(|p| p.location.clone())
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(int("row", &|p| p.row));
+    cols.push(int("col", &|p| p.col));
+    cols.push(int("melanin_index", &|p| p.melanin_index));
+    cols.push(int("hemoglobin_index", &|p| p.hemoglobin_index));
+    let float = |name: String, v: Vec<f64>| Column::new(name.into(), v);
+    cols.push(float(
+        "design_melanin".into(),
+        patches.iter().map(|p| p.melanin.concentration).collect(),
+    ));
+    cols.push(float(
+        "design_hemoglobin".into(),
+        patches.iter().map(|p| p.hemoglobin.concentration).collect(),
+    ));
+    for (layer, get) in [("mel", 0usize), ("hem", 1)] {
+        for (k, ink) in INKS.iter().enumerate() {
+            let v = patches
+                .iter()
+                .map(|p| if get == 0 { p.melanin.cmyk[k] } else { p.hemoglobin.cmyk[k] } as f64)
+                .collect();
+            cols.push(float(format!("{layer}_cmyk_{ink}"), v));
+        }
+    }
+    for (k, ch) in CHANNELS.iter().enumerate() {
+        let stat = |name: &str, f: &dyn Fn(&MergedReading) -> f64| {
+            float(format!("{ch}_{name}"), readings.iter().map(f).collect())
+        };
+        cols.push(Column::new(
+            format!("{ch}_count").into(),
+            readings
+                .iter()
+                .map(|r| r.reading.rgb[k].count as i64)
+                .collect::<Vec<_>>(),
+        ));
+        cols.push(stat("trimmed_mean", &|r| r.reading.rgb[k].trimmed_mean));
+        cols.push(stat("mean", &|r| r.reading.rgb[k].mean));
+        cols.push(stat("median", &|r| r.reading.rgb[k].median));
+        cols.push(stat("sd", &|r| r.reading.rgb[k].sd));
+        cols.push(stat("mad", &|r| r.reading.rgb[k].mad));
+        cols.push(stat("disagreement", &|r| r.disagreement[k]));
+    }
+    cols.push(float(
+        "clipped_share".into(),
+        readings.iter().map(|r| r.reading.clipped_share).collect(),
+    ));
+    cols.push(float(
+        "melanin".into(),
+        readings.iter().map(|r| r.reading.melanin).collect(),
+    ));
+    cols.push(float(
+        "hemoglobin".into(),
+        readings.iter().map(|r| r.reading.hemoglobin).collect(),
+    ));
+    cols.push(float(
+        "shading".into(),
+        readings.iter().map(|r| r.reading.shading).collect(),
+    ));
+    for (k, ch) in CHANNELS.iter().enumerate() {
+        cols.push(float(
+            format!("melanin_{ch}"),
+            readings.iter().map(|r| r.reading.melanin_rgb[k]).collect(),
+        ));
+    }
+    for (k, ch) in CHANNELS.iter().enumerate() {
+        cols.push(float(
+            format!("hemoglobin_{ch}"),
+            readings
+                .iter()
+                .map(|r| r.reading.hemoglobin_rgb[k])
+                .collect(),
+        ));
+    }
+    cols.push(Column::new(
+        "photos_used".into(),
+        readings
+            .iter()
+            .map(|r| r.photos_used as i64)
+            .collect::<Vec<_>>(),
+    ));
+    let flag = |name: &str, f: &dyn Fn(&MergedReading) -> bool| {
+        Column::new(name.into(), readings.iter().map(f).collect::<Vec<bool>>())
+    };
+    cols.push(flag("flag_nonuniform", &|r| r.reading.flags.nonuniform));
+    cols.push(flag("flag_clipped", &|r| r.reading.flags.clipped));
+    cols.push(flag("flag_dark", &|r| r.reading.flags.dark));
+    cols.push(flag("flag_outlier", &|r| r.reading.flags.outlier));
+    cols.push(flag("flag_missing", &|r| r.reading.flags.missing));
+    DataFrame::new(patches.len(), cols).map_err(|e| TableError::Encode(e.to_string()))
+}
+
+/// Parquet bytes of a table.
+pub fn to_parquet(df: &mut DataFrame) -> Result<Vec<u8>, TableError> {
+    let mut buf = Vec::new();
+    ParquetWriter::new(&mut buf)
+        .finish(df)
+        .map_err(|e| TableError::Encode(e.to_string()))?;
+    Ok(buf)
+}
+
+/// CSV bytes of a table (header row, comma-separated).
+pub fn to_csv(df: &mut DataFrame) -> Result<Vec<u8>, TableError> {
+    let mut buf = Vec::new();
+    CsvWriter::new(&mut buf)
+        .include_header(true)
+        .finish(df)
+        .map_err(|e| TableError::Encode(e.to_string()))?;
+    Ok(buf)
+}
+
+/// `measurements.ti3`: CGATS with the design CMYK of both layers (%) and the
+/// measured RGB (linear, relative to white, %) with its standard deviation.
+pub fn write_ti3(
+    patches: &[ManifestPatch],
+    readings: &[MergedReading],
+    originator: &str,
+    created: &str,
+) -> String {
+    let fields = [
+        "SAMPLE_ID",
+        "SAMPLE_LOC",
+        "MEL_CMYK_C",
+        "MEL_CMYK_M",
+        "MEL_CMYK_Y",
+        "MEL_CMYK_K",
+        "HEM_CMYK_C",
+        "HEM_CMYK_M",
+        "HEM_CMYK_Y",
+        "HEM_CMYK_K",
+        "RGB_R",
+        "RGB_G",
+        "RGB_B",
+        "STDEV_R",
+        "STDEV_G",
+        "STDEV_B",
+    ];
+    let mut out = String::from("CTI3\n\n");
+    out.push_str("DESCRIPTOR \"skincal measurements: design CMYK of both layers, measured linear RGB relative to white\"\n");
+    out.push_str(&format!(
+        "ORIGINATOR \"{originator}\"\nCREATED \"{created}\"\n"
+    ));
+    for f in &fields[2..10] {
+        out.push_str(&format!("KEYWORD \"{f}\"\n"));
+    }
+    out.push_str(&format!(
+        "\nNUMBER_OF_FIELDS {}\nBEGIN_DATA_FORMAT\n{}\nEND_DATA_FORMAT\n\n",
+        fields.len(),
+        fields.join(" ")
+    ));
+    out.push_str(&format!("NUMBER_OF_SETS {}\nBEGIN_DATA\n", patches.len()));
+    for (p, r) in patches.iter().zip(readings) {
+        let pct = |c: &[f32; 4]| c.map(|v| format!("{:.4}", 100.0 * v)).join(" ");
+        let rgb = r
+            .reading
+            .rgb
+            .map(|s| format!("{:.4}", 100.0 * s.trimmed_mean))
+            .join(" ");
+        let sd = r
+            .reading
+            .rgb
+            .map(|s| format!("{:.4}", 100.0 * s.sd))
+            .join(" ");
+        out.push_str(&format!(
+            "{} \"{}\" {} {} {rgb} {sd}\n",
+            p.id,
+            p.location,
+            pct(&p.melanin.cmyk),
+            pct(&p.hemoglobin.cmyk)
+        ));
+    }
+    out.push_str("END_DATA\n");
+    out
+}

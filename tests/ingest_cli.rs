@@ -1,0 +1,360 @@
+//! `skincal ingest` on virtual-lab photos: outputs that other tools open,
+//! merging photos, the manual fallback, and the error cases.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{assert_user_error, path, skincal, stderr, write_basis};
+
+/// A 180 x 300 dpi chart (or `levels` x `levels`) and its photo(s) in `dir`.
+fn chart_and_photo(
+    dir: &Path,
+    name: &str,
+    spec: Option<&str>,
+    seeds: &[&str],
+) -> (PathBuf, Vec<PathBuf>) {
+    let basis = write_basis(dir);
+    let chart = dir.join(name);
+    let mut args = vec![
+        "target",
+        "--basis",
+        path(&basis),
+        "--dpi",
+        "180,300",
+        "-o",
+        path(&chart),
+    ];
+    let spec_path = dir.join(format!("{name}.toml"));
+    if let Some(text) = spec {
+        std::fs::write(&spec_path, text).unwrap();
+        args.extend(["--spec", path(&spec_path)]);
+    }
+    let o = skincal(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let photos = seeds
+        .iter()
+        .map(|seed| {
+            let out = dir.join(format!("{name}-photo-{seed}"));
+            let o = skincal(&[
+                "simulate",
+                "print-photo",
+                "--target",
+                path(&chart.join("manifest.json")),
+                "--camera-size",
+                "1600x1200",
+                "--rotation",
+                "17",
+                "--fill",
+                "0.7",
+                "--seed",
+                seed,
+                "-o",
+                path(&out),
+            ]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            out
+        })
+        .collect();
+    (chart, photos)
+}
+
+fn ingest(chart: &Path, photos: &[PathBuf], extra: &[&str], out: &Path) -> std::process::Output {
+    let basis = chart.parent().unwrap().join("basis.json");
+    let mut args: Vec<String> = [
+        "ingest",
+        "--target",
+        path(&chart.join("manifest.json")),
+        "--basis",
+        path(&basis),
+    ]
+    .map(String::from)
+    .to_vec();
+    for p in photos {
+        args.extend([
+            "--photo".to_string(),
+            path(&p.join("chart.tiff")).to_string(),
+        ]);
+    }
+    for (flag, file) in [("--white", "white.tiff"), ("--dark", "dark.tiff")] {
+        args.extend([flag.to_string(), path(&photos[0].join(file)).to_string()]);
+    }
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args.extend(["-o".to_string(), path(out).to_string()]);
+    skincal(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+fn floats(df: &polars::prelude::DataFrame, name: &str) -> Vec<f64> {
+    let c = df.column(name).unwrap().f64().unwrap().clone();
+    (0..df.height()).map(|i| c.get(i).unwrap()).collect()
+}
+
+#[test]
+fn ingest_writes_tables_that_other_tools_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1"]);
+    let out = dir.path().join("meas");
+    let o = ingest(&chart, &photos, &[], &out);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let csv = std::fs::read_to_string(out.join("measurements.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 901);
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .starts_with("id,location,row,col,melanin_index")
+    );
+    use polars::prelude::*;
+    let df = ParquetReader::new(std::fs::File::open(out.join("measurements.parquet")).unwrap())
+        .finish()
+        .unwrap();
+    assert_eq!(df.height(), 900);
+    assert_eq!(df.column("id").unwrap().dtype(), &DataType::Int64);
+    assert_eq!(
+        df.column("flag_outlier").unwrap().dtype(),
+        &DataType::Boolean
+    );
+    let ti3 = std::fs::read_to_string(out.join("measurements.ti3")).unwrap();
+    assert!(
+        ti3.starts_with("CTI3") && ti3.contains("NUMBER_OF_SETS 900") && ti3.contains("STDEV_R")
+    );
+    let ingest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("ingest.json")).unwrap()).unwrap();
+    let residuals = ingest["photos"][0]["fiducial_residuals_px"]
+        .as_array()
+        .unwrap();
+    assert!(
+        residuals.iter().all(|r| r.as_f64().unwrap() < 1.0),
+        "{residuals:?}"
+    );
+    assert_eq!(
+        ingest["inputs"]["target"]["sha256"].as_str().unwrap().len(),
+        64
+    );
+    assert!(image::open(out.join("overlay.png")).is_ok());
+
+    // Measured RGB follows the lab's truth (area mean: see docs/measurements.md).
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(photos[0].join("truth.json")).unwrap())
+            .unwrap();
+    let g = floats(&df, "g_mean");
+    let mut worst = 0.0f64;
+    for (i, t) in truth["patches"].as_array().unwrap().iter().enumerate() {
+        worst = worst.max((g[i] - t["linear_rgb"][1].as_f64().unwrap()).abs());
+    }
+    assert!(worst < 0.03, "worst green error {worst}");
+}
+
+#[test]
+fn two_photos_merge_and_manual_corners_agree_with_detection() {
+    let dir = tempfile::tempdir().unwrap();
+    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1", "2"]);
+    let out = dir.path().join("meas");
+    let o = ingest(&chart, &photos, &[], &out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    use polars::prelude::*;
+    let df = ParquetReader::new(std::fs::File::open(out.join("measurements.parquet")).unwrap())
+        .finish()
+        .unwrap();
+    let used = df.column("photos_used").unwrap().i64().unwrap().clone();
+    assert!((0..900).filter(|&i| used.get(i) == Some(2)).count() > 850);
+    let dis = floats(&df, "g_disagreement");
+    assert!(dis.iter().any(|&v| v > 0.0));
+
+    // --corners with the lab's fiducial centres gives the same readings.
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(photos[0].join("truth.json")).unwrap())
+            .unwrap();
+    let centre = |name: &str| {
+        let f = truth["fiducials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == name)
+            .unwrap();
+        (
+            f["centre_px"][0].as_f64().unwrap(),
+            f["centre_px"][1].as_f64().unwrap(),
+        )
+    };
+    let corners: Vec<String> = ["top-left", "top-right", "bottom-right", "bottom-left"]
+        .iter()
+        .flat_map(|n| {
+            let (x, y) = centre(n);
+            [format!("{x}"), format!("{y}")]
+        })
+        .collect();
+    let manual = dir.path().join("manual");
+    let o = ingest(
+        &chart,
+        &photos[..1],
+        &["--corners", &corners.join(",")],
+        &manual,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let auto = dir.path().join("auto");
+    assert!(ingest(&chart, &photos[..1], &[], &auto).status.success());
+    let read = |d: &Path| {
+        ParquetReader::new(std::fs::File::open(d.join("measurements.parquet")).unwrap())
+            .finish()
+            .unwrap()
+    };
+    let (a, m) = (read(&auto), read(&manual));
+    let (ga, gm) = (floats(&a, "g_mean"), floats(&m, "g_mean"));
+    // The two registrations differ by a fraction of a pixel (the detected
+    // centroids vs the lab's projected centres), which moves ~3 % of each
+    // window's pixels in or out; with the halftone texture resolved (window
+    // edge vs centre differ by a few hundredths) that changes a patch mean by
+    // ~0.002 on average and up to ~0.01 (measured: 0.0020, 0.0113).
+    let diffs: Vec<f64> = ga.iter().zip(&gm).map(|(x, y)| (x - y).abs()).collect();
+    let (mean, worst) = (
+        diffs.iter().sum::<f64>() / diffs.len() as f64,
+        diffs.iter().copied().fold(0.0, f64::max),
+    );
+    eprintln!("manual vs automatic registration: mean |dG| {mean:.5}, worst {worst:.4}");
+    assert!(
+        mean < 0.005 && worst < 0.03,
+        "manual and automatic registration differ: mean {mean}, worst {worst}"
+    );
+}
+
+#[test]
+fn ingest_errors_are_user_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1"]);
+    let out = dir.path().join("meas");
+
+    // A photo with no chart in it: the white reference itself.
+    let blank = dir.path().join("blank");
+    std::fs::create_dir(&blank).unwrap();
+    for f in ["white.tiff", "dark.tiff"] {
+        std::fs::copy(photos[0].join(f), blank.join(f)).unwrap();
+    }
+    std::fs::copy(photos[0].join("white.tiff"), blank.join("chart.tiff")).unwrap();
+    assert_user_error(
+        &ingest(&chart, &[blank], &[], &out),
+        "corner fiducials",
+        &out,
+    );
+
+    // The photo of another chart (20 x 20 levels) ingested against this manifest.
+    let other_spec = skincal::target::spec::DEFAULT_SPEC_TOML.replace("count = 30", "count = 20");
+    let (_, other) = chart_and_photo(dir.path(), "other", Some(&other_spec), &["1"]);
+    assert_user_error(&ingest(&chart, &other, &[], &out), "--corners", &out);
+
+    // Unreadable photo, white reference of another size.
+    let broken = dir.path().join("broken");
+    std::fs::create_dir(&broken).unwrap();
+    std::fs::write(broken.join("chart.tiff"), b"II*\0 not a tiff").unwrap();
+    for f in ["white.tiff", "dark.tiff"] {
+        std::fs::copy(photos[0].join(f), broken.join(f)).unwrap();
+    }
+    assert_user_error(
+        &ingest(&chart, &[broken], &[], &out),
+        "cannot decode image",
+        &out,
+    );
+    let small = dir.path().join("small");
+    std::fs::create_dir(&small).unwrap();
+    std::fs::copy(photos[0].join("chart.tiff"), small.join("chart.tiff")).unwrap();
+    std::fs::copy(photos[0].join("dark.tiff"), small.join("dark.tiff")).unwrap();
+    std::fs::write(
+        small.join("white.tiff"),
+        skincal::capture::image_file::encode_rgb16_tiff(8, 8, &[60000; 192]).unwrap(),
+    )
+    .unwrap();
+    assert_user_error(
+        &ingest(&chart, &[small], &[], &out),
+        "white reference is 8x8",
+        &out,
+    );
+    let o = ingest(&chart, &photos, &["--corners", "1,2,3"], &out);
+    assert_user_error(&o, "eight numbers", &out);
+}
+
+#[test]
+fn flat_field_removes_uneven_light_between_corner_and_centre() {
+    // The same chart photographed small, once at the frame centre and once
+    // in a corner, where vignetting and the light gradient are strongest.
+    let dir = tempfile::tempdir().unwrap();
+    let basis = write_basis(dir.path());
+    let chart = dir.path().join("chart");
+    assert!(
+        skincal(&[
+            "target",
+            "--basis",
+            path(&basis),
+            "--dpi",
+            "180,300",
+            "-o",
+            path(&chart)
+        ])
+        .status
+        .success()
+    );
+    let shoot = |name: &str, offset: &str| {
+        let out = dir.path().join(name);
+        let o = skincal(&[
+            "simulate",
+            "print-photo",
+            "--target",
+            path(&chart.join("manifest.json")),
+            "--camera-size",
+            "2000x1500",
+            "--fill",
+            "0.4",
+            "--rotation",
+            "3",
+            "--offset",
+            offset,
+            "--no-defects",
+            "-o",
+            path(&out),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let (centre, corner) = (shoot("centre", "0,0"), shoot("corner", "-0.36,-0.2"));
+    let read = |photo: &PathBuf, name: &str| {
+        let out = dir.path().join(name);
+        let o = ingest(&chart, std::slice::from_ref(photo), &[], &out);
+        assert!(o.status.success(), "{}", stderr(&o));
+        use polars::prelude::*;
+        ParquetReader::new(std::fs::File::open(out.join("measurements.parquet")).unwrap())
+            .finish()
+            .unwrap()
+    };
+    let (a, b) = (read(&centre, "m-centre"), read(&corner, "m-corner"));
+    for ch in ["r", "g", "b"] {
+        let (x, y) = (
+            floats(&a, &format!("{ch}_mean")),
+            floats(&b, &format!("{ch}_mean")),
+        );
+        let ratios: Vec<f64> = x.iter().zip(&y).map(|(p, q)| q / p).collect();
+        let mean_ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
+        eprintln!("{ch}: corner / centre patch means: mean ratio {mean_ratio:.4}");
+        assert!(
+            (mean_ratio - 1.0).abs() < 0.01,
+            "{ch}: corner reads {mean_ratio:.4} x the centre"
+        );
+    }
+}
+
+#[test]
+fn a_saturated_white_reference_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1"]);
+    let sat = dir.path().join("sat");
+    std::fs::create_dir(&sat).unwrap();
+    std::fs::copy(photos[0].join("chart.tiff"), sat.join("chart.tiff")).unwrap();
+    std::fs::copy(photos[0].join("dark.tiff"), sat.join("dark.tiff")).unwrap();
+    std::fs::write(
+        sat.join("white.tiff"),
+        skincal::capture::image_file::encode_rgb16_tiff(1600, 1200, &vec![65535; 1600 * 1200 * 3])
+            .unwrap(),
+    )
+    .unwrap();
+    let out = dir.path().join("meas");
+    assert_user_error(&ingest(&chart, &[sat], &[], &out), "saturated", &out);
+}
