@@ -221,8 +221,9 @@ fn patch_means_match_the_lab_truth_and_clean_patches_are_not_flagged() {
         .filter(|r| r.flags.any())
         .map(|r| r.id)
         .collect();
+    eprintln!("clean photo: {} patches flagged {flagged:?}", flagged.len());
     assert!(
-        flagged.len() <= 9,
+        flagged.is_empty(),
         "clean photo flagged {} patches: {flagged:?}",
         flagged.len()
     );
@@ -265,8 +266,12 @@ fn dust_over_a_few_patches_flags_those_patches() {
         .filter(|r| !dusty.contains(&r.id) && r.flags.any())
         .map(|r| r.id)
         .collect();
+    eprintln!(
+        "dusty photo: {} other patches flagged {others:?}",
+        others.len()
+    );
     assert!(
-        others.len() <= 9,
+        others.is_empty(),
         "{} clean patches flagged: {others:?}",
         others.len()
     );
