@@ -8,6 +8,7 @@
 use polars::prelude::*;
 
 use crate::capture::patches::MergedReading;
+use crate::target::cgats::{CgatsHeader, cgats_document, percent};
 use crate::target::manifest::ManifestPatch;
 
 /// Why a table could not be written.
@@ -189,22 +190,7 @@ pub fn write_ti3(
         "STDEV_G",
         "STDEV_B",
     ];
-    let mut out = String::from("CTI3\n\n");
-    out.push_str("DESCRIPTOR \"skincal measurements: design CMYK of both layers, measured linear RGB relative to white\"\n");
-    out.push_str(&format!(
-        "ORIGINATOR \"{originator}\"\nCREATED \"{created}\"\n"
-    ));
-    for f in &fields[2..10] {
-        out.push_str(&format!("KEYWORD \"{f}\"\n"));
-    }
-    out.push_str(&format!(
-        "\nNUMBER_OF_FIELDS {}\nBEGIN_DATA_FORMAT\n{}\nEND_DATA_FORMAT\n\n",
-        fields.len(),
-        fields.join(" ")
-    ));
-    out.push_str(&format!("NUMBER_OF_SETS {}\nBEGIN_DATA\n", patches.len()));
-    for (p, r) in patches.iter().zip(readings) {
-        let pct = |c: &[f32; 4]| c.map(|v| format!("{:.4}", 100.0 * v)).join(" ");
+    let rows = patches.iter().zip(readings).map(|(p, r)| {
         let rgb = r
             .reading
             .rgb
@@ -215,14 +201,20 @@ pub fn write_ti3(
             .rgb
             .map(|s| format!("{:.4}", 100.0 * s.sd))
             .join(" ");
-        out.push_str(&format!(
-            "{} \"{}\" {} {} {rgb} {sd}\n",
+        format!(
+            "{} \"{}\" {} {} {rgb} {sd}",
             p.id,
             p.location,
-            pct(&p.melanin.cmyk),
-            pct(&p.hemoglobin.cmyk)
-        ));
-    }
-    out.push_str("END_DATA\n");
-    out
+            percent(&p.melanin.cmyk),
+            percent(&p.hemoglobin.cmyk)
+        )
+    });
+    let header = CgatsHeader {
+        kind: "CTI3",
+        descriptor: "skincal measurements: design CMYK of both layers, measured linear RGB relative to white",
+        originator,
+        created,
+        extra: &[],
+    };
+    cgats_document(&header, &fields, &fields[2..10], rows)
 }

@@ -31,37 +31,76 @@ pub fn write_ti1(
     originator: &str,
     created: &str,
 ) -> String {
-    let mut out = String::new();
-    out.push_str("CTI1\n\n");
-    out.push_str("DESCRIPTOR \"skincal two-layer skin chart: melanin-layer and hemoglobin-layer CMYK of each patch\"\n");
-    out.push_str(&format!("ORIGINATOR \"{originator}\"\n"));
-    out.push_str(&format!("CREATED \"{created}\"\n"));
-    out.push_str("COLOR_REP \"CMYK\"\n");
-    for field in &FIELDS[2..] {
+    let rows = layout.patches.iter().map(|p| {
+        let (m, h) = (&melanin[p.melanin_index], &hemoglobin[p.hemoglobin_index]);
+        format!(
+            "{} \"{}\" {} {} {:.6} {:.6}",
+            p.id,
+            p.location,
+            percent(&m.cmyk),
+            percent(&h.cmyk),
+            m.concentration,
+            h.concentration
+        )
+    });
+    let header = CgatsHeader {
+        kind: "CTI1",
+        descriptor: "skincal two-layer skin chart: melanin-layer and hemoglobin-layer CMYK of each patch",
+        originator,
+        created,
+        extra: &[("COLOR_REP", "CMYK")],
+    };
+    cgats_document(&header, &FIELDS, &FIELDS[2..], rows)
+}
+
+/// CMYK coverages (0..1) as space-separated percentages.
+pub fn percent(cmyk: &[f32; 4]) -> String {
+    cmyk.map(|v| format!("{:.4}", 100.0 * v)).join(" ")
+}
+
+/// The keywords at the top of a CGATS file.
+pub struct CgatsHeader<'a> {
+    /// File signature, e.g. `CTI1` (target) or `CTI3` (measurements).
+    pub kind: &'a str,
+    /// `DESCRIPTOR`.
+    pub descriptor: &'a str,
+    /// `ORIGINATOR`.
+    pub originator: &'a str,
+    /// `CREATED`.
+    pub created: &'a str,
+    /// Further keyword/value pairs.
+    pub extra: &'a [(&'a str, &'a str)],
+}
+
+/// A whole CGATS document: header, `KEYWORD` declarations of the
+/// non-standard `declared` fields, the data format and one line per row
+/// (`rows` already formatted, fields space-separated).
+pub fn cgats_document(
+    header: &CgatsHeader,
+    fields: &[&str],
+    declared: &[&str],
+    rows: impl Iterator<Item = String>,
+) -> String {
+    let mut out = format!("{}\n\n", header.kind);
+    out.push_str(&format!("DESCRIPTOR \"{}\"\n", header.descriptor));
+    out.push_str(&format!("ORIGINATOR \"{}\"\n", header.originator));
+    out.push_str(&format!("CREATED \"{}\"\n", header.created));
+    for (k, v) in header.extra {
+        out.push_str(&format!("{k} \"{v}\"\n"));
+    }
+    for field in declared {
         out.push_str(&format!("KEYWORD \"{field}\"\n"));
     }
     out.push_str(&format!(
-        "\nNUMBER_OF_FIELDS {}\nBEGIN_DATA_FORMAT\n",
-        FIELDS.len()
+        "\nNUMBER_OF_FIELDS {}\nBEGIN_DATA_FORMAT\n{}\nEND_DATA_FORMAT\n\n",
+        fields.len(),
+        fields.join(" ")
     ));
-    out.push_str(&FIELDS.join(" "));
-    out.push_str("\nEND_DATA_FORMAT\n\n");
-    out.push_str(&format!(
-        "NUMBER_OF_SETS {}\nBEGIN_DATA\n",
-        layout.patches.len()
-    ));
-    for p in &layout.patches {
-        let (m, h) = (&melanin[p.melanin_index], &hemoglobin[p.hemoglobin_index]);
-        let pct = |c: &[f32; 4]| c.map(|v| format!("{:.4}", 100.0 * v)).join(" ");
-        out.push_str(&format!(
-            "{} \"{}\" {} {} {:.6} {:.6}\n",
-            p.id,
-            p.location,
-            pct(&m.cmyk),
-            pct(&h.cmyk),
-            m.concentration,
-            h.concentration
-        ));
+    let rows: Vec<String> = rows.collect();
+    out.push_str(&format!("NUMBER_OF_SETS {}\nBEGIN_DATA\n", rows.len()));
+    for r in rows {
+        out.push_str(&r);
+        out.push('\n');
     }
     out.push_str("END_DATA\n");
     out
