@@ -11,6 +11,7 @@ use skincal::capture::overlay::render_overlay;
 use skincal::capture::patches::{PatchReading, ReadOptions, merge_readings, read_patches};
 use skincal::capture::radiometry::densities;
 use skincal::capture::registration::{Registration, luminance, register};
+use skincal::capture::{Radiometry, load_rgb};
 use skincal::io::write_all_atomic;
 use skincal::pigment::DensitySource;
 use skincal::table::{measurements_frame, to_csv, to_parquet, write_ti3};
@@ -74,8 +75,28 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
     let mut per_photo: Vec<Vec<PatchReading>> = Vec::new();
     let mut photos_json = Vec::new();
     let mut overlay = None;
+    // The references are read (and the white smoothed) once, with the first photo.
+    let mut shared: Option<(u8, Radiometry)> = None;
     for photo in &args.photo {
-        let (image, radiometry, _) = args.radiometry.load(photo, ui)?;
+        let (image, radiometry) = match &shared {
+            None => {
+                let (image, radiometry, _) = args.radiometry.load(photo, ui)?;
+                shared = Some((image.file_bits(), radiometry.clone()));
+                (image, radiometry)
+            }
+            Some((bits, radiometry)) => {
+                ui.step(&format!("reading {}", photo.display()));
+                let image = load_rgb(photo, "photo")?;
+                if image.file_bits() != *bits {
+                    return Err(Failure::user(anyhow::anyhow!(
+                        "{} is {}-bit but the first photo is {bits}-bit: all photos of one ingest must come from the same camera settings",
+                        photo.display(),
+                        image.file_bits()
+                    )));
+                }
+                (image, radiometry.clone())
+            }
+        };
         ui.step(&format!("flat-fielding {}", photo.display()));
         let dens = densities(&image, &radiometry)?;
         ui.step(&format!("finding the chart in {}", photo.display()));
