@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{assert_user_error, path, skincal, stderr, write_basis};
+use common::{assert_user_error, make_target, path, print_photo, skincal, stderr, write_basis};
 
 /// A 180 x 300 dpi chart (or `levels` x `levels`) and its photo(s) in `dir`.
 fn chart_and_photo(
@@ -36,23 +36,20 @@ fn chart_and_photo(
         .iter()
         .map(|seed| {
             let out = dir.join(format!("{name}-photo-{seed}"));
-            let o = skincal(&[
-                "simulate",
-                "print-photo",
-                "--target",
-                path(&chart.join("manifest.json")),
-                "--camera-size",
-                "1600x1200",
-                "--rotation",
-                "17",
-                "--fill",
-                "0.7",
-                "--seed",
-                seed,
-                "-o",
-                path(&out),
-            ]);
-            assert!(o.status.success(), "{}", stderr(&o));
+            print_photo(
+                &chart,
+                &out,
+                &[
+                    "--camera-size",
+                    "1600x1200",
+                    "--rotation",
+                    "17",
+                    "--fill",
+                    "0.7",
+                    "--seed",
+                    seed,
+                ],
+            );
             out
         })
         .collect();
@@ -278,28 +275,10 @@ fn flat_field_removes_uneven_light_between_corner_and_centre() {
     // The same chart photographed small, once at the frame centre and once
     // in a corner, where vignetting and the light gradient are strongest.
     let dir = tempfile::tempdir().unwrap();
-    let basis = write_basis(dir.path());
-    let chart = dir.path().join("chart");
-    assert!(
-        skincal(&[
-            "target",
-            "--basis",
-            path(&basis),
-            "--dpi",
-            "180,300",
-            "-o",
-            path(&chart)
-        ])
-        .status
-        .success()
-    );
+    let chart = make_target(dir.path(), "180,300");
     let shoot = |name: &str, offset: &str| {
         let out = dir.path().join(name);
-        let o = skincal(&[
-            "simulate",
-            "print-photo",
-            "--target",
-            path(&chart.join("manifest.json")),
+        let args = [
             "--camera-size",
             "2000x1500",
             "--fill",
@@ -309,10 +288,8 @@ fn flat_field_removes_uneven_light_between_corner_and_centre() {
             "--offset",
             offset,
             "--no-defects",
-            "-o",
-            path(&out),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        ];
+        print_photo(&chart, &out, &args);
         out
     };
     let (centre, corner) = (shoot("centre", "0,0"), shoot("corner", "-0.36,-0.2"));

@@ -5,53 +5,30 @@ mod common;
 
 use std::path::Path;
 
-use common::{path, skincal, stderr, write_basis};
+use common::{load_photo, make_target, print_photo};
 use skincal::capture::radiometry::densities;
 use skincal::capture::registration::{luminance, register};
-use skincal::capture::{Radiometry, WhiteReference, load_rgb};
-use skincal::color::Transfer;
 
 #[test]
 fn finds_the_chart_at_any_rotation_within_a_pixel() {
     let dir = tempfile::tempdir().unwrap();
-    let basis = write_basis(dir.path());
-    let chart = dir.path().join("chart");
-    assert!(
-        skincal(&[
-            "target",
-            "--basis",
-            path(&basis),
-            "--dpi",
-            "90,150",
-            "-o",
-            path(&chart)
-        ])
-        .status
-        .success()
-    );
+    let chart = make_target(dir.path(), "90,150");
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     for rotation in ["0", "90", "180", "270", "17", "-133"] {
         let photos = dir.path().join(format!("photo{rotation}"));
-        let o = skincal(&[
-            "simulate",
-            "print-photo",
-            "--target",
-            path(&chart.join("manifest.json")),
-            "--camera-size",
-            "1600x1200",
-            "--rotation",
-            rotation,
-            "--fill",
-            "0.7",
-            "-o",
-            path(&photos),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let load = |name: &str| load_rgb(&photos.join(name), "photo").unwrap();
-        let image = load("chart.tiff");
-        let mut r = Radiometry::new(Transfer::Linear);
-        r.white = WhiteReference::Image(load("white.tiff"));
-        r.dark = Some(load("dark.tiff"));
+        print_photo(
+            &chart,
+            &photos,
+            &[
+                "--camera-size",
+                "1600x1200",
+                "--rotation",
+                rotation,
+                "--fill",
+                "0.7",
+            ],
+        );
+        let (image, r) = load_photo(&photos);
         let lum = luminance(&densities(&image, &r).unwrap());
         let reg = register(&lum, image.width, image.height, &manifest.fiducials)
             .unwrap_or_else(|e| panic!("rotation {rotation}: {e}"));
@@ -102,21 +79,7 @@ fn finds_the_chart_at_any_rotation_within_a_pixel() {
 #[test]
 fn a_photo_without_a_chart_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let basis = write_basis(dir.path());
-    let chart = dir.path().join("chart");
-    assert!(
-        skincal(&[
-            "target",
-            "--basis",
-            path(&basis),
-            "--dpi",
-            "60,100",
-            "-o",
-            path(&chart)
-        ])
-        .status
-        .success()
-    );
+    let chart = make_target(dir.path(), "60,100");
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     let blank = vec![0.8f32; 400 * 300];
     assert!(register(&blank, 400, 300, &manifest.fiducials).is_err());
@@ -135,45 +98,24 @@ fn photograph_and_read(
     Vec<skincal::capture::patches::PatchReading>,
     serde_json::Value,
 ) {
-    let basis_path = write_basis(dir);
-    let chart = dir.join("chart");
-    assert!(
-        skincal(&[
-            "target",
-            "--basis",
-            path(&basis_path),
-            "--dpi",
-            "180,300",
-            "-o",
-            path(&chart)
-        ])
-        .status
-        .success()
-    );
+    let chart = make_target(dir, "180,300");
     let photos = dir.join("photos");
-    let o = skincal(&[
-        "simulate",
-        "print-photo",
-        "--target",
-        path(&chart.join("manifest.json")),
-        "--camera-size",
-        "1600x1200",
-        "--rotation",
-        "17",
-        "--fill",
-        "0.7",
-        "-o",
-        path(&photos),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    print_photo(
+        &chart,
+        &photos,
+        &[
+            "--camera-size",
+            "1600x1200",
+            "--rotation",
+            "17",
+            "--fill",
+            "0.7",
+        ],
+    );
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     let truth = truth(&photos);
-    let load = |name: &str| load_rgb(&photos.join(name), "photo").unwrap();
-    let mut image = load("chart.tiff");
+    let (mut image, r) = load_photo(&photos);
     tamper(&mut image, &truth);
-    let mut r = Radiometry::new(Transfer::Linear);
-    r.white = WhiteReference::Image(load("white.tiff"));
-    r.dark = Some(load("dark.tiff"));
     let dens = densities(&image, &r).unwrap();
     let reg = register(
         &luminance(&dens),

@@ -4,27 +4,10 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use common::{assert_user_error, path, skincal, stderr, write_basis};
+use common::{assert_user_error, make_target, path, print_photo, skincal, stderr};
 use skincal::capture::{Samples, load_rgb};
-
-/// A default-spec target at 180 x 300 dpi (a quarter of the printer's) in `dir/chart`.
-fn low_dpi_target(dir: &Path) -> PathBuf {
-    let basis = write_basis(dir);
-    let out = dir.join("chart");
-    let o = skincal(&[
-        "target",
-        "--basis",
-        path(&basis),
-        "--dpi",
-        "180,300",
-        "-o",
-        path(&out),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    out
-}
 
 fn codes(p: &Path) -> (usize, usize, Vec<u16>) {
     let img = load_rgb(p, "photo").unwrap();
@@ -45,22 +28,9 @@ fn read_f32_tiff(p: &Path) -> Vec<f32> {
 #[test]
 fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
     let dir = tempfile::tempdir().unwrap();
-    let chart = low_dpi_target(dir.path());
-    let manifest = chart.join("manifest.json");
+    let chart = make_target(dir.path(), "180,300");
     let run = |seed: &str, size: &str, out: &Path| {
-        let o = skincal(&[
-            "simulate",
-            "print-photo",
-            "--target",
-            path(&manifest),
-            "--camera-size",
-            size,
-            "--seed",
-            seed,
-            "-o",
-            path(out),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        print_photo(&chart, out, &["--camera-size", size, "--seed", seed])
     };
     let (a, b, c, d) = (
         dir.path().join("a"),
@@ -126,7 +96,7 @@ fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
 #[test]
 fn bad_manifests_name_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let chart = low_dpi_target(dir.path());
+    let chart = make_target(dir.path(), "180,300");
     let manifest = chart.join("manifest.json");
     let out = dir.path().join("photo");
     let args = |m: &Path| {
@@ -214,7 +184,7 @@ fn simulated_skin_separates_into_maps_that_follow_the_truth() {
 fn more_clear_layers_blur_the_lower_layer_but_keep_its_tone() {
     use skincal::sim::print_photo::{PrintPhotoOptions, print, read_manifest, read_planes};
     let dir = tempfile::tempdir().unwrap();
-    let chart = low_dpi_target(dir.path());
+    let chart = make_target(dir.path(), "180,300");
     let manifest = read_manifest(&chart.join("manifest.json")).unwrap();
     let planes = read_planes(&manifest, &chart).unwrap();
     let mut options = PrintPhotoOptions::default();

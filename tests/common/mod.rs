@@ -41,3 +41,43 @@ pub fn assert_user_error(o: &Output, hint: &str, output: &Path) {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!output.exists(), "{} was created", output.display());
 }
+
+/// Writes the reference basis and a default-spec target at `dpi` ("X,Y")
+/// into `dir/chart`; returns the chart directory.
+pub fn make_target(dir: &Path, dpi: &str) -> PathBuf {
+    let basis = write_basis(dir);
+    let chart = dir.join("chart");
+    let o = skincal(&[
+        "target",
+        "--basis",
+        path(&basis),
+        "--dpi",
+        dpi,
+        "-o",
+        path(&chart),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    chart
+}
+
+/// Prints and photographs `chart/manifest.json` into `out` with the extra
+/// `simulate print-photo` arguments; asserts success.
+pub fn print_photo(chart: &Path, out: &Path, args: &[&str]) {
+    let manifest = chart.join("manifest.json");
+    let mut all = vec!["simulate", "print-photo", "--target", path(&manifest)];
+    all.extend_from_slice(args);
+    all.extend(["-o", path(out)]);
+    let o = skincal(&all);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// The `chart.tiff` of a print-photo directory and its radiometry (linear,
+/// the directory's white reference and dark frame).
+pub fn load_photo(dir: &Path) -> (skincal::capture::RgbImage, skincal::capture::Radiometry) {
+    use skincal::capture::{Radiometry, WhiteReference, load_rgb};
+    let load = |name: &str| load_rgb(&dir.join(name), "photo").unwrap();
+    let mut r = Radiometry::new(skincal::color::Transfer::Linear);
+    r.white = WhiteReference::Image(load("white.tiff"));
+    r.dark = Some(load("dark.tiff"));
+    (load("chart.tiff"), r)
+}
