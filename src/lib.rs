@@ -8,7 +8,9 @@
 //! - [`capture`]: image files in and out, white/dark reference correction, regions.
 //! - [`pigment`]: the melanin/hemoglobin basis, its estimation (PCA + FastICA)
 //!   and the per-pixel decomposition (Tsumura et al.).
-//! - [`stats`]: small order statistics shared by the stages.
+//! - [`stats`]: order statistics, correlation and t-tests shared by the stages.
+//! - [`fit`]: models from measured pigments to CMYK (LUT, regression, network),
+//!   leave-one-out scores and t-tests between methods.
 //! - [`table`]: the measurement table (polars: Parquet, CSV) and its CGATS form.
 //! - [`halftone`]: Floyd–Steinberg error diffusion to packed bit planes.
 //! - [`target`]: the printable chart: spec, layout, plates, manifest, CGATS.
@@ -18,6 +20,7 @@
 
 pub mod capture;
 pub mod color;
+pub mod fit;
 pub mod halftone;
 pub mod io;
 pub mod pigment;

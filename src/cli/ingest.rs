@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
-use sha2::{Digest, Sha256};
 use skincal::capture::homography::PlaneHomography;
 use skincal::capture::overlay::render_overlay;
 use skincal::capture::patches::{PatchReading, ReadOptions, merge_readings, read_patches};
@@ -283,14 +282,7 @@ fn manual_registration(
 }
 
 fn sha256_file(path: &Path) -> Result<String, Failure> {
-    let bytes = std::fs::read(path).map_err(|source| skincal::io::IoError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    Ok(Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    Ok(skincal::io::sha256_file(path)?)
 }
 
 fn parse_corners(s: &str) -> Result<[[f64; 2]; 4], String> {

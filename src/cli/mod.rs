@@ -5,6 +5,7 @@ mod args;
 mod basis;
 mod demo;
 mod failure;
+mod fit;
 mod ingest;
 mod progress;
 mod separate;
@@ -21,11 +22,12 @@ pub use failure::Failure;
 ///
 /// Separates melanin and hemoglobin from skin photos (Tsumura's PCA + ICA
 /// method with shading removal), makes the printable two-layer pigment chart,
-/// and simulates printing and photographing it. Start with `skincal demo`.
+/// simulates printing and photographing it, reads photos of the printed
+/// chart, and fits and compares the models from pigments to CMYK. Start with `skincal demo`.
 #[derive(Debug, Parser)]
 #[command(name = "skincal", version, about, long_about, propagate_version = true)]
 #[command(
-    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos"
+    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal fit meas/measurements.parquet -o fit"
 )]
 struct Cli {
     /// No progress display and no informational messages (warnings and errors still print).
@@ -43,6 +45,7 @@ enum Command {
     Target(target::TargetArgs),
     Simulate(simulate::SimulateArgs),
     Ingest(ingest::IngestArgs),
+    Fit(fit::FitArgs),
     Demo(demo::DemoArgs),
 }
 
@@ -56,6 +59,7 @@ pub fn main() -> ExitCode {
         Command::Target(a) => target::run(a, &ui),
         Command::Simulate(a) => simulate::run(a, &ui),
         Command::Ingest(a) => ingest::run(a, &ui),
+        Command::Fit(a) => fit::run(a, &ui),
         Command::Demo(a) => demo::run(a, &ui),
     };
     match result {

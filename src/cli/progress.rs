@@ -17,10 +17,7 @@ impl Ui {
     pub fn new(quiet: bool) -> Self {
         let spinner = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let bar = ProgressBar::new_spinner();
-            bar.set_style(
-                ProgressStyle::with_template("{spinner} {msg} [{elapsed}]")
-                    .expect("valid template"),
-            );
+            bar.set_style(spinner_style());
             bar.enable_steady_tick(Duration::from_millis(120));
             bar
         });
@@ -30,7 +27,28 @@ impl Ui {
     /// Names the step now running.
     pub fn step(&self, message: &str) {
         if let Some(s) = &self.spinner {
+            s.set_style(spinner_style());
             s.set_message(message.to_string());
+        }
+    }
+
+    /// Shows a progress bar for a step with `total` units of work, `done` so far.
+    pub fn progress(&self, message: &str, done: u64, total: u64) {
+        if let Some(s) = &self.spinner {
+            if total <= 1 {
+                self.step(message);
+                return;
+            }
+            s.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} {msg} [{bar:30}] {pos}/{len} [{elapsed}, about {eta} left]",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            s.set_message(message.to_string());
+            s.set_length(total);
+            s.set_position(done);
         }
     }
 
@@ -59,4 +77,8 @@ impl Ui {
             None => f(),
         }
     }
+}
+
+fn spinner_style() -> ProgressStyle {
+    ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").expect("valid template")
 }

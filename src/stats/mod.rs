@@ -1,9 +1,11 @@
-//! Order statistics and correlation shared by the stages.
+//! Order statistics, correlation and t-tests shared by the stages.
 //!
 //! Knows nothing about pigments, charts or models.
 
 pub mod correlation;
 pub mod percentile;
+pub mod ttest;
 
 pub use correlation::pearson;
 pub use percentile::{Summary, percentile, percentiles};
+pub use ttest::{TTest, TTestError, TTestKind, holm, paired, t_test, welch};

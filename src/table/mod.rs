@@ -3,7 +3,9 @@
 //! for colour tools. Columns and units: `docs/measurements.md`.
 //!
 //! Computes no science: it lays out what ingest measured next to what the
-//! target designed.
+//! target designed. [`results`] holds the fit's result tables.
+
+pub mod results;
 
 use polars::prelude::*;
 

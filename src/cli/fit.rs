@@ -1,0 +1,281 @@
+//! `skincal fit`: fit and compare the models from measured pigments to CMYK.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+use skincal::fit::summary::{FitSummary, InputFile, SummaryContext, model_path};
+use skincal::fit::{Evaluation, FitError, FitPlan, Layer, MethodName, Scheme, evaluate};
+use skincal::io::{OutputFile, sha256_file, write_all_atomic};
+use skincal::stats::TTestKind;
+use skincal::table::results::{curves_frame, loo_frame};
+use skincal::table::{to_csv, to_parquet};
+
+use super::Failure;
+use super::progress::Ui;
+
+/// Fit and compare the models from measured pigments to the CMYK that printed them.
+///
+/// Methods: lut (nearest patch), regression (log-RGB least squares), mlp (the
+/// 3-20-30-20-4 network, Adam, 30 epochs), lut-idw (inverse-distance
+/// interpolation) and regression-joint (both pigments with cross terms), one
+/// model per layer. Each is scored by exact leave-one-out (or --folds K) and
+/// every pair is compared by a paired t-test on the per-patch errors with
+/// Holm's correction. Writes summary.json, loo.parquet + loo.csv (every
+/// held-out prediction), curves.csv (the network's RMSE per epoch) and
+/// models/ (each method fitted on all patches, JSON).
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal fit meas/measurements.parquet -o fit\n  skincal fit meas --methods lut,regression --folds 10 -o quick-fit\n  skincal fit meas/measurements.csv --exclude-flagged --seed 7 -o fit"
+)]
+pub struct FitArgs {
+    /// measurements.parquet (or .csv) written by `skincal ingest`, or its directory.
+    #[arg(value_name = "MEASUREMENTS")]
+    pub table: PathBuf,
+
+    /// Methods to fit, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "lut,regression,mlp,lut-idw,regression-joint"
+    )]
+    pub methods: Vec<MethodName>,
+
+    /// Leave out every flagged patch (patches flagged missing are always left out).
+    #[arg(long)]
+    pub exclude_flagged: bool,
+
+    /// K-fold cross-validation for a quick look instead of leave-one-out.
+    #[arg(long, value_name = "K")]
+    pub folds: Option<usize>,
+
+    /// Seeds the network's initial weights and batch order, the validation hold-out and the folds.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+
+    /// Network epochs (the paper's 30).
+    #[arg(long, default_value_t = 30)]
+    pub epochs: usize,
+
+    /// The t-test between methods: paired (same patches) or welch.
+    #[arg(long, default_value = "paired", value_parser = parse_test)]
+    pub test: TTestKind,
+
+    /// Significance level of the verdicts (Holm-adjusted p below it = significant).
+    #[arg(long, default_value_t = 0.05)]
+    pub alpha: f64,
+
+    /// Output directory.
+    #[arg(short, long, value_name = "FIT_DIR")]
+    pub output: PathBuf,
+}
+
+impl From<FitError> for Failure {
+    fn from(e: FitError) -> Self {
+        if e.is_user_error() {
+            Failure::user(e)
+        } else {
+            Failure::internal(e)
+        }
+    }
+}
+
+/// Runs `skincal fit`.
+pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = Instant::now();
+    let table = if args.table.is_dir() {
+        args.table.join("measurements.parquet")
+    } else {
+        args.table.clone()
+    };
+    let mut methods: Vec<MethodName> = Vec::new();
+    for m in &args.methods {
+        if !methods.contains(m) {
+            methods.push(*m);
+        }
+    }
+    let plan = FitPlan {
+        methods,
+        scheme: match args.folds {
+            None => Scheme::LeaveOneOut,
+            Some(k) => Scheme::KFold { k, seed: args.seed },
+        },
+        mlp: skincal::fit::mlp::MlpConfig {
+            epochs: args.epochs,
+            seed: args.seed,
+            ..Default::default()
+        },
+        test: args.test,
+        alpha: args.alpha,
+        ..Default::default()
+    };
+    ui.step(&format!("reading {}", table.display()));
+    let df = skincal::fit::read_measurements(&table)?;
+    let data = skincal::fit::fit_data(&df, args.exclude_flagged)?;
+    plan.validate(data.len())?;
+    let evaluation = evaluate(&data, &plan, &|stage, done, total| {
+        ui.progress(&format!("fitting {stage}"), done, total)
+    })?;
+
+    ui.step("writing the results");
+    let mut inputs = BTreeMap::new();
+    inputs.insert(
+        "measurements".to_string(),
+        InputFile {
+            path: table.display().to_string(),
+            sha256: sha256_file(&table)?,
+        },
+    );
+    let ingest_json = table.with_file_name("ingest.json");
+    let mut ingest_inputs = serde_json::Value::Null;
+    if ingest_json.is_file() {
+        inputs.insert(
+            "ingest".to_string(),
+            InputFile {
+                path: ingest_json.display().to_string(),
+                sha256: sha256_file(&ingest_json)?,
+            },
+        );
+        let text = skincal::io::read_text(&ingest_json)?;
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
+            ingest_inputs = serde_json::json!({"inputs": v["inputs"], "photos": v["photos"]
+                .as_array()
+                .map(|a| a.iter().map(|p| serde_json::json!({"path": p["path"], "sha256": p["sha256"]})).collect::<Vec<_>>())});
+        }
+    }
+    let summary = FitSummary::new(
+        &evaluation,
+        &data,
+        &plan,
+        SummaryContext {
+            created: skincal::io::utc_timestamp(),
+            producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
+            inputs,
+            ingest_inputs,
+            exclude_flagged: args.exclude_flagged,
+            seconds_total: started.elapsed().as_secs_f64(),
+        },
+    );
+    let files = output_files(&args.output, &evaluation, &data, &summary)?;
+    write_all_atomic(&files)?;
+    ui.clear();
+    print_table(ui, &summary, &evaluation);
+    ui.say(&format!(
+        "wrote {} (summary.json, loo.parquet, loo.csv, curves.csv, models/) in {:.1} s",
+        args.output.display(),
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
+fn output_files(
+    dir: &Path,
+    evaluation: &Evaluation,
+    data: &skincal::fit::FitData,
+    summary: &FitSummary,
+) -> Result<Vec<OutputFile>, Failure> {
+    let mut loo = loo_frame(evaluation, data).map_err(Failure::internal)?;
+    let mut curves = curves_frame(evaluation).map_err(Failure::internal)?;
+    let mut files: Vec<OutputFile> = vec![
+        (
+            dir.join("summary.json"),
+            serde_json::to_vec_pretty(summary).map_err(Failure::internal)?,
+        ),
+        (
+            dir.join("loo.parquet"),
+            to_parquet(&mut loo).map_err(Failure::internal)?,
+        ),
+        (
+            dir.join("loo.csv"),
+            to_csv(&mut loo).map_err(Failure::internal)?,
+        ),
+        (
+            dir.join("curves.csv"),
+            to_csv(&mut curves).map_err(Failure::internal)?,
+        ),
+    ];
+    for r in &evaluation.results {
+        files.push((
+            dir.join(model_path(r.method, r.layer)),
+            serde_json::to_vec(&r.model).map_err(Failure::internal)?,
+        ));
+    }
+    Ok(files)
+}
+
+fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &Evaluation) {
+    let scheme = match summary.scheme {
+        Scheme::LeaveOneOut => "leave-one-out".to_string(),
+        Scheme::KFold { k, .. } => format!("{k}-fold"),
+    };
+    ui.say(&format!(
+        "{scheme} RMSE (CMYK 0..1) on {} patches ({} excluded):",
+        summary.patches_used,
+        summary.excluded.len()
+    ));
+    ui.say(&format!(
+        "  {:<17} {:>9} {:>11} {:>8} {:>8} {:>8}  {}",
+        "method", "melanin", "hemoglobin", "both", "p95", "max", "vs best (paired t, Holm)"
+    ));
+    let best = summary.best;
+    for m in &summary.ranking {
+        let f = summary
+            .methods
+            .iter()
+            .find(|f| f.method == *m)
+            .expect("ranked");
+        let verdict = if *m == best {
+            "best".to_string()
+        } else {
+            verdict(evaluation, best, *m, summary.t_tests.alpha)
+        };
+        ui.say(&format!(
+            "  {:<17} {:>9.4} {:>11.4} {:>8.4} {:>8.4} {:>8.4}  {verdict}",
+            m.as_str(),
+            f.melanin.scores.rmse,
+            f.hemoglobin.scores.rmse,
+            f.both.rmse,
+            f.both.p95,
+            f.both.max
+        ));
+    }
+    for l in Layer::BOTH {
+        if let Some(r) = evaluation.result(MethodName::Regression, l)
+            && let skincal::fit::FittedModel::Regression(m) = &r.model
+        {
+            let c = m
+                .diagnostics
+                .condition_number
+                .map_or("infinite".to_string(), |c| format!("{c:.3e}"));
+            ui.say(&format!(
+                "  regression {}: rank {} of {} log features, condition number {c}",
+                l.name(),
+                m.diagnostics.effective_rank,
+                m.diagnostics.features
+            ));
+        }
+    }
+}
+
+fn verdict(evaluation: &Evaluation, best: MethodName, other: MethodName, alpha: f64) -> String {
+    let c = evaluation.comparisons.iter().find(|c| {
+        c.scope == "both" && ((c.a == best && c.b == other) || (c.a == other && c.b == best))
+    });
+    match c {
+        Some(c) => match c.p_holm {
+            Some(p) if c.significant => format!("worse, p = {p:.2e}"),
+            Some(p) => format!("not significantly different at alpha {alpha} (p = {p:.3})"),
+            None => c.note.clone().unwrap_or_default(),
+        },
+        None => String::new(),
+    }
+}
+
+fn parse_test(s: &str) -> Result<TTestKind, String> {
+    match s {
+        "paired" => Ok(TTestKind::Paired),
+        "welch" => Ok(TTestKind::Welch),
+        _ => Err(format!("unknown t-test '{s}': paired or welch")),
+    }
+}

@@ -1,0 +1,349 @@
+//! What the models learn from: per patch, the measured component colours of
+//! both pigments (inputs) and the CMYK that printed each layer (targets), read
+//! from ingest's measurement table.
+
+use std::path::Path;
+
+use polars::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::FitError;
+
+/// Fewest usable patches a fit accepts: LOO, a 10 % validation hold-out and
+/// the regression's 4..10 coefficients all need a margin above the parameters.
+pub const MIN_PATCHES: usize = 12;
+
+/// The two printed pigment layers; one model per layer and method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Layer {
+    /// The upper ("epidermis") layer, printed from the melanin concentration.
+    Melanin,
+    /// The lower ("dermis") layer, printed from the hemoglobin concentration.
+    Hemoglobin,
+}
+
+impl Layer {
+    /// Both layers, melanin first.
+    pub const BOTH: [Layer; 2] = [Layer::Melanin, Layer::Hemoglobin];
+
+    /// `melanin` or `hemoglobin`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layer::Melanin => "melanin",
+            Layer::Hemoglobin => "hemoglobin",
+        }
+    }
+
+    fn cmyk_prefix(self) -> &'static str {
+        match self {
+            Layer::Melanin => "mel_cmyk",
+            Layer::Hemoglobin => "hem_cmyk",
+        }
+    }
+}
+
+/// A model's input for one patch or pixel: the component colours
+/// `exp(-c s)` of both pigments, linear RGB relative to white (0..1].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PatchInputs {
+    /// Component colour of the layer's own pigment.
+    pub own: [f64; 3],
+    /// Component colour of the other layer's pigment (used by `regression-joint`).
+    pub other: [f64; 3],
+}
+
+/// One layer's training set: inputs and target CMYK (0..1) per usable patch.
+#[derive(Clone, Debug)]
+pub struct LayerData {
+    pub layer: Layer,
+    pub inputs: Vec<PatchInputs>,
+    pub targets: Vec<[f64; 4]>,
+}
+
+impl LayerData {
+    /// Number of patches.
+    pub fn len(&self) -> usize {
+        self.inputs.len()
+    }
+
+    /// True when there are no patches.
+    pub fn is_empty(&self) -> bool {
+        self.inputs.is_empty()
+    }
+
+    /// The patches at `rows`, in that order.
+    pub fn subset(&self, rows: &[usize]) -> LayerData {
+        LayerData {
+            layer: self.layer,
+            inputs: rows.iter().map(|&i| self.inputs[i]).collect(),
+            targets: rows.iter().map(|&i| self.targets[i]).collect(),
+        }
+    }
+}
+
+/// A patch left out of the fit and why.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Excluded {
+    pub id: i64,
+    /// The flags that excluded it (`missing` is always excluded).
+    pub reasons: Vec<String>,
+}
+
+/// Design position of a usable patch, carried through to the LOO table.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PatchKey {
+    pub id: i64,
+    pub melanin_index: i64,
+    pub hemoglobin_index: i64,
+}
+
+/// The fit's view of a measurement table.
+#[derive(Clone, Debug)]
+pub struct FitData {
+    /// The usable patches in table order.
+    pub keys: Vec<PatchKey>,
+    /// Training data per layer, rows aligned with `keys`.
+    pub melanin: LayerData,
+    pub hemoglobin: LayerData,
+    /// Patches left out.
+    pub excluded: Vec<Excluded>,
+}
+
+impl FitData {
+    /// The training data of one layer.
+    pub fn layer(&self, layer: Layer) -> &LayerData {
+        match layer {
+            Layer::Melanin => &self.melanin,
+            Layer::Hemoglobin => &self.hemoglobin,
+        }
+    }
+
+    /// Number of usable patches.
+    pub fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// True when no patch is usable.
+    pub fn is_empty(&self) -> bool {
+        self.keys.is_empty()
+    }
+}
+
+const FLAGS: [&str; 5] = [
+    "flag_nonuniform",
+    "flag_clipped",
+    "flag_dark",
+    "flag_outlier",
+    "flag_missing",
+];
+const INKS: [&str; 4] = ["c", "m", "y", "k"];
+const RGB: [&str; 3] = ["r", "g", "b"];
+
+/// Reads `measurements.parquet` (or `.csv`) written by `skincal ingest`.
+pub fn read_measurements(path: &Path) -> Result<DataFrame, FitError> {
+    let bad = |e: PolarsError| {
+        FitError::Input(format!(
+            "cannot read '{}' as a measurement table: {e}",
+            path.display()
+        ))
+    };
+    let is_csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if is_csv {
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .try_into_reader_with_file_path(Some(path.to_path_buf()))
+            .and_then(|r| r.finish())
+            .map_err(bad)
+    } else {
+        let file = std::fs::File::open(path)
+            .map_err(|e| FitError::Input(format!("cannot read '{}': {e}", path.display())))?;
+        ParquetReader::new(file).finish().map_err(bad)
+    }
+}
+
+/// Builds the training data from a measurement table.
+///
+/// Patches flagged `missing` are always left out (nothing was measured);
+/// with `exclude_flagged` every flagged patch is. Every remaining value must
+/// be finite and every component colour positive, else the offending patch
+/// ids are named.
+pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitError> {
+    let mut needed: Vec<String> = vec![
+        "id".into(),
+        "melanin_index".into(),
+        "hemoglobin_index".into(),
+    ];
+    for pigment in ["melanin", "hemoglobin"] {
+        needed.extend(RGB.iter().map(|c| format!("{pigment}_{c}")));
+    }
+    for layer in Layer::BOTH {
+        needed.extend(INKS.iter().map(|c| format!("{}_{c}", layer.cmyk_prefix())));
+    }
+    needed.extend(FLAGS.iter().map(|s| s.to_string()));
+    let missing: Vec<&str> = needed
+        .iter()
+        .filter(|n| df.column(n.as_str()).is_err())
+        .map(String::as_str)
+        .collect();
+    if !missing.is_empty() {
+        return Err(FitError::Input(format!(
+            "the measurement table lacks the column(s) {}: is it a measurements.parquet written by `skincal ingest`?",
+            missing.join(", ")
+        )));
+    }
+    let ints = |name: &str| -> Result<Vec<i64>, FitError> {
+        let col = df
+            .column(name)
+            .and_then(|c| c.cast(&DataType::Int64))
+            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
+        let ca = col
+            .i64()
+            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
+        Ok(ca.iter().map(|v| v.unwrap_or(-1)).collect())
+    };
+    let floats = |name: &str| -> Result<Vec<f64>, FitError> {
+        let col = df
+            .column(name)
+            .and_then(|c| c.cast(&DataType::Float64))
+            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
+        let ca = col
+            .f64()
+            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
+        Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+    };
+    let bools = |name: &str| -> Result<Vec<bool>, FitError> {
+        let col = df
+            .column(name)
+            .and_then(|c| c.cast(&DataType::Boolean))
+            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
+        let ca = col
+            .bool()
+            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
+        Ok(ca.iter().map(|v| v.unwrap_or(false)).collect())
+    };
+    let ids = ints("id")?;
+    let mel_idx = ints("melanin_index")?;
+    let hem_idx = ints("hemoglobin_index")?;
+    let rgb = |pigment: &str| -> Result<Vec<[f64; 3]>, FitError> {
+        let cols: Vec<Vec<f64>> = RGB
+            .iter()
+            .map(|c| floats(&format!("{pigment}_{c}")))
+            .collect::<Result<_, _>>()?;
+        Ok((0..ids.len())
+            .map(|i| [cols[0][i], cols[1][i], cols[2][i]])
+            .collect())
+    };
+    let cmyk = |layer: Layer| -> Result<Vec<[f64; 4]>, FitError> {
+        let cols: Vec<Vec<f64>> = INKS
+            .iter()
+            .map(|c| floats(&format!("{}_{c}", layer.cmyk_prefix())))
+            .collect::<Result<_, _>>()?;
+        Ok((0..ids.len())
+            .map(|i| [cols[0][i], cols[1][i], cols[2][i], cols[3][i]])
+            .collect())
+    };
+    let (mel_rgb, hem_rgb) = (rgb("melanin")?, rgb("hemoglobin")?);
+    let (mel_cmyk, hem_cmyk) = (cmyk(Layer::Melanin)?, cmyk(Layer::Hemoglobin)?);
+    let flags: Vec<Vec<bool>> = FLAGS.iter().map(|f| bools(f)).collect::<Result<_, _>>()?;
+
+    let mut keys = Vec::new();
+    let mut excluded = Vec::new();
+    let mut bad_rows = Vec::new();
+    let mut bad_targets = Vec::new();
+    let mut rows = Vec::new();
+    for i in 0..ids.len() {
+        let raised: Vec<String> = FLAGS
+            .iter()
+            .zip(&flags)
+            .filter(|(_, f)| f[i])
+            .map(|(name, _)| name.trim_start_matches("flag_").to_string())
+            .collect();
+        let is_missing = flags[4][i];
+        if is_missing || (exclude_flagged && !raised.is_empty()) {
+            excluded.push(Excluded {
+                id: ids[i],
+                reasons: raised,
+            });
+            continue;
+        }
+        let inputs_ok = mel_rgb[i]
+            .iter()
+            .chain(&hem_rgb[i])
+            .all(|v| v.is_finite() && *v > 0.0);
+        let targets_ok = mel_cmyk[i]
+            .iter()
+            .chain(&hem_cmyk[i])
+            .all(|v| v.is_finite() && (0.0..=1.0).contains(v));
+        if !inputs_ok {
+            bad_rows.push(ids[i]);
+        }
+        if !targets_ok {
+            bad_targets.push(ids[i]);
+        }
+        keys.push(PatchKey {
+            id: ids[i],
+            melanin_index: mel_idx[i],
+            hemoglobin_index: hem_idx[i],
+        });
+        rows.push(i);
+    }
+    if !bad_rows.is_empty() {
+        return Err(FitError::Input(format!(
+            "{} patch(es) have NaN, infinite or non-positive component colours (ids {}): re-run ingest, or pass --exclude-flagged if they are flagged",
+            bad_rows.len(),
+            id_list(&bad_rows)
+        )));
+    }
+    if !bad_targets.is_empty() {
+        return Err(FitError::Input(format!(
+            "{} patch(es) have CMYK outside 0..1 or NaN (ids {}): the table's design columns are damaged",
+            bad_targets.len(),
+            id_list(&bad_targets)
+        )));
+    }
+    if rows.len() < MIN_PATCHES {
+        let all_flagged = !ids.is_empty() && rows.is_empty() && exclude_flagged;
+        return Err(FitError::Input(if all_flagged {
+            format!(
+                "all {} patches are flagged, so --exclude-flagged leaves nothing to fit: look at the ingest overlay, or fit without --exclude-flagged",
+                ids.len()
+            )
+        } else {
+            format!(
+                "only {} usable patch(es) of {} in the table; a fit needs at least {MIN_PATCHES}",
+                rows.len(),
+                ids.len()
+            )
+        }));
+    }
+    let layer = |layer: Layer, own: &[[f64; 3]], other: &[[f64; 3]], t: &[[f64; 4]]| LayerData {
+        layer,
+        inputs: rows
+            .iter()
+            .map(|&i| PatchInputs {
+                own: own[i],
+                other: other[i],
+            })
+            .collect(),
+        targets: rows.iter().map(|&i| t[i]).collect(),
+    };
+    Ok(FitData {
+        melanin: layer(Layer::Melanin, &mel_rgb, &hem_rgb, &mel_cmyk),
+        hemoglobin: layer(Layer::Hemoglobin, &hem_rgb, &mel_rgb, &hem_cmyk),
+        keys,
+        excluded,
+    })
+}
+
+/// At most 20 ids, then a count.
+fn id_list(ids: &[i64]) -> String {
+    let shown: Vec<String> = ids.iter().take(20).map(|i| i.to_string()).collect();
+    if ids.len() > 20 {
+        format!("{} and {} more", shown.join(", "), ids.len() - 20)
+    } else {
+        shown.join(", ")
+    }
+}

@@ -1,0 +1,48 @@
+//! Models from measured pigments to the CMYK that printed them, and their
+//! comparison by cross-validation.
+//!
+//! - [`data`]: the training set read from ingest's measurement table.
+//! - [`method`]: the [`Method`] trait (fit, cross-validate) and the fitted,
+//!   serialisable [`FittedModel`].
+//! - [`lut`], [`regression`], [`mlp`]: the paper's three methods (5.1–5.3)
+//!   and the `lut-idw` / `regression-joint` variants.
+//! - [`folds`]: leave-one-out and k-fold splits.
+//! - [`evaluate`]: every method on both layers, scores, and paired t-tests.
+//! - [`summary`]: the `summary.json` schema.
+//!
+//! Writes no files: `table` lays out the results, the CLI writes them.
+
+pub mod data;
+pub mod evaluate;
+pub mod folds;
+pub mod lut;
+pub mod method;
+pub mod mlp;
+pub mod regression;
+pub mod summary;
+
+pub use data::{FitData, Layer, LayerData, PatchInputs, fit_data, read_measurements};
+pub use evaluate::{Comparison, Evaluation, FitPlan, MethodResult, Scores, evaluate};
+pub use folds::{Folds, Scheme};
+pub use method::{CvPredictions, FittedModel, Method, MethodName};
+
+/// Why a fit could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    /// The measurement table is unusable (the message says what to fix).
+    #[error("{0}")]
+    Input(String),
+    /// A method's parameters are out of range.
+    #[error("{0}")]
+    Params(String),
+    /// A numerical step failed.
+    #[error("{0}")]
+    Numeric(String),
+}
+
+impl FitError {
+    /// True when the user can fix it (bad table or parameters).
+    pub fn is_user_error(&self) -> bool {
+        !matches!(self, FitError::Numeric(_))
+    }
+}

@@ -1,0 +1,184 @@
+//! `summary.json`: the figures of a fit, for people, reports and the
+//! calibration file. Schema documented in `docs/fit-outputs.md`.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::data::{Excluded, FitData, Layer};
+use super::evaluate::{Comparison, Evaluation, FitPlan, Scores};
+use super::folds::Scheme;
+use super::method::{FittedModel, MethodName};
+use super::mlp::{MlpConfig, ValidationCurve};
+use super::regression::RegressionDiagnostics;
+use crate::stats::TTestKind;
+
+/// The format name written in `summary.json`.
+pub const SUMMARY_FORMAT: &str = "skincal.fit";
+/// Version of the `summary.json` schema.
+pub const SUMMARY_SCHEMA_VERSION: &str = "1.0.0";
+
+/// A file the fit read, with its SHA-256 (hex).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InputFile {
+    pub path: String,
+    pub sha256: String,
+}
+
+/// One method on one layer.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LayerFigures {
+    pub scores: Scores,
+    pub fit_seconds: f64,
+    pub cv_seconds: f64,
+    /// Cross-validated RMSE after every epoch (network only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cv_rmse_per_epoch: Vec<f64>,
+}
+
+/// One method: per layer and both layers together.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MethodFigures {
+    pub method: MethodName,
+    pub melanin: LayerFigures,
+    pub hemoglobin: LayerFigures,
+    pub both: Scores,
+    /// Path of each layer's fitted model, relative to the fit directory.
+    pub models: BTreeMap<Layer, String>,
+}
+
+/// The t-test table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TTestTable {
+    pub kind: TTestKind,
+    pub alpha: f64,
+    pub correction: String,
+    pub comparisons: Vec<Comparison>,
+}
+
+/// The network's setup and Fig. 8 style curves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MlpSection {
+    pub config: MlpConfig,
+    pub validation: BTreeMap<Layer, ValidationCurve>,
+}
+
+/// The whole `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FitSummary {
+    pub format: String,
+    pub schema_version: String,
+    pub created: String,
+    pub producer: String,
+    /// The measurement table and, when found beside it, ingest.json.
+    pub inputs: BTreeMap<String, InputFile>,
+    /// ingest.json's own inputs (target manifest, photos, white, basis), copied
+    /// so a calibration can cite them without the measurement directory.
+    #[serde(default)]
+    pub ingest_inputs: serde_json::Value,
+    pub scheme: Scheme,
+    pub exclude_flagged: bool,
+    pub patches_used: usize,
+    pub excluded: Vec<Excluded>,
+    pub methods: Vec<MethodFigures>,
+    /// Methods by RMSE over both layers, best first.
+    pub ranking: Vec<MethodName>,
+    pub best: MethodName,
+    pub t_tests: TTestTable,
+    /// Per regression method and layer: what the solve saw.
+    pub regression_diagnostics: BTreeMap<MethodName, BTreeMap<Layer, RegressionDiagnostics>>,
+    pub mlp: Option<MlpSection>,
+    pub seconds_total: f64,
+}
+
+/// The file name of a fitted model inside the fit directory.
+pub fn model_path(method: MethodName, layer: Layer) -> String {
+    format!("models/{}-{}.json", method.as_str(), layer.name())
+}
+
+/// Assembles the summary of an evaluation.
+pub struct SummaryContext {
+    pub created: String,
+    pub producer: String,
+    pub inputs: BTreeMap<String, InputFile>,
+    pub ingest_inputs: serde_json::Value,
+    pub exclude_flagged: bool,
+    pub seconds_total: f64,
+}
+
+impl FitSummary {
+    /// The summary of `evaluation` of `data` under `plan`.
+    pub fn new(
+        evaluation: &Evaluation,
+        data: &FitData,
+        plan: &FitPlan,
+        ctx: SummaryContext,
+    ) -> Self {
+        let figures = |m: MethodName, l: Layer| {
+            let r = evaluation
+                .result(m, l)
+                .expect("every method ran on both layers");
+            LayerFigures {
+                scores: r.scores.clone(),
+                fit_seconds: r.fit_seconds,
+                cv_seconds: r.cv_seconds,
+                cv_rmse_per_epoch: r.cv.rmse_per_epoch.clone(),
+            }
+        };
+        let methods = evaluation
+            .both
+            .iter()
+            .map(|(m, both)| MethodFigures {
+                method: *m,
+                melanin: figures(*m, Layer::Melanin),
+                hemoglobin: figures(*m, Layer::Hemoglobin),
+                both: both.clone(),
+                models: Layer::BOTH
+                    .iter()
+                    .map(|&l| (l, model_path(*m, l)))
+                    .collect(),
+            })
+            .collect();
+        let ranking: Vec<MethodName> = evaluation.ranking().into_iter().map(|(m, _)| m).collect();
+        let mut regression_diagnostics: BTreeMap<
+            MethodName,
+            BTreeMap<Layer, RegressionDiagnostics>,
+        > = BTreeMap::new();
+        for r in &evaluation.results {
+            if let FittedModel::Regression(m) | FittedModel::RegressionJoint(m) = &r.model {
+                regression_diagnostics
+                    .entry(r.method)
+                    .or_default()
+                    .insert(r.layer, m.diagnostics.clone());
+            }
+        }
+        let mlp = (!evaluation.curves.is_empty()).then(|| MlpSection {
+            config: plan.mlp.clone(),
+            validation: evaluation.curves.iter().cloned().collect(),
+        });
+        FitSummary {
+            format: SUMMARY_FORMAT.into(),
+            schema_version: SUMMARY_SCHEMA_VERSION.into(),
+            created: ctx.created,
+            producer: ctx.producer,
+            inputs: ctx.inputs,
+            ingest_inputs: ctx.ingest_inputs,
+            scheme: evaluation.scheme,
+            exclude_flagged: ctx.exclude_flagged,
+            patches_used: data.len(),
+            excluded: data.excluded.clone(),
+            methods,
+            best: ranking[0],
+            ranking,
+            t_tests: TTestTable {
+                kind: plan.test,
+                alpha: plan.alpha,
+                correction: "holm".into(),
+                comparisons: evaluation.comparisons.clone(),
+            },
+            regression_diagnostics,
+            mlp,
+            seconds_total: ctx.seconds_total,
+        }
+    }
+}
