@@ -27,12 +27,14 @@ fn synthetic_chart() -> FitData {
     let mut mel = Vec::new();
     let mut hem = Vec::new();
     let mut keys = Vec::new();
+    let mut concentrations = Vec::new();
     for i in 0..30 {
         for j in 0..30 {
             let cm = 0.05 + 1.5 * i as f64 / 29.0;
             let ch = 0.05 + 1.2 * j as f64 / 29.0;
             let measured_m = cm * (1.0 + rng.sample(noise)) + 0.02 * ch;
             let measured_h = ch * (1.0 + rng.sample(noise)) + 0.03 * cm;
+            concentrations.push([measured_m, measured_h]);
             let own_m = s_m.map(|s| (-measured_m * s).exp());
             let own_h = s_h.map(|s| (-measured_h * s).exp());
             mel.push((
@@ -63,6 +65,7 @@ fn synthetic_chart() -> FitData {
     };
     FitData {
         keys,
+        concentrations,
         melanin: layer(Layer::Melanin, mel),
         hemoglobin: layer(Layer::Hemoglobin, hem),
         excluded: Vec::new(),

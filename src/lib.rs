@@ -12,18 +12,23 @@
 //! - [`fit`]: models from measured pigments to CMYK (LUT, regression, network),
 //!   leave-one-out scores and t-tests between methods.
 //! - [`table`]: the measurement table (polars: Parquet, CSV) and its CGATS form.
+//! - [`calibration`]: the versioned, checksummed calibration file, its
+//!   loading and prediction, and the registry that publishes it.
+//! - [`render`]: a separated skin photo and a calibration become a print job.
 //! - [`halftone`]: Floyd–Steinberg error diffusion to packed bit planes.
 //! - [`target`]: the printable chart: spec, layout, plates, manifest, CGATS.
 //! - [`sim`]: the virtual lab (synthetic skin for the demo and the tests). Never
 //!   used by production code paths.
 //! - [`io`]: atomic file writes.
 
+pub mod calibration;
 pub mod capture;
 pub mod color;
 pub mod fit;
 pub mod halftone;
 pub mod io;
 pub mod pigment;
+pub mod render;
 pub mod sim;
 pub mod stats;
 pub mod table;

@@ -195,10 +195,10 @@ fn bad_tables_and_arguments_are_user_errors() {
         std::fs::write(&p, text).unwrap();
         p
     };
-    let header = "id,melanin_index,hemoglobin_index,melanin_r,melanin_g,melanin_b,hemoglobin_r,hemoglobin_g,hemoglobin_b,mel_cmyk_c,mel_cmyk_m,mel_cmyk_y,mel_cmyk_k,hem_cmyk_c,hem_cmyk_m,hem_cmyk_y,hem_cmyk_k,flag_nonuniform,flag_clipped,flag_dark,flag_outlier,flag_missing";
+    let header = "id,melanin_index,hemoglobin_index,melanin_r,melanin_g,melanin_b,hemoglobin_r,hemoglobin_g,hemoglobin_b,mel_cmyk_c,mel_cmyk_m,mel_cmyk_y,mel_cmyk_k,hem_cmyk_c,hem_cmyk_m,hem_cmyk_y,hem_cmyk_k,flag_nonuniform,flag_clipped,flag_dark,flag_outlier,flag_missing,melanin,hemoglobin";
     let row = |id: usize, v: &str, flagged: bool| {
         format!(
-            "{id},{},{},{v},0.5,0.6,0.7,0.6,0.5,0.1,0.2,0.3,0.0,0.2,0.3,0.1,0.0,{flagged},false,false,false,false",
+            "{id},{},{},{v},0.5,0.6,0.7,0.6,0.5,0.1,0.2,0.3,0.0,0.2,0.3,0.1,0.0,{flagged},false,false,false,false,0.5,0.4",
             id / 4,
             id % 4
         )

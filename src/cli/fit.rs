@@ -139,7 +139,7 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
         );
         let text = skincal::io::read_text(&ingest_json)?;
         if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
-            ingest_inputs = serde_json::json!({"inputs": v["inputs"], "photos": v["photos"]
+            ingest_inputs = serde_json::json!({"inputs": v["inputs"], "radiometry": v["radiometry"], "photos": v["photos"]
                 .as_array()
                 .map(|a| a.iter().map(|p| serde_json::json!({"path": p["path"], "sha256": p["sha256"]})).collect::<Vec<_>>())});
         }

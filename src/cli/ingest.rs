@@ -76,10 +76,13 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
     let mut overlay = None;
     // The references are read (and the white smoothed) once, with the first photo.
     let mut shared: Option<(u8, Radiometry)> = None;
+    let mut radiometry_json = BTreeMap::new();
     for photo in &args.photo {
         let (image, radiometry) = match &shared {
             None => {
-                let (image, radiometry, _) = args.radiometry.load(photo, ui)?;
+                let (image, radiometry, provenance) = args.radiometry.load(photo, ui)?;
+                radiometry_json = provenance;
+                radiometry_json.remove("image");
                 shared = Some((image.file_bits(), radiometry.clone()));
                 (image, radiometry)
             }
@@ -197,6 +200,7 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
         "created": created,
         "producer": producer,
         "inputs": inputs,
+        "radiometry": radiometry_json,
         "photos": photos_json,
         "read_options": options,
         "patches": merged.len(),

@@ -3,11 +3,13 @@
 
 mod args;
 mod basis;
+mod calibrations;
 mod demo;
 mod failure;
 mod fit;
 mod ingest;
 mod progress;
+mod render;
 mod separate;
 mod simulate;
 mod target;
@@ -23,11 +25,13 @@ pub use failure::Failure;
 /// Separates melanin and hemoglobin from skin photos (Tsumura's PCA + ICA
 /// method with shading removal), makes the printable two-layer pigment chart,
 /// simulates printing and photographing it, reads photos of the printed
-/// chart, and fits and compares the models from pigments to CMYK. Start with `skincal demo`.
+/// chart, fits and compares the models from pigments to CMYK, publishes
+/// versioned calibration files and renders skin photos into print-ready
+/// layers. Start with `skincal demo`.
 #[derive(Debug, Parser)]
 #[command(name = "skincal", version, about, long_about, propagate_version = true)]
 #[command(
-    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal fit meas/measurements.parquet -o fit"
+    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print"
 )]
 struct Cli {
     /// No progress display and no informational messages (warnings and errors still print).
@@ -46,6 +50,10 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Ingest(ingest::IngestArgs),
     Fit(fit::FitArgs),
+    Publish(calibrations::PublishArgs),
+    Verify(calibrations::VerifyArgs),
+    Calibrations(calibrations::CalibrationsArgs),
+    Render(render::RenderArgs),
     Demo(demo::DemoArgs),
 }
 
@@ -60,6 +68,10 @@ pub fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a, &ui),
         Command::Ingest(a) => ingest::run(a, &ui),
         Command::Fit(a) => fit::run(a, &ui),
+        Command::Publish(a) => calibrations::run_publish(a, &ui),
+        Command::Verify(a) => calibrations::run_verify(a, &ui),
+        Command::Calibrations(a) => calibrations::run_calibrations(a, &ui),
+        Command::Render(a) => render::run(a, &ui),
         Command::Demo(a) => demo::run(a, &ui),
     };
     match result {

@@ -106,6 +106,9 @@ pub struct FitData {
     /// Training data per layer, rows aligned with `keys`.
     pub melanin: LayerData,
     pub hemoglobin: LayerData,
+    /// Measured `[c_m, c_h]` per usable patch (density units), the range a
+    /// calibration is valid over.
+    pub concentrations: Vec<[f64; 2]>,
     /// Patches left out.
     pub excluded: Vec<Excluded>,
 }
@@ -127,6 +130,19 @@ impl FitData {
     /// True when no patch is usable.
     pub fn is_empty(&self) -> bool {
         self.keys.is_empty()
+    }
+
+    /// `[min, max]` of the measured concentration of a layer's pigment.
+    pub fn measured_range(&self, layer: Layer) -> [f64; 2] {
+        let k = match layer {
+            Layer::Melanin => 0,
+            Layer::Hemoglobin => 1,
+        };
+        self.concentrations
+            .iter()
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], c| {
+                [lo.min(c[k]), hi.max(c[k])]
+            })
     }
 }
 
@@ -175,6 +191,8 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
         "id".into(),
         "melanin_index".into(),
         "hemoglobin_index".into(),
+        "melanin".into(),
+        "hemoglobin".into(),
     ];
     for pigment in ["melanin", "hemoglobin"] {
         needed.extend(RGB.iter().map(|c| format!("{pigment}_{c}")));
@@ -246,6 +264,7 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
             .collect())
     };
     let (mel_rgb, hem_rgb) = (rgb("melanin")?, rgb("hemoglobin")?);
+    let (c_m, c_h) = (floats("melanin")?, floats("hemoglobin")?);
     let (mel_cmyk, hem_cmyk) = (cmyk(Layer::Melanin)?, cmyk(Layer::Hemoglobin)?);
     let flags: Vec<Vec<bool>> = FLAGS.iter().map(|f| bools(f)).collect::<Result<_, _>>()?;
 
@@ -272,7 +291,9 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
         let inputs_ok = mel_rgb[i]
             .iter()
             .chain(&hem_rgb[i])
-            .all(|v| v.is_finite() && *v > 0.0);
+            .all(|v| v.is_finite() && *v > 0.0)
+            && c_m[i].is_finite()
+            && c_h[i].is_finite();
         let targets_ok = mel_cmyk[i]
             .iter()
             .chain(&hem_cmyk[i])
@@ -333,6 +354,7 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
     Ok(FitData {
         melanin: layer(Layer::Melanin, &mel_rgb, &hem_rgb, &mel_cmyk),
         hemoglobin: layer(Layer::Hemoglobin, &hem_rgb, &mel_rgb, &hem_cmyk),
+        concentrations: rows.iter().map(|&i| [c_m[i], c_h[i]]).collect(),
         keys,
         excluded,
     })

@@ -80,6 +80,9 @@ pub struct FitSummary {
     pub exclude_flagged: bool,
     pub patches_used: usize,
     pub excluded: Vec<Excluded>,
+    /// `[min, max]` of the measured concentration per layer's pigment over
+    /// the usable patches (density units): where the models are calibrated.
+    pub measured_range: BTreeMap<Layer, [f64; 2]>,
     pub methods: Vec<MethodFigures>,
     /// Methods by RMSE over both layers, best first.
     pub ranking: Vec<MethodName>,
@@ -166,6 +169,10 @@ impl FitSummary {
             scheme: evaluation.scheme,
             exclude_flagged: ctx.exclude_flagged,
             patches_used: data.len(),
+            measured_range: Layer::BOTH
+                .iter()
+                .map(|&l| (l, data.measured_range(l)))
+                .collect(),
             excluded: data.excluded.clone(),
             methods,
             best: ranking[0],

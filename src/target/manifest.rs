@@ -95,6 +95,28 @@ pub struct Manifest {
     pub plane_coverage: BTreeMap<String, f64>,
     /// SHA-256 (hex) of every other file written with this manifest.
     pub files: BTreeMap<String, String>,
+    /// Present when `skincal render` made this print job rather than `target`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render: Option<RenderInfo>,
+}
+
+/// What `skincal render` printed and how much of it needed clamping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RenderInfo {
+    /// `NAME@VERSION` (or the file) of the calibration used.
+    pub calibration: String,
+    /// Its checksum.
+    pub calibration_checksum: String,
+    /// The method behind its baked table.
+    pub method: String,
+    /// The source photo (path) and its size in pixels.
+    pub source: String,
+    pub source_px: [usize; 2],
+    /// Printer dots in all and how many of them are background (no ink).
+    pub dots: usize,
+    pub masked_dots: usize,
+    /// Dots whose concentrations were outside the calibrated range (clamped).
+    pub clamped_dots: usize,
 }
 
 impl Manifest {

@@ -199,6 +199,7 @@ pub fn build_target(
         clear_series: series,
         plane_coverage: plates.coverage.into_iter().collect::<BTreeMap<_, _>>(),
         files: hashes,
+        render: None,
     };
     files.push(("manifest.json".into(), manifest.to_json().into_bytes()));
     Ok(TargetFiles { files, manifest })

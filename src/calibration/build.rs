@@ -1,0 +1,293 @@
+//! A calibration from a fit directory: the fit's models and figures, the
+//! target's device and stack, the ingest's basis and transfer, and the SHA-256
+//! of every input along the way.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::baked::{Axis, BakedTable, DEFAULT_GRID};
+use super::{
+    Calibration, CalibrationError, DeviceSetup, FORMAT, LayerModels, OUT_OF_RANGE_RULE, Producer,
+    Range, SCHEMA_VERSION, Validation, invalid,
+};
+use crate::fit::summary::{FitSummary, InputFile};
+use crate::fit::{FittedModel, Layer, MethodName};
+use crate::pigment::BasisFile;
+use crate::target::Manifest;
+
+/// What the fit directory does not say.
+#[derive(Clone, Debug)]
+pub struct BuildOptions {
+    /// Use this method instead of the best by LOO RMSE.
+    pub method: Option<MethodName>,
+    pub note: Option<String>,
+    pub printer: String,
+    pub ink_set: String,
+    pub clear_ink: String,
+    /// The target manifest, when the path ingest recorded is not reachable.
+    pub target: Option<PathBuf>,
+    /// The basis file, likewise.
+    pub basis: Option<PathBuf>,
+    /// Baked grid nodes per axis (2..=513).
+    pub grid: usize,
+    /// The git commit of the build, when known.
+    pub git_commit: Option<String>,
+}
+
+impl Default for BuildOptions {
+    fn default() -> Self {
+        Self {
+            method: None,
+            note: None,
+            printer: "unspecified".into(),
+            ink_set: "unspecified".into(),
+            clear_ink: "unspecified".into(),
+            target: None,
+            basis: None,
+            grid: DEFAULT_GRID,
+            git_commit: option_env!("SKINCAL_GIT_COMMIT").map(String::from),
+        }
+    }
+}
+
+/// Finds an input that ingest recorded: the override, else the recorded path
+/// as given (relative to the working directory), else relative to the
+/// measurement directory's parent.
+fn locate(
+    role: &str,
+    flag: &str,
+    override_path: &Option<PathBuf>,
+    recorded: &serde_json::Value,
+    fit_dir: &Path,
+) -> Result<(PathBuf, String), CalibrationError> {
+    let sha = recorded["sha256"].as_str().map(String::from);
+    let path = match override_path {
+        Some(p) => p.clone(),
+        None => {
+            let given = recorded["path"].as_str().ok_or_else(|| {
+                invalid(format!(
+                    "the fit's summary does not record the {role} (fit a measurement table written by `skincal ingest`), pass {flag}"
+                ))
+            })?;
+            let given = PathBuf::from(given);
+            let beside = fit_dir.parent().unwrap_or(Path::new(".")).join(&given);
+            if given.is_file() {
+                given
+            } else if beside.is_file() {
+                beside
+            } else {
+                return Err(invalid(format!(
+                    "the {role} '{}' that ingest used is not found from here: pass {flag}",
+                    given.display()
+                )));
+            }
+        }
+    };
+    let actual = crate::io::sha256_file(&path)?;
+    if let Some(want) = sha
+        && want != actual
+    {
+        return Err(invalid(format!(
+            "{role} '{}' has changed since ingest (SHA-256 {actual:.12}… not {want:.12}…): pass the file ingest used",
+            path.display()
+        )));
+    }
+    Ok((path, actual))
+}
+
+/// Builds an unpublished calibration (name empty, version 0, unsealed).
+pub fn from_fit_dir(
+    fit_dir: &Path,
+    options: &BuildOptions,
+) -> Result<Calibration, CalibrationError> {
+    let summary_path = fit_dir.join("summary.json");
+    if !summary_path.is_file() {
+        return Err(invalid(format!(
+            "'{}' is not a fit directory (no summary.json): run `skincal fit` first",
+            fit_dir.display()
+        )));
+    }
+    let summary_text = crate::io::read_text(&summary_path)?;
+    let summary: FitSummary = serde_json::from_str(&summary_text).map_err(|e| {
+        invalid(format!(
+            "{}: not a skincal fit summary ({e})",
+            summary_path.display()
+        ))
+    })?;
+    let selected = options.method.unwrap_or(summary.best);
+    if !summary.methods.iter().any(|m| m.method == selected) {
+        let fitted: Vec<&str> = summary.methods.iter().map(|m| m.method.as_str()).collect();
+        return Err(invalid(format!(
+            "method {selected} was not fitted in {} (fitted: {})",
+            fit_dir.display(),
+            fitted.join(", ")
+        )));
+    }
+    if !(2..=513).contains(&options.grid) {
+        return Err(invalid(format!(
+            "the baked grid needs 2..=513 nodes per axis, not {}",
+            options.grid
+        )));
+    }
+    let mut models = BTreeMap::new();
+    for figures in &summary.methods {
+        let load = |l: Layer| -> Result<FittedModel, CalibrationError> {
+            let rel = figures
+                .models
+                .get(&l)
+                .ok_or_else(|| invalid("the summary lists no model file"))?;
+            let p = fit_dir.join(rel);
+            let text = crate::io::read_text(&p)?;
+            serde_json::from_str(&text)
+                .map_err(|e| invalid(format!("{}: not a fitted model ({e})", p.display())))
+        };
+        models.insert(
+            figures.method,
+            LayerModels {
+                melanin: load(Layer::Melanin)?,
+                hemoglobin: load(Layer::Hemoglobin)?,
+            },
+        );
+    }
+    let ingest = &summary.ingest_inputs;
+    let (target_path, target_sha) = locate(
+        "target manifest",
+        "--target",
+        &options.target,
+        &ingest["inputs"]["target"],
+        fit_dir,
+    )?;
+    let manifest = Manifest::read(&target_path).map_err(|e| invalid(e.to_string()))?;
+    let (basis_path, basis_sha) = locate(
+        "basis",
+        "--basis",
+        &options.basis,
+        &ingest["inputs"]["basis"],
+        fit_dir,
+    )?;
+    let basis = BasisFile::from_json(&crate::io::read_text(&basis_path)?)
+        .map_err(|e| invalid(format!("{}: {e}", basis_path.display())))?
+        .basis;
+    let transfer = ingest["radiometry"]["transfer"]
+        .as_str()
+        .unwrap_or("linear")
+        .to_string();
+    let range = Range {
+        c_m: summary.measured_range[&Layer::Melanin],
+        c_h: summary.measured_range[&Layer::Hemoglobin],
+    };
+
+    let mut provenance: BTreeMap<String, InputFile> = summary.inputs.clone();
+    provenance.insert(
+        "fit_summary".into(),
+        InputFile {
+            path: summary_path.display().to_string(),
+            sha256: crate::io::sha256_hex(summary_text.as_bytes()),
+        },
+    );
+    provenance.insert(
+        "target".into(),
+        InputFile {
+            path: target_path.display().to_string(),
+            sha256: target_sha,
+        },
+    );
+    provenance.insert(
+        "basis".into(),
+        InputFile {
+            path: basis_path.display().to_string(),
+            sha256: basis_sha,
+        },
+    );
+    for role in ["white", "dark"] {
+        if let (Some(p), Some(h)) = (
+            ingest["inputs"][role]["path"].as_str(),
+            ingest["inputs"][role]["sha256"].as_str(),
+        ) {
+            provenance.insert(
+                role.into(),
+                InputFile {
+                    path: p.into(),
+                    sha256: h.into(),
+                },
+            );
+        }
+    }
+    for (i, photo) in ingest["photos"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        if let (Some(p), Some(h)) = (photo["path"].as_str(), photo["sha256"].as_str()) {
+            provenance.insert(
+                format!("photo_{}", i + 1),
+                InputFile {
+                    path: p.into(),
+                    sha256: h.into(),
+                },
+            );
+        }
+    }
+
+    let mut calibration = Calibration {
+        format: FORMAT.into(),
+        schema_version: SCHEMA_VERSION.into(),
+        calibration: String::new(),
+        version: 0,
+        created: crate::io::utc_timestamp(),
+        producer: Producer {
+            software: format!("skincal {}", env!("CARGO_PKG_VERSION")),
+            git_commit: options.git_commit.clone(),
+        },
+        note: options.note.clone(),
+        device: DeviceSetup {
+            printer: options.printer.clone(),
+            ink_set: options.ink_set.clone(),
+            clear_ink: options.clear_ink.clone(),
+            dpi: manifest.chart.dpi,
+            profile: manifest.profile.clone(),
+            stack: manifest.spec.stack,
+        },
+        basis,
+        transfer,
+        range,
+        selected_method: selected,
+        models,
+        baked: BakedTable {
+            c_m: Axis {
+                min: 0.0,
+                max: 1.0,
+                count: 2,
+            },
+            c_h: Axis {
+                min: 0.0,
+                max: 1.0,
+                count: 2,
+            },
+            interpolation: String::new(),
+            melanin: Vec::new(),
+            hemoglobin: Vec::new(),
+        },
+        out_of_range: OUT_OF_RANGE_RULE.into(),
+        validation: Validation {
+            scheme: summary.scheme,
+            patches_used: summary.patches_used,
+            methods: summary.methods.clone(),
+            t_tests: summary.t_tests.clone(),
+        },
+        provenance,
+        checksum: String::new(),
+    };
+    let axis = |r: [f64; 2]| Axis {
+        min: r[0],
+        max: r[1],
+        count: options.grid,
+    };
+    calibration.baked = BakedTable::bake(axis(range.c_m), axis(range.c_h), |nodes| {
+        let p = calibration.predict(nodes);
+        p.melanin.into_iter().zip(p.hemoglobin).collect()
+    });
+    calibration.validate()?;
+    Ok(calibration)
+}

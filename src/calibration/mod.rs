@@ -1,0 +1,346 @@
+//! The versioned calibration file — the workbench's product — and the
+//! registry that publishes it. Format documented field by field in
+//! `docs/calibration-format.md`.
+//!
+//! - [`Calibration`]: the file; [`Calibration::load`] verifies the checksum,
+//!   the schema version, shapes and ranges; [`Calibration::predict`] turns
+//!   `(c_m, c_h)` into both layers' CMYK.
+//! - [`build`]: a calibration from a fit directory.
+//! - [`registry`]: publish, list, verify a shared registry directory.
+//! - [`baked`], [`canonical`]: the baked grid and the checksummed form.
+
+pub mod baked;
+pub mod build;
+pub mod canonical;
+pub mod registry;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::color::ProfileInfo;
+use crate::fit::summary::{InputFile, MethodFigures, TTestTable};
+use crate::fit::{FittedModel, Layer, MethodName, PatchInputs, Scheme};
+use crate::pigment::PigmentBasis;
+use crate::target::spec::StackSpec;
+use baked::BakedTable;
+
+/// `format` of every calibration file.
+pub const FORMAT: &str = "skincal.calibration";
+/// The schema this build writes; it reads every `1.x.y`.
+pub const SCHEMA_VERSION: &str = "1.0.0";
+const SUPPORTED_MAJOR: u64 = 1;
+
+/// Why a calibration cannot be built, loaded or published.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    /// The file or its inputs are wrong (the message names the problem).
+    #[error("{0}")]
+    Invalid(String),
+    /// The file or a directory cannot be read or written.
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+}
+
+fn invalid(m: impl Into<String>) -> CalibrationError {
+    CalibrationError::Invalid(m.into())
+}
+
+/// Who wrote the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Producer {
+    /// `skincal X.Y.Z`.
+    pub software: String,
+    /// The git commit of the build, when known.
+    pub git_commit: Option<String>,
+}
+
+/// The printer set-up the calibration is valid for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DeviceSetup {
+    pub printer: String,
+    pub ink_set: String,
+    pub clear_ink: String,
+    /// Plate resolution (x, y), dpi.
+    pub dpi: [u32; 2],
+    /// The ICC profile that made the chart's CMYK (description, hashes, intent).
+    pub profile: ProfileInfo,
+    /// Clear layers n1 (top), n2 (between the pigment layers), n3 (under
+    /// hemoglobin) and the white reflector.
+    pub stack: StackSpec,
+}
+
+/// The two models of one method.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LayerModels {
+    pub melanin: FittedModel,
+    pub hemoglobin: FittedModel,
+}
+
+impl LayerModels {
+    fn layer(&self, l: Layer) -> &FittedModel {
+        match l {
+            Layer::Melanin => &self.melanin,
+            Layer::Hemoglobin => &self.hemoglobin,
+        }
+    }
+}
+
+/// The calibrated concentration range, density units.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Range {
+    pub c_m: [f64; 2],
+    pub c_h: [f64; 2],
+}
+
+/// The validation figures copied from the fit's summary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Validation {
+    pub scheme: Scheme,
+    pub patches_used: usize,
+    pub methods: Vec<MethodFigures>,
+    pub t_tests: TTestTable,
+}
+
+/// A calibration file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    pub format: String,
+    pub schema_version: String,
+    /// Registry name.
+    pub calibration: String,
+    /// Registry version (1, 2, ...; 0 before publishing).
+    pub version: u32,
+    pub created: String,
+    pub producer: Producer,
+    pub note: Option<String>,
+    pub device: DeviceSetup,
+    /// The pigment basis the measurements (and so every skin photo) use.
+    pub basis: PigmentBasis,
+    /// Input transfer of the chart photos (`linear`, `srgb`, `gamma:G`).
+    pub transfer: String,
+    pub range: Range,
+    /// The method `predict` uses.
+    pub selected_method: MethodName,
+    /// Every fitted method, both layers.
+    pub models: BTreeMap<MethodName, LayerModels>,
+    /// The selected method on a grid over `range`.
+    pub baked: BakedTable,
+    /// What happens to inputs outside `range`.
+    pub out_of_range: String,
+    pub validation: Validation,
+    /// SHA-256 of every input: target manifest, photos, white, measurements, fit summary.
+    pub provenance: BTreeMap<String, InputFile>,
+    /// SHA-256 (hex) of the canonical serialisation of every other field.
+    pub checksum: String,
+}
+
+/// The out-of-range rule stated in every file.
+pub const OUT_OF_RANGE_RULE: &str = "c_m and c_h are clamped to range before prediction \
+    (never extrapolated); predicted CMYK is clamped to 0..1; both are counted";
+
+/// Predictions of many pixels, with the clamping counted.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Prediction {
+    pub melanin: Vec<[f64; 4]>,
+    pub hemoglobin: Vec<[f64; 4]>,
+    /// Inputs outside the calibrated range (clamped).
+    pub clamped_inputs: usize,
+}
+
+impl Calibration {
+    /// The canonical checksum of this calibration's content.
+    ///
+    /// Hashed from the JSON text read back (not from `to_value`), so that
+    /// numbers are exactly what a reader of the file sees: an `f32` weight
+    /// is written in its shortest form, which `to_value` would widen.
+    pub fn compute_checksum(&self) -> String {
+        let text = serde_json::to_string(self).expect("a calibration serialises");
+        let value: serde_json::Value = serde_json::from_str(&text).expect("its own JSON parses");
+        crate::io::sha256_hex(canonical::canonical_without_checksum(&value).as_bytes())
+    }
+
+    /// Sets `checksum` and returns the file's bytes (pretty JSON).
+    pub fn seal(&mut self) -> Vec<u8> {
+        self.checksum = self.compute_checksum();
+        serde_json::to_vec_pretty(self).expect("a calibration serialises")
+    }
+
+    /// Reads and verifies a calibration file: format, schema version,
+    /// checksum, shapes and ranges.
+    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
+        let text = crate::io::read_text(path)?;
+        Self::from_json(&text).map_err(|e| invalid(format!("{}: {e}", path.display())))
+    }
+
+    /// Parses and verifies calibration JSON.
+    pub fn from_json(text: &str) -> Result<Self, CalibrationError> {
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| invalid(format!("not valid JSON ({e})")))?;
+        if value["format"] != FORMAT {
+            return Err(invalid(format!(
+                "not a skincal calibration file (format is {}, expected \"{FORMAT}\")",
+                value["format"]
+            )));
+        }
+        let version = value["schema_version"].as_str().unwrap_or("");
+        let major = version
+            .split('.')
+            .next()
+            .and_then(|m| m.parse::<u64>().ok());
+        if major != Some(SUPPORTED_MAJOR) {
+            return Err(invalid(format!(
+                "schema_version {version:?} is not supported: this skincal reads {SUPPORTED_MAJOR}.x.y (writes {SCHEMA_VERSION})"
+            )));
+        }
+        let stated = value["checksum"].as_str().unwrap_or("").to_string();
+        let actual =
+            crate::io::sha256_hex(canonical::canonical_without_checksum(&value).as_bytes());
+        if stated != actual {
+            return Err(invalid(format!(
+                "checksum mismatch: the file says {stated:.16}…, its content hashes to {actual:.16}… — it was changed after publishing"
+            )));
+        }
+        let cal: Calibration = serde_json::from_value(value)
+            .map_err(|e| invalid(format!("does not match schema {SCHEMA_VERSION}: {e}")))?;
+        cal.validate()?;
+        Ok(cal)
+    }
+
+    /// Shapes and ranges a reader relies on.
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        let ok_range = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
+        if !ok_range(self.range.c_m) || !ok_range(self.range.c_h) {
+            return Err(invalid(format!(
+                "range is empty or not finite: {:?}",
+                self.range
+            )));
+        }
+        if !self.models.contains_key(&self.selected_method) {
+            return Err(invalid(format!(
+                "selected method {} has no models in the file",
+                self.selected_method
+            )));
+        }
+        for (m, models) in &self.models {
+            for l in Layer::BOTH {
+                if models.layer(l).method() != *m {
+                    return Err(invalid(format!(
+                        "models.{m}.{} is a {} model",
+                        l.name(),
+                        models.layer(l).method()
+                    )));
+                }
+            }
+        }
+        self.baked.validate().map_err(invalid)?;
+        let b = &self.basis;
+        if b.melanin
+            .iter()
+            .chain(&b.hemoglobin)
+            .chain(&b.origin)
+            .any(|v| !v.is_finite())
+        {
+            return Err(invalid("the basis has non-finite values"));
+        }
+        Ok(())
+    }
+
+    /// The name as `NAME@VERSION`.
+    pub fn id(&self) -> String {
+        format!("{}@{}", self.calibration, self.version)
+    }
+
+    /// Both layers' CMYK (0..1) for each `(c_m, c_h)`, through the selected
+    /// method's models; inputs outside the range are clamped and counted.
+    pub fn predict(&self, concentrations: &[(f64, f64)]) -> Prediction {
+        self.predict_with(self.selected_method, concentrations)
+            .expect("the selected method is validated to exist")
+    }
+
+    /// As [`predict`](Self::predict) with any method in the file.
+    pub fn predict_with(
+        &self,
+        method: MethodName,
+        concentrations: &[(f64, f64)],
+    ) -> Option<Prediction> {
+        let models = self.models.get(&method)?;
+        let mut clamped = 0;
+        // NaN counts as out of range and goes to the range's low end.
+        let clamp = |v: f64, r: [f64; 2]| {
+            if v.is_nan() {
+                r[0]
+            } else {
+                v.clamp(r[0], r[1])
+            }
+        };
+        let inputs: Vec<(f64, f64)> = concentrations
+            .iter()
+            .map(|&(m, h)| {
+                let (cm, ch) = (clamp(m, self.range.c_m), clamp(h, self.range.c_h));
+                if cm != m || ch != h {
+                    clamped += 1;
+                }
+                (cm, ch)
+            })
+            .collect();
+        let colour = |c: f64, s: &[f64; 3]| s.map(|v| (-c * v).exp());
+        let mel_in: Vec<PatchInputs> = inputs
+            .iter()
+            .map(|&(m, h)| PatchInputs {
+                own: colour(m, &self.basis.melanin),
+                other: colour(h, &self.basis.hemoglobin),
+            })
+            .collect();
+        let hem_in: Vec<PatchInputs> = mel_in
+            .iter()
+            .map(|x| PatchInputs {
+                own: x.other,
+                other: x.own,
+            })
+            .collect();
+        let unit = |v: Vec<[f64; 4]>| {
+            v.into_iter()
+                .map(|c| c.map(|x| x.clamp(0.0, 1.0)))
+                .collect()
+        };
+        Some(Prediction {
+            melanin: unit(models.melanin.predict(&mel_in)),
+            hemoglobin: unit(models.hemoglobin.predict(&hem_in)),
+            clamped_inputs: clamped,
+        })
+    }
+}
+
+/// `NAME@VERSION`, `NAME` (latest) or a file path.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CalibrationRef {
+    File(PathBuf),
+    Registry { name: String, version: Option<u32> },
+}
+
+impl CalibrationRef {
+    /// A path if it names an existing file or ends in `.json`, else a registry reference.
+    pub fn parse(s: &str) -> Result<Self, CalibrationError> {
+        if s.ends_with(".json") || Path::new(s).is_file() {
+            return Ok(Self::File(PathBuf::from(s)));
+        }
+        let (name, version) = match s.split_once('@') {
+            Some((n, v)) => {
+                let v = v.trim_start_matches('v').parse::<u32>().map_err(|_| {
+                    invalid(format!(
+                        "'{s}': the version after @ must be a number, e.g. {n}@3"
+                    ))
+                })?;
+                (n, Some(v))
+            }
+            None => (s, None),
+        };
+        registry::validate_name(name)?;
+        Ok(Self::Registry {
+            name: name.to_string(),
+            version,
+        })
+    }
+}

@@ -1,0 +1,274 @@
+//! `skincal publish`, `skincal verify`, `skincal calibrations`: the calibration
+//! registry from the command line.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand};
+use skincal::calibration::build::{BuildOptions, from_fit_dir};
+use skincal::calibration::registry::{self, publish, read_index, resolve, verify};
+use skincal::calibration::{Calibration, CalibrationError, CalibrationRef};
+use skincal::fit::MethodName;
+
+use super::Failure;
+use super::progress::Ui;
+
+impl From<CalibrationError> for Failure {
+    fn from(e: CalibrationError) -> Self {
+        Failure::user(e)
+    }
+}
+
+/// Publish a fit as the next version of a named calibration in a registry.
+///
+/// Writes REGISTRY/NAME/vNNNN.json (never overwritten; versions from 1) and
+/// updates REGISTRY/NAME/index.json. The file holds every fitted model, the
+/// selected method (best leave-one-out RMSE unless --method), a 65 x 65
+/// baked table, the basis, the device and stack, the validation figures and
+/// the SHA-256 of every input, sealed by a checksum.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal publish fit --registry /shared/calibrations --name ujf-skin --printer 'UJF-6042' --note 'new white ink'\n  skincal publish fit --registry cal --name ujf-skin --method mlp"
+)]
+pub struct PublishArgs {
+    /// The fit directory written by `skincal fit`.
+    #[arg(value_name = "FIT_DIR")]
+    pub fit: PathBuf,
+    /// The registry directory (created if absent).
+    #[arg(long, value_name = "DIR")]
+    pub registry: PathBuf,
+    /// Calibration name: letters, digits, '.', '_', '-'.
+    #[arg(long)]
+    pub name: String,
+    /// Select this method instead of the best by LOO RMSE.
+    #[arg(long)]
+    pub method: Option<MethodName>,
+    /// A note stored in the file and the index.
+    #[arg(long)]
+    pub note: Option<String>,
+    /// Printer model, ink set and clear ink, recorded in the file.
+    #[arg(long, default_value = "unspecified")]
+    pub printer: String,
+    #[arg(long, default_value = "unspecified")]
+    pub ink_set: String,
+    #[arg(long, default_value = "unspecified")]
+    pub clear_ink: String,
+    /// The chart's manifest.json, if the path ingest recorded is not reachable from here.
+    #[arg(long, value_name = "manifest.json")]
+    pub target: Option<PathBuf>,
+    /// The basis.json ingest used, likewise.
+    #[arg(long, value_name = "basis.json")]
+    pub basis: Option<PathBuf>,
+}
+
+/// Runs `skincal publish`.
+pub fn run_publish(args: PublishArgs, ui: &Ui) -> Result<(), Failure> {
+    registry::validate_name(&args.name)?;
+    ui.step(&format!(
+        "building the calibration from {}",
+        args.fit.display()
+    ));
+    let calibration = from_fit_dir(
+        &args.fit,
+        &BuildOptions {
+            method: args.method,
+            note: args.note.clone(),
+            printer: args.printer.clone(),
+            ink_set: args.ink_set.clone(),
+            clear_ink: args.clear_ink.clone(),
+            target: args.target.clone(),
+            basis: args.basis.clone(),
+            ..Default::default()
+        },
+    )?;
+    ui.step("publishing");
+    let (file, published) = publish(&args.registry, &args.name, calibration)?;
+    ui.clear();
+    ui.say(&format!(
+        "published {} ({}, method {}) -> {}",
+        published.id(),
+        &published.checksum[..12],
+        published.selected_method,
+        file.display()
+    ));
+    Ok(())
+}
+
+/// Check calibration files, a calibration's versions, or a whole registry.
+///
+/// Verifies every file's checksum, schema version, shapes and ranges, that
+/// versions run 1..N, and that index.json matches the files. Reports every
+/// problem found; exit code 2 if there is any.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal verify /shared/calibrations\n  skincal verify /shared/calibrations/ujf-skin/v0003.json"
+)]
+pub struct VerifyArgs {
+    /// A calibration file, a REGISTRY/NAME directory or a registry.
+    #[arg(value_name = "FILE|DIR")]
+    pub path: PathBuf,
+}
+
+/// Runs `skincal verify`.
+pub fn run_verify(args: VerifyArgs, ui: &Ui) -> Result<(), Failure> {
+    let problems = verify(&args.path);
+    if problems.is_empty() {
+        ui.say(&format!("{}: ok", args.path.display()));
+        return Ok(());
+    }
+    for p in &problems {
+        eprintln!("problem: {p}");
+    }
+    Err(Failure::user(anyhow::anyhow!(
+        "{} problem(s) found in {}",
+        problems.len(),
+        args.path.display()
+    )))
+}
+
+/// List, show and compare the calibrations of a registry.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal calibrations --registry cal list\n  skincal calibrations --registry cal show ujf-skin@2\n  skincal calibrations --registry cal diff ujf-skin@1 ujf-skin@2"
+)]
+pub struct CalibrationsArgs {
+    /// The registry directory.
+    #[arg(long, value_name = "DIR")]
+    pub registry: PathBuf,
+    #[command(subcommand)]
+    pub command: CalibrationsCommand,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum CalibrationsCommand {
+    /// Every calibration and its versions (date, method, LOO RMSE, note).
+    List,
+    /// One calibration: NAME (latest) or NAME@VERSION.
+    Show { reference: String },
+    /// What changed between two calibrations: method, figures, basis, stack, device.
+    Diff { a: String, b: String },
+}
+
+fn load_ref(registry: &Path, reference: &str) -> Result<Calibration, Failure> {
+    let path = match CalibrationRef::parse(reference)? {
+        CalibrationRef::File(p) => p,
+        CalibrationRef::Registry { name, version } => resolve(registry, &name, version)?,
+    };
+    Ok(Calibration::load(&path)?)
+}
+
+fn rmse_of(c: &Calibration, m: MethodName) -> Option<(f64, f64, f64)> {
+    c.validation
+        .methods
+        .iter()
+        .find(|f| f.method == m)
+        .map(|f| (f.melanin.scores.rmse, f.hemoglobin.scores.rmse, f.both.rmse))
+}
+
+/// Angle between the two pigment vectors, degrees.
+fn basis_angle(c: &Calibration) -> f64 {
+    let (a, b) = (c.basis.melanin, c.basis.hemoglobin);
+    let dot: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+    dot.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn describe(c: &Calibration) -> Vec<(String, String)> {
+    let s = c.device.stack;
+    let mut rows = vec![
+        ("calibration".to_string(), c.id()),
+        ("created".into(), c.created.clone()),
+        ("note".into(), c.note.clone().unwrap_or_default()),
+        ("checksum".into(), c.checksum.clone()),
+        ("producer".into(), c.producer.software.clone()),
+        ("printer".into(), c.device.printer.clone()),
+        ("ink set".into(), c.device.ink_set.clone()),
+        ("clear ink".into(), c.device.clear_ink.clone()),
+        (
+            "dpi".into(),
+            format!("{} x {}", c.device.dpi[0], c.device.dpi[1]),
+        ),
+        ("profile".into(), c.device.profile.description.clone()),
+        (
+            "stack".into(),
+            format!("n1 {}, n2 {}, n3 {}, white {}", s.n1, s.n2, s.n3, s.white),
+        ),
+        ("basis melanin".into(), format!("{:.4?}", c.basis.melanin)),
+        (
+            "basis hemoglobin".into(),
+            format!("{:.4?}", c.basis.hemoglobin),
+        ),
+        ("basis angle".into(), format!("{:.2}°", basis_angle(c))),
+        (
+            "range c_m".into(),
+            format!("{:.4} .. {:.4}", c.range.c_m[0], c.range.c_m[1]),
+        ),
+        (
+            "range c_h".into(),
+            format!("{:.4} .. {:.4}", c.range.c_h[0], c.range.c_h[1]),
+        ),
+        ("selected method".into(), c.selected_method.to_string()),
+        ("patches".into(), c.validation.patches_used.to_string()),
+    ];
+    for m in c.models.keys() {
+        if let Some((a, b, both)) = rmse_of(c, *m) {
+            rows.push((
+                format!("LOO RMSE {m}"),
+                format!("melanin {a:.4}, hemoglobin {b:.4}, both {both:.4}"),
+            ));
+        }
+    }
+    rows
+}
+
+/// Runs `skincal calibrations`.
+pub fn run_calibrations(args: CalibrationsArgs, ui: &Ui) -> Result<(), Failure> {
+    match args.command {
+        CalibrationsCommand::List => {
+            let names = registry::names(&args.registry)?;
+            if names.is_empty() {
+                ui.say(&format!("{}: no calibrations yet", args.registry.display()));
+            }
+            for name in names {
+                let index = read_index(&args.registry.join(&name), &name)?;
+                ui.say(&name);
+                for e in index.versions {
+                    ui.say(&format!(
+                        "  v{:<4} {}  {:<17} LOO RMSE {:.4}  {}",
+                        e.version,
+                        e.created,
+                        e.method,
+                        e.loo_rmse,
+                        e.note.unwrap_or_default()
+                    ));
+                }
+            }
+        }
+        CalibrationsCommand::Show { reference } => {
+            let c = load_ref(&args.registry, &reference)?;
+            for (k, v) in describe(&c) {
+                ui.say(&format!("{k:<20} {v}"));
+            }
+        }
+        CalibrationsCommand::Diff { a, b } => {
+            let (ca, cb) = (load_ref(&args.registry, &a)?, load_ref(&args.registry, &b)?);
+            let (da, db) = (describe(&ca), describe(&cb));
+            let mut same = 0;
+            for (k, va) in &da {
+                let vb = db
+                    .iter()
+                    .find(|(kb, _)| kb == k)
+                    .map(|(_, v)| v.clone())
+                    .unwrap_or_default();
+                if *va == vb {
+                    same += 1;
+                } else if !matches!(k.as_str(), "calibration" | "checksum" | "created") {
+                    ui.say(&format!("{k:<20} {va}\n{:<20} {vb}", ""));
+                }
+            }
+            ui.say(&format!(
+                "basis angle change   {:+.2}° ; {same} other fields equal",
+                basis_angle(&cb) - basis_angle(&ca)
+            ));
+        }
+    }
+    Ok(())
+}

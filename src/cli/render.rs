@@ -1,0 +1,194 @@
+//! `skincal render`: a skin photo and a calibration become a print job.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use skincal::calibration::registry::resolve;
+use skincal::calibration::{Calibration, CalibrationRef};
+use skincal::capture::Roi;
+use skincal::halftone::Scan;
+use skincal::io::write_all_atomic;
+use skincal::pigment::PigmentMaps;
+use skincal::render::{RenderError, RenderSettings, render};
+use skincal::target::spec::StackSpec;
+
+use super::Failure;
+use super::args::RadiometryArgs;
+use super::progress::Ui;
+use super::separate::separate;
+
+/// Turn a skin photo into print-ready layers with a published calibration.
+///
+/// Separates the photo with the calibration's basis, predicts per printer
+/// dot the CMYK of the melanin and of the hemoglobin layer (the calibration's
+/// baked table; concentrations outside the calibrated range are clamped and
+/// counted), resamples to the printer's x/y resolution at --width-mm,
+/// halftones with Floyd-Steinberg and writes the layer stack as `skincal
+/// target` does (1-bit plates, contone CMYK, white/clear masks, manifest.json),
+/// so `skincal simulate print-photo` can print and photograph it. Masked
+/// pixels (background) get no ink.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal render face.tiff --white white.tiff --calibration ujf-skin@3 --registry /shared/calibrations --width-mm 100 -o print\n  skincal render hand.tiff --calibration cal/ujf-skin/v0001.json --roi 200,100,800,600 --width-mm 60 --clear 1,4,2 -o print"
+)]
+pub struct RenderArgs {
+    /// The skin photo.
+    pub image: PathBuf,
+    /// NAME@VERSION (or NAME for the latest) in --registry, or a calibration file.
+    #[arg(long, value_name = "NAME@VERSION|FILE")]
+    pub calibration: String,
+    /// The registry directory for NAME@VERSION.
+    #[arg(long, value_name = "DIR")]
+    pub registry: Option<PathBuf>,
+    #[command(flatten)]
+    pub radiometry: RadiometryArgs,
+    /// Print only this rectangle of the photo: X,Y,W,H in pixels.
+    #[arg(long, value_name = "X,Y,W,H")]
+    pub roi: Option<Roi>,
+    /// Printed width in mm; the height follows the photo's (or ROI's) aspect.
+    #[arg(long, value_name = "MM")]
+    pub width_mm: f64,
+    /// Clear layers N1,N2,N3 (top, between the layers, under hemoglobin) instead of the calibration's.
+    #[arg(long, value_name = "N1,N2,N3", value_parser = parse_clear)]
+    pub clear: Option<[u32; 3]>,
+    /// Serpentine error diffusion instead of raster order.
+    #[arg(long)]
+    pub serpentine: bool,
+    /// Output directory.
+    #[arg(short, long, value_name = "PRINT_DIR")]
+    pub output: PathBuf,
+}
+
+impl From<RenderError> for Failure {
+    fn from(e: RenderError) -> Self {
+        match e {
+            RenderError::Invalid(_) => Failure::user(e),
+            RenderError::Target(t) => t.into(),
+        }
+    }
+}
+
+/// Loads a calibration named on the command line.
+pub fn load_calibration(
+    reference: &str,
+    registry: Option<&PathBuf>,
+) -> Result<(Calibration, String), Failure> {
+    match CalibrationRef::parse(reference)? {
+        CalibrationRef::File(p) => {
+            let c = Calibration::load(&p)?;
+            Ok((c, p.display().to_string()))
+        }
+        CalibrationRef::Registry { name, version } => {
+            let registry = registry.ok_or_else(|| {
+                Failure::user(anyhow::anyhow!(
+                    "--calibration {reference} names a registry entry: pass --registry DIR (or give the file path)"
+                ))
+            })?;
+            let path = resolve(registry, &name, version)?;
+            let c = Calibration::load(&path)?;
+            let id = c.id();
+            Ok((c, id))
+        }
+    }
+}
+
+fn crop(maps: PigmentMaps, roi: Roi) -> Result<PigmentMaps, Failure> {
+    if roi.w == 0 || roi.h == 0 || roi.x + roi.w > maps.width || roi.y + roi.h > maps.height {
+        return Err(Failure::user(anyhow::anyhow!(
+            "--roi {roi} is outside the {}x{} photo",
+            maps.width,
+            maps.height
+        )));
+    }
+    let cut = |v: &[f32]| -> Vec<f32> {
+        (roi.y..roi.y + roi.h)
+            .flat_map(|y| v[y * maps.width + roi.x..y * maps.width + roi.x + roi.w].to_vec())
+            .collect()
+    };
+    Ok(PigmentMaps {
+        width: roi.w,
+        height: roi.h,
+        melanin: cut(&maps.melanin),
+        hemoglobin: cut(&maps.hemoglobin),
+        shading: cut(&maps.shading),
+    })
+}
+
+/// Runs `skincal render`.
+pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = Instant::now();
+    let (calibration, id) = load_calibration(&args.calibration, args.registry.as_ref())?;
+    let (image, radiometry, _) = args.radiometry.load(&args.image, ui)?;
+    let mut maps = separate(&image, &radiometry, &calibration.basis, ui)?;
+    if let Some(roi) = args.roi {
+        maps = crop(maps, roi)?;
+    }
+    let stack = match args.clear {
+        Some([n1, n2, n3]) => StackSpec {
+            n1,
+            n2,
+            n3,
+            ..calibration.device.stack
+        },
+        None => calibration.device.stack,
+    };
+    ui.step("predicting, resampling and halftoning the layers");
+    let job = render(
+        &maps,
+        &calibration,
+        &RenderSettings {
+            width_mm: args.width_mm,
+            stack,
+            scan: if args.serpentine {
+                Scan::Serpentine
+            } else {
+                Scan::Raster
+            },
+            source: args.image.display().to_string(),
+            calibration_id: id.clone(),
+        },
+    )?;
+    ui.step("writing the plates");
+    let files: Vec<(PathBuf, Vec<u8>)> = job
+        .files
+        .into_iter()
+        .map(|(name, bytes)| (args.output.join(name), bytes))
+        .collect();
+    write_all_atomic(&files)?;
+    ui.clear();
+    let info = job.manifest.render.as_ref().expect("render info");
+    let chart = &job.manifest.chart;
+    ui.say(&format!(
+        "{id} ({}): {:.1} x {:.1} mm, {} x {} dots at {} x {} dpi; {} background dots without ink, {} dots clamped to the calibrated range",
+        info.method,
+        chart.width_mm,
+        chart.height_mm,
+        chart.width_px,
+        chart.height_px,
+        chart.dpi[0],
+        chart.dpi[1],
+        info.masked_dots,
+        info.clamped_dots
+    ));
+    ui.say(&format!(
+        "wrote {} in {:.1} s",
+        args.output.display(),
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
+fn parse_clear(s: &str) -> Result<[u32; 3], String> {
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}': expected N1,N2,N3, three whole numbers, e.g. 1,4,2"))?;
+    match v.as_slice() {
+        [a, b, c] if [a, b, c].iter().all(|&&n| n <= 50) => Ok([*a, *b, *c]),
+        _ => Err(format!(
+            "'{s}': expected N1,N2,N3, three whole numbers 0..50"
+        )),
+    }
+}

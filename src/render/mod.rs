@@ -1,0 +1,262 @@
+//! The production path: a separated skin photo and a calibration become a
+//! print job — per printer dot the CMYK of the melanin and the hemoglobin
+//! layer, Floyd–Steinberg halftoned, written as the same plates and
+//! manifest that `skincal target` writes, so the printer (or the virtual
+//! lab) takes it the same way.
+//!
+//! Resampling: each printer dot takes the concentrations at its centre from
+//! the photo by bilinear interpolation (nearest pixel where a neighbour is
+//! masked); concentrations then go through the calibration's baked table.
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+
+use crate::calibration::Calibration;
+use crate::halftone::{BitPlane, Scan, diffuse};
+use crate::pigment::PigmentMaps;
+use crate::target::manifest::{ChartSize, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION, RenderInfo};
+use crate::target::spec::StackSpec;
+use crate::target::stack::StackDescription;
+use crate::target::tiff_out::{encode_bilevel, encode_cmyk8};
+use crate::target::{ChartSpec, Manifest};
+
+/// Most printer dots a render accepts per plane (about a 300 × 300 mm print at 720 × 1200 dpi).
+pub const MAX_DOTS: usize = 400_000_000;
+
+/// Why a print job cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("{0}")]
+    Invalid(String),
+    #[error(transparent)]
+    Target(#[from] crate::target::TargetError),
+}
+
+/// How to print.
+#[derive(Clone, Debug)]
+pub struct RenderSettings {
+    /// Printed width, mm (the height follows the photo's aspect).
+    pub width_mm: f64,
+    /// Clear layers and white (the calibration's stack unless overridden).
+    pub stack: StackSpec,
+    pub scan: Scan,
+    /// What the manifest names as the source photo.
+    pub source: String,
+    /// How the manifest names the calibration.
+    pub calibration_id: String,
+}
+
+/// One encoded plate: file name, TIFF bytes, mean dot coverage (halftoned planes).
+type EncodedPlate = (String, Vec<u8>, Option<f64>);
+
+/// The files of a print job (name, bytes), the manifest last.
+pub struct PrintJob {
+    pub files: Vec<(String, Vec<u8>)>,
+    pub manifest: Manifest,
+}
+
+/// Printer size in dots of a `width_mm` print of a `w × h` photo at `dpi`.
+pub fn print_size(w: usize, h: usize, width_mm: f64, dpi: [u32; 2]) -> (f64, usize, usize) {
+    let height_mm = width_mm * h as f64 / w as f64;
+    let wx = (width_mm / 25.4 * dpi[0] as f64).round().max(1.0) as usize;
+    let hy = (height_mm / 25.4 * dpi[1] as f64).round().max(1.0) as usize;
+    (height_mm, wx, hy)
+}
+
+/// Concentrations at photo position `(x, y)` (pixel centres at integers):
+/// bilinear, or the nearest pixel when a neighbour is masked; `None` if
+/// that one is masked too.
+fn sample(maps: &PigmentMaps, x: f64, y: f64) -> Option<(f64, f64)> {
+    let (w, h) = (maps.width, maps.height);
+    let x = x.clamp(0.0, (w - 1) as f64);
+    let y = y.clamp(0.0, (h - 1) as f64);
+    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+    let idx = [y0 * w + x0, y0 * w + x1, y1 * w + x0, y1 * w + x1];
+    let m = idx.map(|i| maps.melanin[i] as f64);
+    let c = idx.map(|i| maps.hemoglobin[i] as f64);
+    if m.iter().chain(&c).all(|v| v.is_finite()) {
+        let bil = |v: [f64; 4]| {
+            let top = v[0] + (v[1] - v[0]) * fx;
+            let bottom = v[2] + (v[3] - v[2]) * fx;
+            top + (bottom - top) * fy
+        };
+        return Some((bil(m), bil(c)));
+    }
+    let near = (y.round() as usize) * w + x.round() as usize;
+    let (nm, nh) = (maps.melanin[near] as f64, maps.hemoglobin[near] as f64);
+    (nm.is_finite() && nh.is_finite()).then_some((nm, nh))
+}
+
+/// Renders the print job of `maps` with `calibration`.
+pub fn render(
+    maps: &PigmentMaps,
+    calibration: &Calibration,
+    settings: &RenderSettings,
+) -> Result<PrintJob, RenderError> {
+    if !(settings.width_mm > 0.0 && settings.width_mm <= 2000.0) {
+        return Err(RenderError::Invalid(format!(
+            "--width-mm must be in (0, 2000], not {}",
+            settings.width_mm
+        )));
+    }
+    if maps.width == 0 || maps.height == 0 {
+        return Err(RenderError::Invalid("the photo has no pixels".into()));
+    }
+    let dpi = calibration.device.dpi;
+    let (height_mm, wx, hy) = print_size(maps.width, maps.height, settings.width_mm, dpi);
+    if wx.saturating_mul(hy) > MAX_DOTS {
+        return Err(RenderError::Invalid(format!(
+            "a {:.0} x {height_mm:.0} mm print at {} x {} dpi is {wx} x {hy} dots, over the {MAX_DOTS} this command accepts: print smaller",
+            settings.width_mm, dpi[0], dpi[1]
+        )));
+    }
+    let baked = &calibration.baked;
+    let (rm, rh) = (calibration.range.c_m, calibration.range.c_h);
+    // Coverage 0..=65535 per dot: [mel C, M, Y, K, hem C, M, Y, K]; plus the ink mask.
+    let mut planes: Vec<Vec<u16>> = vec![vec![0u16; wx * hy]; 8];
+    let mut ink = vec![false; wx * hy];
+    let sx = maps.width as f64 / wx as f64;
+    let sy = maps.height as f64 / hy as f64;
+    let rows: Vec<(usize, usize)> = {
+        let mut plane_rows: Vec<_> = planes.iter_mut().map(|p| p.chunks_mut(wx)).collect();
+        let mut ink_rows = ink.chunks_mut(wx);
+        let mut work = Vec::with_capacity(hy);
+        for y in 0..hy {
+            let rows: Vec<&mut [u16]> = plane_rows
+                .iter_mut()
+                .map(|it| it.next().expect("row"))
+                .collect();
+            work.push((y, rows, ink_rows.next().expect("row")));
+        }
+        work.into_par_iter()
+            .map(|(y, mut rows, ink_row)| {
+                let (mut masked, mut clamped) = (0, 0);
+                let py = (y as f64 + 0.5) * sy - 0.5;
+                for x in 0..wx {
+                    let px = (x as f64 + 0.5) * sx - 0.5;
+                    let Some((cm, ch)) = sample(maps, px, py) else {
+                        masked += 1;
+                        continue;
+                    };
+                    if cm < rm[0] || cm > rm[1] || ch < rh[0] || ch > rh[1] {
+                        clamped += 1;
+                    }
+                    let (mel, hem) = baked.lookup(cm, ch);
+                    for k in 0..4 {
+                        rows[k][x] = (mel[k].clamp(0.0, 1.0) * 65535.0).round() as u16;
+                        rows[4 + k][x] = (hem[k].clamp(0.0, 1.0) * 65535.0).round() as u16;
+                    }
+                    ink_row[x] = true;
+                }
+                (masked, clamped)
+            })
+            .collect()
+    };
+    let masked_dots: usize = rows.iter().map(|r| r.0).sum();
+    let clamped_dots: usize = rows.iter().map(|r| r.1).sum();
+
+    const INKS: [&str; 4] = ["C", "M", "Y", "K"];
+    const LAYERS: [&str; 2] = ["melanin", "hemoglobin"];
+    enum Job {
+        Halftone(usize),
+        Contone(usize),
+        Mask(&'static str),
+    }
+    let mut jobs: Vec<Job> = (0..8).map(Job::Halftone).collect();
+    jobs.extend([Job::Contone(0), Job::Contone(1), Job::Mask("clear")]);
+    if settings.stack.white {
+        jobs.push(Job::Mask("white"));
+    }
+    let results: Vec<Result<EncodedPlate, RenderError>> = jobs
+        .par_iter()
+        .map(|job| match *job {
+            Job::Halftone(j) => {
+                let plane = diffuse(wx, hy, settings.scan, |y, row| {
+                    row.copy_from_slice(&planes[j][y * wx..(y + 1) * wx])
+                });
+                let ones: u64 = plane.as_bytes().iter().map(|b| b.count_ones() as u64).sum();
+                Ok((
+                    format!("{}-{}.tiff", LAYERS[j / 4], INKS[j % 4]),
+                    encode_bilevel(&plane, dpi)?,
+                    Some(ones as f64 / (wx * hy) as f64),
+                ))
+            }
+            Job::Contone(l) => {
+                let bytes = encode_cmyk8(wx, hy, dpi, |y, row| {
+                    for k in 0..4 {
+                        for (x, &v) in planes[4 * l + k][y * wx..(y + 1) * wx].iter().enumerate() {
+                            row[4 * x + k] = (v >> 8) as u8;
+                        }
+                    }
+                })?;
+                Ok((format!("{}-cmyk.tiff", LAYERS[l]), bytes, None))
+            }
+            Job::Mask(name) => {
+                let mut plane = BitPlane::new(wx, hy);
+                for y in 0..hy {
+                    for x in 0..wx {
+                        if ink[y * wx + x] {
+                            plane.set(x, y, true);
+                        }
+                    }
+                }
+                Ok((format!("{name}.tiff"), encode_bilevel(&plane, dpi)?, None))
+            }
+        })
+        .collect();
+    let mut files = Vec::new();
+    let mut coverage = BTreeMap::new();
+    for r in results {
+        let (name, bytes, cov) = r?;
+        if let Some(c) = cov {
+            coverage.insert(name.clone(), c);
+        }
+        files.push((name, bytes));
+    }
+    let hashes = files
+        .iter()
+        .map(|(n, b)| (n.clone(), crate::io::sha256_hex(b)))
+        .collect();
+    let mut spec = ChartSpec::default_spec();
+    spec.layout.dpi = dpi;
+    spec.stack = settings.stack;
+    let manifest = Manifest {
+        format: MANIFEST_FORMAT.into(),
+        schema_version: MANIFEST_SCHEMA_VERSION.into(),
+        created: crate::io::utc_timestamp(),
+        producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
+        spec,
+        melanin_levels: Vec::new(),
+        hemoglobin_levels: Vec::new(),
+        basis: calibration.basis,
+        profile: calibration.device.profile.clone(),
+        chart: ChartSize {
+            width_mm: settings.width_mm,
+            height_mm,
+            dpi,
+            width_px: wx,
+            height_px: hy,
+        },
+        fiducials: Vec::new(),
+        patches: Vec::new(),
+        stack: StackDescription::new(settings.stack),
+        clear_series: Vec::new(),
+        plane_coverage: coverage,
+        files: hashes,
+        render: Some(RenderInfo {
+            calibration: settings.calibration_id.clone(),
+            calibration_checksum: calibration.checksum.clone(),
+            method: calibration.selected_method.to_string(),
+            source: settings.source.clone(),
+            source_px: [maps.width, maps.height],
+            dots: wx * hy,
+            masked_dots,
+            clamped_dots,
+        }),
+    };
+    files.push(("manifest.json".into(), manifest.to_json().into_bytes()));
+    Ok(PrintJob { files, manifest })
+}

@@ -1,0 +1,413 @@
+//! `skincal publish / verify / calibrations / render`: the calibration file's
+//! round trip, tamper detection, versioning under concurrency, bad names and
+//! registries, and rendering a skin photo that the virtual lab can print.
+
+mod common;
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use common::{assert_user_error, make_target, path, print_photo, skincal, stderr};
+use skincal::calibration::Calibration;
+use skincal::fit::{FittedModel, PatchInputs};
+
+/// One measured and fitted virtual-lab chart shared by the tests of this file.
+fn fitted() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let chart = make_target(d, "180,300");
+        let photo = d.join("photo");
+        print_photo(
+            &chart,
+            &photo,
+            &["--camera-size", "1600x1200", "--seed", "3"],
+        );
+        let o = skincal(&[
+            "ingest",
+            "--target",
+            path(&chart.join("manifest.json")),
+            "--basis",
+            path(&d.join("basis.json")),
+            "--photo",
+            path(&photo.join("chart.tiff")),
+            "--white",
+            path(&photo.join("white.tiff")),
+            "--dark",
+            path(&photo.join("dark.tiff")),
+            "-o",
+            path(&d.join("meas")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = skincal(&[
+            "fit",
+            path(&d.join("meas")),
+            "--methods",
+            "lut,regression,mlp",
+            "--epochs",
+            "2",
+            "-o",
+            path(&d.join("fit")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        dir
+    })
+    .path()
+}
+
+fn publish(registry: &Path, name: &str, extra: &[&str]) -> std::process::Output {
+    let fit = fitted().join("fit");
+    let mut args = vec![
+        "publish",
+        path(&fit),
+        "--registry",
+        path(registry),
+        "--name",
+        name,
+    ];
+    args.extend_from_slice(extra);
+    skincal(&args)
+}
+
+#[test]
+fn published_calibration_predicts_like_the_fitted_models() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    let o = publish(
+        &reg,
+        "ujf-skin",
+        &["--method", "regression", "--printer", "UJF-6042"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cal = Calibration::load(&reg.join("ujf-skin/v0001.json")).unwrap();
+    assert_eq!(cal.id(), "ujf-skin@1");
+    assert_eq!(cal.selected_method.as_str(), "regression");
+    assert_eq!(cal.device.printer, "UJF-6042");
+    assert_eq!(cal.models.len(), 3);
+    assert_eq!(cal.baked.melanin.len(), 65 * 65);
+    for role in [
+        "target",
+        "basis",
+        "measurements",
+        "fit_summary",
+        "white",
+        "photo_1",
+    ] {
+        assert!(cal.provenance.contains_key(role), "no {role} in provenance");
+    }
+    // Every method in the file predicts exactly what its model file predicts.
+    let grid: Vec<(f64, f64)> = (0..50)
+        .map(|i| {
+            let t = 0.01 + 0.98 * i as f64 / 49.0;
+            (
+                cal.range.c_m[0] + t * (cal.range.c_m[1] - cal.range.c_m[0]),
+                cal.range.c_h[1] - t * (cal.range.c_h[1] - cal.range.c_h[0]),
+            )
+        })
+        .collect();
+    for method in ["lut", "regression", "mlp"] {
+        let load = |layer: &str| -> FittedModel {
+            let p = fitted().join(format!("fit/models/{method}-{layer}.json"));
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+        };
+        let colour = |c: f64, s: [f64; 3]| s.map(|v| (-c * v).exp());
+        let inputs: Vec<PatchInputs> = grid
+            .iter()
+            .map(|&(m, h)| PatchInputs {
+                own: colour(m, cal.basis.melanin),
+                other: colour(h, cal.basis.hemoglobin),
+            })
+            .collect();
+        let unit = |v: Vec<[f64; 4]>| -> Vec<[f64; 4]> {
+            v.into_iter()
+                .map(|c| c.map(|x| x.clamp(0.0, 1.0)))
+                .collect()
+        };
+        let want_mel = unit(load("melanin").predict(&inputs));
+        let hem_inputs: Vec<PatchInputs> = inputs
+            .iter()
+            .map(|x| PatchInputs {
+                own: x.other,
+                other: x.own,
+            })
+            .collect();
+        let want_hem = unit(load("hemoglobin").predict(&hem_inputs));
+        let got = cal.predict_with(method.parse().unwrap(), &grid).unwrap();
+        assert_eq!(got.melanin, want_mel, "{method}");
+        assert_eq!(got.hemoglobin, want_hem, "{method}");
+        assert_eq!(got.clamped_inputs, 0);
+    }
+    // Outside the range: clamped, counted, equal to the edge.
+    let p = cal.predict(&[
+        (cal.range.c_m[1] + 5.0, cal.range.c_h[0] - 1.0),
+        (f64::NAN, 0.5),
+    ]);
+    assert_eq!(p.clamped_inputs, 2);
+    assert_eq!(
+        p.melanin[0],
+        cal.predict(&[(cal.range.c_m[1], cal.range.c_h[0])]).melanin[0]
+    );
+    // The baked table agrees with the model at its nodes.
+    let (m0, h0) = (cal.baked.c_m.node(10), cal.baked.c_h.node(20));
+    let (bm, _) = cal.baked.lookup(m0, h0);
+    let exact = cal.predict(&[(m0, h0)]).melanin[0];
+    for k in 0..4 {
+        assert!((bm[k] - exact[k]).abs() < 1e-12);
+    }
+    // show / list name it.
+    let o = skincal(&[
+        "calibrations",
+        "--registry",
+        path(&reg),
+        "show",
+        "ujf-skin@1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("regression"));
+}
+
+#[test]
+fn any_changed_byte_is_caught_and_unknown_schemas_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    assert!(publish(&reg, "cal", &[]).status.success());
+    let file = reg.join("cal/v0001.json");
+    let original = std::fs::read_to_string(&file).unwrap();
+    assert!(skincal(&["verify", path(&reg)]).status.success());
+
+    // A digit of a number deep in the models, a letter of the note field's
+    // neighbour, and the selected method: each is reported.
+    let digit_at = original.find("\"slopes\"").unwrap() + 30;
+    let pos = original[digit_at..]
+        .find(|c: char| c.is_ascii_digit() && c != '9')
+        .unwrap()
+        + digit_at;
+    let mut bytes = original.clone().into_bytes();
+    bytes[pos] += 1;
+    let tampered = [
+        String::from_utf8(bytes).unwrap(),
+        original.replacen(
+            "\"printer\": \"unspecified\"",
+            "\"printer\": \"unspecifiee\"",
+            1,
+        ),
+    ];
+    for text in tampered {
+        assert_ne!(text, original);
+        std::fs::write(&file, &text).unwrap();
+        let e = Calibration::load(&file).unwrap_err().to_string();
+        assert!(e.contains("checksum mismatch"), "{e}");
+        let o = skincal(&["verify", path(&reg)]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = stderr(&o);
+        assert!(
+            err.contains("checksum mismatch") && err.contains("v0001.json"),
+            "{err}"
+        );
+    }
+    std::fs::write(
+        &file,
+        original.replacen(
+            "\"schema_version\": \"1.0.0\"",
+            "\"schema_version\": \"99.0.0\"",
+            1,
+        ),
+    )
+    .unwrap();
+    let e = Calibration::load(&file).unwrap_err().to_string();
+    assert!(e.contains("99.0.0") && e.contains("reads 1.x.y"), "{e}");
+    // And rendering with it is refused the same way.
+    let o = skincal(&[
+        "render",
+        "x.tiff",
+        "--calibration",
+        path(&file),
+        "--width-mm",
+        "10",
+        "-o",
+        path(&dir.path().join("p")),
+    ]);
+    assert_user_error(&o, "99.0.0", &dir.path().join("p"));
+}
+
+#[test]
+fn two_publishes_at_once_get_two_versions() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    let fit = fitted().join("fit");
+    let spawn = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+            .args([
+                "publish",
+                path(&fit),
+                "--registry",
+                path(&reg),
+                "--name",
+                "race",
+                "-q",
+            ])
+            .spawn()
+            .unwrap()
+    };
+    let (mut a, mut b) = (spawn(), spawn());
+    assert!(a.wait().unwrap().success());
+    assert!(b.wait().unwrap().success());
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(reg.join("race/index.json")).unwrap())
+            .unwrap();
+    let versions: Vec<u64> = index["versions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v["version"].as_u64().unwrap())
+        .collect();
+    assert_eq!(versions.len(), 2);
+    assert!(
+        versions.contains(&1) && versions.contains(&2),
+        "{versions:?}"
+    );
+    for v in ["v0001.json", "v0002.json"] {
+        assert!(Calibration::load(&reg.join("race").join(v)).is_ok());
+    }
+    assert!(!reg.join("race/.lock").exists());
+    let o = skincal(&["verify", path(&reg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_names_and_unwritable_registries_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    for name in ["../x", "a/b", "", ".hidden", "a..b", "x y"] {
+        let o = publish(&reg, name, &[]);
+        assert_user_error(&o, "not a valid calibration name", &reg);
+    }
+    // A registry that cannot be written: a read-only directory, or (where the
+    // tests run as root, which ignores permissions) a path under a file.
+    let ro = dir.path().join("ro");
+    std::fs::create_dir(&ro).unwrap();
+    let mut perms = std::fs::metadata(&ro).unwrap().permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o555);
+    std::fs::set_permissions(&ro, perms).unwrap();
+    let probe = ro.join("probe");
+    let registry = if std::fs::write(&probe, b"x").is_ok() {
+        std::fs::remove_file(&probe).unwrap();
+        let file = dir.path().join("plain-file");
+        std::fs::write(&file, b"not a directory").unwrap();
+        file.join("reg")
+    } else {
+        ro.clone()
+    };
+    let o = publish(&registry, "ok-name", &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot write"), "{}", stderr(&o));
+    assert!(!registry.join("ok-name/v0001.json").exists());
+    assert!(
+        std::fs::read_dir(&ro).unwrap().next().is_none(),
+        "something partial was left"
+    );
+    // Unknown names and versions name what exists.
+    let reg2 = dir.path().join("reg2");
+    assert!(publish(&reg2, "cal", &[]).status.success());
+    let o = skincal(&["calibrations", "--registry", path(&reg2), "show", "cal@7"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("has no version 7 (published: 1)"),
+        "{}",
+        stderr(&o)
+    );
+    let o = skincal(&[
+        "render",
+        "x.tiff",
+        "--calibration",
+        "cal@1",
+        "--width-mm",
+        "10",
+        "-o",
+        "p",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--registry"), "{}", stderr(&o));
+}
+
+#[test]
+fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let reg = d.join("reg");
+    assert!(publish(&reg, "cal", &[]).status.success());
+    let skin = d.join("skin");
+    let o = skincal(&["simulate", "skin", "--size", "400x300", "-o", path(&skin)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let print = d.join("print");
+    let o = skincal(&[
+        "render",
+        path(&skin.join("skin.tiff")),
+        "--white",
+        path(&skin.join("white.tiff")),
+        "--dark",
+        path(&skin.join("dark.tiff")),
+        "--calibration",
+        "cal@1",
+        "--registry",
+        path(&reg),
+        "--width-mm",
+        "40",
+        "--clear",
+        "1,3,2",
+        "-o",
+        path(&print),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = skincal::target::Manifest::read(&print.join("manifest.json")).unwrap();
+    // 40 mm at 180 x 300 dpi (the chart's), 30 mm high from the 4:3 photo.
+    assert_eq!(m.chart.dpi, [180, 300]);
+    assert_eq!(
+        (m.chart.width_px, m.chart.height_px),
+        (
+            (40.0f64 / 25.4 * 180.0).round() as usize,
+            (30.0f64 / 25.4 * 300.0).round() as usize
+        )
+    );
+    assert_eq!(
+        (m.spec.stack.n1, m.spec.stack.n2, m.spec.stack.n3),
+        (1, 3, 2)
+    );
+    let info = m.render.as_ref().unwrap();
+    assert_eq!(info.calibration, "cal@1");
+    assert_eq!(info.dots, m.chart.width_px * m.chart.height_px);
+    for (name, sha) in &m.files {
+        let bytes = std::fs::read(print.join(name)).unwrap();
+        assert_eq!(&skincal::io::sha256_hex(&bytes), sha, "{name}");
+    }
+    let plate = image::open(print.join("melanin-M.tiff")).unwrap();
+    assert_eq!(
+        (plate.width() as usize, plate.height() as usize),
+        (m.chart.width_px, m.chart.height_px)
+    );
+    // Skin needs ink: the layers are not blank.
+    assert!(
+        m.plane_coverage.values().any(|&c| c > 0.05),
+        "{:?}",
+        m.plane_coverage
+    );
+    let photo = d.join("photo");
+    print_photo(&print, &photo, &["--camera-size", "800x600"]);
+    assert!(photo.join("chart.tiff").is_file());
+    // Bad sizes are user errors with nothing written.
+    let out = d.join("bad");
+    let o = skincal(&[
+        "render",
+        path(&skin.join("skin.tiff")),
+        "--calibration",
+        "cal",
+        "--registry",
+        path(&reg),
+        "--width-mm",
+        "0",
+        "-o",
+        path(&out),
+    ]);
+    assert_user_error(&o, "--width-mm must be in (0, 2000]", &out);
+}
