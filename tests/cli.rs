@@ -117,9 +117,21 @@ fn basis_then_separate_recovers_the_synthetic_truth() {
 fn demo_runs_on_the_embedded_default() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
-    let o = skincal(&["demo", "-o", path(&out)]);
+    // --fast: a smaller chart photo and 3 network epochs; every stage still runs.
+    let o = skincal(&["demo", "--fast", "-o", path(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     for f in [
+        "chart-photo/chart.tiff",
+        "meas/measurements.parquet",
+        "fit/summary.json",
+        "fit/loo.parquet",
+        "registry/demo-skin/v0001.json",
+        "registry/demo-skin/index.json",
+        "mockup/manifest.json",
+        "mockup/melanin-M.tiff",
+        "mockup-photo/chart.tiff",
+        "mockup-maps/melanin.tiff",
+        "closed-loop.json",
         "skin/skin.tiff",
         "skin/white.tiff",
         "skin/dark.tiff",
@@ -133,7 +145,25 @@ fn demo_runs_on_the_embedded_default() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    assert!(String::from_utf8_lossy(&o.stdout).contains("vs truth"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("vs truth") && stdout.contains("closed loop"),
+        "{stdout}"
+    );
+    // The closed-loop figures are computed over the whole photo and written.
+    let closed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("closed-loop.json")).unwrap())
+            .unwrap();
+    let c = &closed["comparison"];
+    assert_eq!(c["pixels"], 640 * 480);
+    for pigment in ["melanin", "hemoglobin"] {
+        let r = c[pigment]["correlation"].as_f64().unwrap();
+        let rmse = c[pigment]["rmse_percent_of_range"].as_f64().unwrap();
+        assert!(r.is_finite() && rmse.is_finite() && rmse > 0.0, "{c}");
+    }
+    // The published calibration verifies.
+    let o = skincal(&["verify", path(&out.join("registry"))]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]
@@ -141,7 +171,18 @@ fn help_lists_commands_and_examples() {
     let o = skincal(&["--help"]);
     let text = String::from_utf8_lossy(&o.stdout);
     for word in [
-        "basis", "separate", "target", "simulate", "demo", "Examples",
+        "basis",
+        "separate",
+        "target",
+        "simulate",
+        "ingest",
+        "fit",
+        "publish",
+        "verify",
+        "calibrations",
+        "render",
+        "demo",
+        "Examples",
     ] {
         assert!(text.contains(word), "{word} missing from --help");
     }
@@ -151,6 +192,12 @@ fn help_lists_commands_and_examples() {
         &["target"],
         &["simulate", "print-photo"],
         &["simulate", "skin"],
+        &["ingest"],
+        &["fit"],
+        &["publish"],
+        &["verify"],
+        &["calibrations"],
+        &["render"],
         &["demo"],
     ] {
         let mut args = cmd.to_vec();

@@ -43,13 +43,18 @@ pub struct DemoArgs {
     #[arg(short, long, value_name = "DIR", default_value = "skincal-demo")]
     pub output: PathBuf,
 
-    /// Seed of the synthetic skin.
+    /// Seed of the synthetic skin, the photos and the network.
     #[arg(long, default_value_t = 2026)]
     pub seed: u64,
+
+    /// A quick look (the test suite's): a smaller chart photo and 3 network epochs.
+    #[arg(long)]
+    pub fast: bool,
 }
 
 /// Runs `skincal demo`.
 pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = std::time::Instant::now();
     let dir = &args.output;
     let (w, h) = DEMO_SKIN_SIZE;
     ui.step("rendering and photographing the synthetic skin");
@@ -145,11 +150,28 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         DEMO_CHART_DPI[1]
     ));
     ui.say(&format!(
-        "wrote {0}/skin/ (photo, references, truth), {0}/basis.json, {0}/maps/ and {0}/chart/",
-        dir.display()
+        "{:<12} {:>5.1} s   synthetic skin, basis, separation and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 180,300)",
+        "skin+chart",
+        started.elapsed().as_secs_f64()
+    ));
+    let closed = super::demo_loop::calibration_loop(dir, &maps, &basis, args.fast, args.seed, ui)?;
+    ui.clear();
+    let line = |name: &str, a: &skincal::pigment::compare::MapAgreement| {
+        format!(
+            "{name} RMSE {:.1} % of range (mean offset {:+.3}), r = {:.3}",
+            a.rmse_percent_of_range, a.mean_difference, a.correlation
+        )
+    };
+    ui.say(&format!(
+        "closed loop (mockup photo vs original skin, {} pixels): {}; {}",
+        closed.pixels,
+        line("melanin", &closed.melanin),
+        line("hemoglobin", &closed.hemoglobin)
     ));
     ui.say(&format!(
-        "the same by hand: skincal simulate skin --size {w}x{h} -o skin && skincal basis skin/skin.tiff --white skin/white.tiff --dark skin/dark.tiff -o basis.json && skincal separate skin/skin.tiff --basis basis.json --white skin/white.tiff --dark skin/dark.tiff -o maps && skincal target --basis basis.json --dpi 180,300 -o chart"
+        "wrote {0}/: skin/, basis.json, maps/, chart/, chart-photo/, meas/, fit/, registry/, mockup/, mockup-photo/, mockup-maps/, closed-loop.json — in {1:.1} s",
+        dir.display(),
+        started.elapsed().as_secs_f64()
     ));
     Ok(())
 }

@@ -5,6 +5,7 @@ mod args;
 mod basis;
 mod calibrations;
 mod demo;
+mod demo_loop;
 mod failure;
 mod fit;
 mod ingest;
@@ -57,23 +58,40 @@ enum Command {
     Demo(demo::DemoArgs),
 }
 
+fn dispatch(command: Command, ui: &progress::Ui) -> Result<(), Failure> {
+    match command {
+        Command::Basis(a) => basis::run(a, ui),
+        Command::Separate(a) => separate::run(a, ui),
+        Command::Target(a) => target::run(a, ui),
+        Command::Simulate(a) => simulate::run(a, ui),
+        Command::Ingest(a) => ingest::run(a, ui),
+        Command::Fit(a) => fit::run(a, ui),
+        Command::Publish(a) => calibrations::run_publish(a, ui),
+        Command::Verify(a) => calibrations::run_verify(a, ui),
+        Command::Calibrations(a) => calibrations::run_calibrations(a, ui),
+        Command::Render(a) => render::run(a, ui),
+        Command::Demo(a) => demo::run(a, ui),
+    }
+}
+
+/// Runs one skincal command line (without the program name) as `skincal`
+/// would, quietly: how the demo chains the stages a user would run by hand.
+pub(crate) fn run_line(args: &[String]) -> Result<(), Failure> {
+    let argv = std::iter::once("skincal".to_string()).chain(args.iter().cloned());
+    let cli = Cli::try_parse_from(argv).map_err(|e| {
+        Failure::internal(anyhow::anyhow!(
+            "demo stage `skincal {}`: {e}",
+            args.join(" ")
+        ))
+    })?;
+    dispatch(cli.command, &progress::Ui::new(true))
+}
+
 /// Parses the command line, runs the command, and returns its exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let ui = progress::Ui::new(cli.quiet);
-    let result = match cli.command {
-        Command::Basis(a) => basis::run(a, &ui),
-        Command::Separate(a) => separate::run(a, &ui),
-        Command::Target(a) => target::run(a, &ui),
-        Command::Simulate(a) => simulate::run(a, &ui),
-        Command::Ingest(a) => ingest::run(a, &ui),
-        Command::Fit(a) => fit::run(a, &ui),
-        Command::Publish(a) => calibrations::run_publish(a, &ui),
-        Command::Verify(a) => calibrations::run_verify(a, &ui),
-        Command::Calibrations(a) => calibrations::run_calibrations(a, &ui),
-        Command::Render(a) => render::run(a, &ui),
-        Command::Demo(a) => demo::run(a, &ui),
-    };
+    let result = dispatch(cli.command, &ui);
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {

@@ -1,0 +1,243 @@
+//! The demo's calibration loop: the same commands a user runs by hand, from
+//! the printed chart to the photographed mockup, and the closed-loop check.
+
+use std::path::Path;
+use std::time::Instant;
+
+use skincal::capture::load_rgb;
+use skincal::capture::{Radiometry, WhiteReference};
+use skincal::color::Transfer;
+use skincal::io::write_all_atomic;
+use skincal::pigment::compare::{ClosedLoop, box_mean, compare_maps};
+use skincal::pigment::{PigmentBasis, PigmentMaps};
+use skincal::sim::print_photo::PhotoTruth;
+
+use super::progress::Ui;
+use super::separate::{separate, separation_outputs};
+use super::{Failure, run_line};
+
+/// Width of the printed mockup, mm.
+const MOCKUP_WIDTH_MM: f64 = 60.0;
+/// Box-filter radius on the mockup photo (13 px ≈ 0.5 mm at its scale).
+const MOCKUP_SMOOTH_PX: usize = 6;
+/// Box-filter radius on the original maps (7 px ≈ 0.5 mm at the print's scale).
+const ORIGINAL_SMOOTH_PX: usize = 3;
+/// Name of the demo's calibration in `DIR/registry`.
+pub const DEMO_CALIBRATION: &str = "demo-skin";
+
+/// Runs one stage: prints `label`, its time, and the command it ran.
+fn stage(ui: &Ui, label: &str, args: &[String]) -> Result<(), Failure> {
+    ui.step(&format!("{label}: skincal {}", shown(args)));
+    let t = Instant::now();
+    run_line(args)?;
+    ui.say(&format!(
+        "{label:<12} {:>5.1} s   skincal {}",
+        t.elapsed().as_secs_f64(),
+        shown(args)
+    ));
+    Ok(())
+}
+
+/// Quotes an argument for display when it has spaces.
+fn shown(args: &[String]) -> String {
+    args.iter()
+        .map(|a| {
+            if a.contains(' ') {
+                format!("'{a}'")
+            } else {
+                a.clone()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Print and photograph the chart, ingest, fit, publish, render the skin,
+/// print and photograph the mockup, separate it and compare with `original`.
+pub fn calibration_loop(
+    dir: &Path,
+    original: &PigmentMaps,
+    basis: &PigmentBasis,
+    fast: bool,
+    seed: u64,
+    ui: &Ui,
+) -> Result<ClosedLoop, Failure> {
+    let (chart, skin) = (dir.join("chart"), dir.join("skin"));
+    let photos = dir.join("chart-photo");
+    let camera = if fast { "1600x1200" } else { "2400x1800" };
+    let seed_s = seed.to_string();
+    let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
+    stage(
+        ui,
+        "print-photo",
+        &args(&[
+            "simulate",
+            "print-photo",
+            "--target",
+            &s(&chart.join("manifest.json")),
+            "--camera-size",
+            camera,
+            "--seed",
+            &seed_s,
+            "-o",
+            &s(&photos),
+        ]),
+    )?;
+    stage(
+        ui,
+        "ingest",
+        &args(&[
+            "ingest",
+            "--target",
+            &s(&chart.join("manifest.json")),
+            "--basis",
+            &s(&dir.join("basis.json")),
+            "--photo",
+            &s(&photos.join("chart.tiff")),
+            "--white",
+            &s(&photos.join("white.tiff")),
+            "--dark",
+            &s(&photos.join("dark.tiff")),
+            "-o",
+            &s(&dir.join("meas")),
+        ]),
+    )?;
+    let epochs = if fast { "3" } else { "30" };
+    stage(
+        ui,
+        "fit",
+        &args(&[
+            "fit",
+            &s(&dir.join("meas")),
+            "--epochs",
+            epochs,
+            "--seed",
+            &seed_s,
+            "-o",
+            &s(&dir.join("fit")),
+        ]),
+    )?;
+    let registry = dir.join("registry");
+    stage(
+        ui,
+        "publish",
+        &args(&[
+            "publish",
+            &s(&dir.join("fit")),
+            "--registry",
+            &s(&registry),
+            "--name",
+            DEMO_CALIBRATION,
+            "--printer",
+            "virtual ujf-like",
+            "--note",
+            "skincal demo",
+        ]),
+    )?;
+    let mockup = dir.join("mockup");
+    stage(
+        ui,
+        "render",
+        &args(&[
+            "render",
+            &s(&skin.join("skin.tiff")),
+            "--white",
+            &s(&skin.join("white.tiff")),
+            "--dark",
+            &s(&skin.join("dark.tiff")),
+            "--white-smooth",
+            "3",
+            "--calibration",
+            DEMO_CALIBRATION,
+            "--registry",
+            &s(&registry),
+            "--width-mm",
+            &MOCKUP_WIDTH_MM.to_string(),
+            "-o",
+            &s(&mockup),
+        ]),
+    )?;
+    let mockup_photo = dir.join("mockup-photo");
+    stage(
+        ui,
+        "print-photo",
+        &args(&[
+            "simulate",
+            "print-photo",
+            "--target",
+            &s(&mockup.join("manifest.json")),
+            "--camera-size",
+            "1600x1200",
+            "--rotation",
+            "3",
+            "--fill",
+            "0.9",
+            "--seed",
+            &seed_s,
+            "-o",
+            &s(&mockup_photo),
+        ]),
+    )?;
+
+    ui.step("separating the photographed mockup");
+    let t = Instant::now();
+    let load = |name: &str| load_rgb(&mockup_photo.join(name), "mockup photo");
+    // The camera resolves the demo print's halftone dots (180 x 300 dpi, ~3.5
+    // photo pixels per dot): average the light over ~0.5 mm, as the eye
+    // does, before separating; the original maps get the same 0.5 mm window.
+    let image = skincal::capture::radiometry::box_filter(&load("chart.tiff")?, MOCKUP_SMOOTH_PX);
+    let mut radiometry = Radiometry::new(Transfer::Linear);
+    radiometry.white = WhiteReference::Image(skincal::capture::radiometry::box_filter(
+        &load("white.tiff")?,
+        3,
+    ));
+    radiometry.dark = Some(load("dark.tiff")?);
+    let mockup_maps = separate(&image, &radiometry, basis, ui)?;
+    let truth_text = skincal::io::read_text(&mockup_photo.join("truth.json"))?;
+    let truth: PhotoTruth = serde_json::from_str(&truth_text).map_err(Failure::internal)?;
+    let manifest = skincal::target::Manifest::read(&mockup.join("manifest.json"))?;
+    let (mw, mh) = (manifest.chart.width_mm, manifest.chart.height_mm);
+    // Original pixel centre -> millimetres on the print -> mockup photo pixel.
+    let smooth = |m: &[f32]| box_mean(m, original.width, original.height, ORIGINAL_SMOOTH_PX);
+    let original = &PigmentMaps {
+        width: original.width,
+        height: original.height,
+        melanin: smooth(&original.melanin),
+        hemoglobin: smooth(&original.hemoglobin),
+        shading: original.shading.clone(),
+    };
+    let result = compare_maps(original, &mockup_maps, |x, y| {
+        let x_mm = (x + 0.5) / original.width as f64 * mw;
+        let y_mm = (y + 0.5) / original.height as f64 * mh;
+        let [u, v] = truth.homography.apply(x_mm, y_mm);
+        [u - 0.5, v - 0.5]
+    })
+    .ok_or_else(|| {
+        Failure::internal(anyhow::anyhow!(
+            "the mockup photo does not overlap the original"
+        ))
+    })?;
+    let (mut files, _) = separation_outputs(
+        &dir.join("mockup-maps"),
+        &mockup_maps,
+        basis,
+        Default::default(),
+    )?;
+    files.push((
+        dir.join("closed-loop.json"),
+        serde_json::to_vec_pretty(&serde_json::json!({
+            "format": "skincal.closed-loop",
+            "calibration": format!("{DEMO_CALIBRATION} (latest in {})", registry.display()),
+            "mockup_width_mm": MOCKUP_WIDTH_MM,
+            "comparison": result,
+        }))
+        .map_err(Failure::internal)?,
+    ));
+    write_all_atomic(&files)?;
+    ui.say(&format!("{:<12} {:>5.1} s   mockup photo separated with the basis and compared with the original maps", "closed loop", t.elapsed().as_secs_f64()));
+    Ok(result)
+}
