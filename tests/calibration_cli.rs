@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 use std::sync::OnceLock;
 
-use common::{assert_user_error, make_target, path, print_photo, skincal, stderr};
+use common::{assert_user_error, measured_chart, path, print_photo, skincal, stderr};
 use skincal::calibration::Calibration;
 use skincal::fit::{FittedModel, PatchInputs};
 
@@ -17,29 +17,7 @@ fn fitted() -> &'static Path {
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let d = dir.path();
-        let chart = make_target(d, "180,300");
-        let photo = d.join("photo");
-        print_photo(
-            &chart,
-            &photo,
-            &["--camera-size", "1600x1200", "--seed", "3"],
-        );
-        let o = skincal(&[
-            "ingest",
-            "--target",
-            path(&chart.join("manifest.json")),
-            "--basis",
-            path(&d.join("basis.json")),
-            "--photo",
-            path(&photo.join("chart.tiff")),
-            "--white",
-            path(&photo.join("white.tiff")),
-            "--dark",
-            path(&photo.join("dark.tiff")),
-            "-o",
-            path(&d.join("meas")),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        measured_chart(d, "3");
         let o = skincal(&[
             "fit",
             path(&d.join("meas")),

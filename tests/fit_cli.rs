@@ -6,36 +6,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{assert_user_error, make_target, path, print_photo, skincal, stderr};
+use common::{assert_user_error, path, skincal, stderr};
 use polars::prelude::*;
 
-/// A 180 x 300 dpi default chart, photographed and ingested into `dir/meas`.
 fn measured_chart(dir: &Path) -> PathBuf {
-    let chart = make_target(dir, "180,300");
-    let photo = dir.join("photo");
-    print_photo(
-        &chart,
-        &photo,
-        &["--camera-size", "1600x1200", "--seed", "5"],
-    );
-    let meas = dir.join("meas");
-    let o = skincal(&[
-        "ingest",
-        "--target",
-        path(&chart.join("manifest.json")),
-        "--basis",
-        path(&dir.join("basis.json")),
-        "--photo",
-        path(&photo.join("chart.tiff")),
-        "--white",
-        path(&photo.join("white.tiff")),
-        "--dark",
-        path(&photo.join("dark.tiff")),
-        "-o",
-        path(&meas),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    meas
+    common::measured_chart(dir, "5")
 }
 
 fn read_parquet(p: &Path) -> DataFrame {

@@ -200,10 +200,7 @@ impl Method for Lut {
     ) -> Result<CvPredictions, FitError> {
         let predictions = cross_validate_neighbours(data, folds, 1, |n| data.targets[n[0].0]);
         progress(1, 1);
-        Ok(CvPredictions {
-            predictions,
-            rmse_per_epoch: Vec::new(),
-        })
+        Ok(CvPredictions::new(predictions))
     }
 }
 
@@ -233,10 +230,7 @@ impl Method for LutIdw {
             idw_mean(n, &data.targets, self.power)
         });
         progress(1, 1);
-        Ok(CvPredictions {
-            predictions,
-            rmse_per_epoch: Vec::new(),
-        })
+        Ok(CvPredictions::new(predictions))
     }
 }
 

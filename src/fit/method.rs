@@ -125,6 +125,16 @@ pub struct CvPredictions {
     pub rmse_per_epoch: Vec<f64>,
 }
 
+impl CvPredictions {
+    /// Held-out predictions of a method without epochs.
+    pub fn new(predictions: Vec<[f64; 4]>) -> Self {
+        Self {
+            predictions,
+            rmse_per_epoch: Vec::new(),
+        }
+    }
+}
+
 /// Progress of a long fit: called with (done, total) work units.
 pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
 
@@ -178,8 +188,5 @@ pub fn naive_cross_validation<M: Method + ?Sized>(
     for (i, p) in per_fold.into_iter().flatten() {
         predictions[i] = p;
     }
-    Ok(CvPredictions {
-        predictions,
-        rmse_per_epoch: Vec::new(),
-    })
+    Ok(CvPredictions::new(predictions))
 }

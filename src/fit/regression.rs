@@ -329,10 +329,7 @@ impl Method for Regression {
             }
         }
         progress(1, 1);
-        Ok(CvPredictions {
-            predictions,
-            rmse_per_epoch: Vec::new(),
-        })
+        Ok(CvPredictions::new(predictions))
     }
 }
 

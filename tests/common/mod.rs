@@ -81,3 +81,33 @@ pub fn load_photo(dir: &Path) -> (skincal::capture::RgbImage, skincal::capture::
     r.dark = Some(load("dark.tiff"));
     (load("chart.tiff"), r)
 }
+
+/// A 180 x 300 dpi default chart in `dir/chart`, photographed at 1600x1200
+/// with `seed` into `dir/photo` and ingested into `dir/meas`; returns `dir/meas`.
+pub fn measured_chart(dir: &Path, seed: &str) -> PathBuf {
+    let chart = make_target(dir, "180,300");
+    let photo = dir.join("photo");
+    print_photo(
+        &chart,
+        &photo,
+        &["--camera-size", "1600x1200", "--seed", seed],
+    );
+    let meas = dir.join("meas");
+    let o = skincal(&[
+        "ingest",
+        "--target",
+        path(&chart.join("manifest.json")),
+        "--basis",
+        path(&dir.join("basis.json")),
+        "--photo",
+        path(&photo.join("chart.tiff")),
+        "--white",
+        path(&photo.join("white.tiff")),
+        "--dark",
+        path(&photo.join("dark.tiff")),
+        "-o",
+        path(&meas),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    meas
+}
