@@ -124,12 +124,11 @@ fn own_inputs(data: &LayerData) -> Vec<[f64; 3]> {
     data.inputs.iter().map(|x| x.own).collect()
 }
 
-fn rmse(pairs: impl Iterator<Item = ([f32; 4], [f64; 4])>) -> f64 {
+/// RMSE over (prediction, target) pairs and their 4 channels.
+fn rmse(pairs: impl Iterator<Item = ([f64; 4], [f64; 4])>) -> f64 {
     let (mut sum, mut count) = (0.0, 0usize);
     for (p, t) in pairs {
-        for c in 0..4 {
-            sum += (p[c] as f64 - t[c]).powi(2);
-        }
+        sum += p.iter().zip(&t).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
         count += 4;
     }
     (sum / count.max(1) as f64).sqrt()
@@ -166,7 +165,7 @@ impl Mlp {
                 rmse(
                     epoch[0]
                         .iter()
-                        .copied()
+                        .map(|p| p.map(f64::from))
                         .zip(held.iter().map(|&i| data.targets[i])),
                 )
             })
@@ -238,13 +237,7 @@ impl Method for Mlp {
             .collect();
         let rmse_per_epoch = per_epoch
             .iter()
-            .map(|p| {
-                rmse(
-                    p.iter()
-                        .map(|v| v.map(|x| x as f32))
-                        .zip(data.targets.iter().copied()),
-                )
-            })
+            .map(|p| rmse(p.iter().copied().zip(data.targets.iter().copied())))
             .collect();
         Ok(CvPredictions {
             predictions: per_epoch.last().cloned().unwrap_or_default(),
