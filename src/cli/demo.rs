@@ -154,7 +154,18 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         "skin+chart",
         started.elapsed().as_secs_f64()
     ));
-    let closed = super::demo_loop::calibration_loop(dir, &maps, &basis, args.fast, args.seed, ui)?;
+    // The closed loop compares at the ~0.5 mm scale the eye integrates a
+    // halftone over: the light of both photos is averaged over that window
+    // before separating (averaging densities instead would make any print
+    // look lighter than its original, by Jensen's inequality).
+    let smoothed = separate(
+        &box_filter(&image, super::demo_loop::ORIGINAL_SMOOTH_PX),
+        &radiometry,
+        &basis,
+        ui,
+    )?;
+    let closed =
+        super::demo_loop::calibration_loop(dir, &smoothed, &basis, args.fast, args.seed, ui)?;
     ui.clear();
     let line = |name: &str, a: &skincal::pigment::compare::MapAgreement| {
         format!(

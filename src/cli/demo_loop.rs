@@ -8,7 +8,7 @@ use skincal::capture::load_rgb;
 use skincal::capture::{Radiometry, WhiteReference};
 use skincal::color::Transfer;
 use skincal::io::write_all_atomic;
-use skincal::pigment::compare::{ClosedLoop, box_mean, compare_maps};
+use skincal::pigment::compare::{ClosedLoop, compare_maps};
 use skincal::pigment::{PigmentBasis, PigmentMaps};
 use skincal::sim::print_photo::PhotoTruth;
 
@@ -20,8 +20,8 @@ use super::{Failure, run_line};
 const MOCKUP_WIDTH_MM: f64 = 60.0;
 /// Box-filter radius on the mockup photo (13 px ≈ 0.5 mm at its scale).
 const MOCKUP_SMOOTH_PX: usize = 6;
-/// Box-filter radius on the original maps (7 px ≈ 0.5 mm at the print's scale).
-const ORIGINAL_SMOOTH_PX: usize = 3;
+/// Box-filter radius on the original photo (7 px ≈ 0.5 mm at the print's scale).
+pub const ORIGINAL_SMOOTH_PX: usize = 3;
 /// Name of the demo's calibration in `DIR/registry`.
 pub const DEMO_CALIBRATION: &str = "demo-skin";
 
@@ -57,7 +57,8 @@ fn s(p: &Path) -> String {
 }
 
 /// Print and photograph the chart, ingest, fit, publish, render the skin,
-/// print and photograph the mockup, separate it and compare with `original`.
+/// print and photograph the mockup, separate it and compare with `original`
+/// (the skin's maps separated from its photo averaged over ~0.5 mm).
 pub fn calibration_loop(
     dir: &Path,
     original: &PigmentMaps,
@@ -188,7 +189,7 @@ pub fn calibration_loop(
     let load = |name: &str| load_rgb(&mockup_photo.join(name), "mockup photo");
     // The camera resolves the demo print's halftone dots (180 x 300 dpi, ~3.5
     // photo pixels per dot): average the light over ~0.5 mm, as the eye
-    // does, before separating; the original maps get the same 0.5 mm window.
+    // does, before separating (the original was averaged the same way).
     let image = skincal::capture::radiometry::box_filter(&load("chart.tiff")?, MOCKUP_SMOOTH_PX);
     let mut radiometry = Radiometry::new(Transfer::Linear);
     radiometry.white = WhiteReference::Image(skincal::capture::radiometry::box_filter(
@@ -202,14 +203,6 @@ pub fn calibration_loop(
     let manifest = skincal::target::Manifest::read(&mockup.join("manifest.json"))?;
     let (mw, mh) = (manifest.chart.width_mm, manifest.chart.height_mm);
     // Original pixel centre -> millimetres on the print -> mockup photo pixel.
-    let smooth = |m: &[f32]| box_mean(m, original.width, original.height, ORIGINAL_SMOOTH_PX);
-    let original = &PigmentMaps {
-        width: original.width,
-        height: original.height,
-        melanin: smooth(&original.melanin),
-        hemoglobin: smooth(&original.hemoglobin),
-        shading: original.shading.clone(),
-    };
     let result = compare_maps(original, &mockup_maps, |x, y| {
         let x_mm = (x + 0.5) / original.width as f64 * mw;
         let y_mm = (y + 0.5) / original.height as f64 * mh;

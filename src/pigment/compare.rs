@@ -27,31 +27,6 @@ pub struct ClosedLoop {
     pub pixels: usize,
 }
 
-/// Mean over the `(2r+1)²` window around each pixel, masked (NaN) pixels
-/// left out; NaN where the whole window is masked. For comparing maps at the
-/// scale the eye integrates a halftoned print over.
-pub fn box_mean(map: &[f32], w: usize, h: usize, r: usize) -> Vec<f32> {
-    let mut out = vec![f32::NAN; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let (mut sum, mut n) = (0.0f64, 0usize);
-            for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
-                for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
-                    let v = map[yy * w + xx];
-                    if v.is_finite() {
-                        sum += v as f64;
-                        n += 1;
-                    }
-                }
-            }
-            if n > 0 {
-                out[y * w + x] = (sum / n as f64) as f32;
-            }
-        }
-    }
-    out
-}
-
 /// Bilinear sample of a map at `(x, y)` (pixel centres at integers); `None`
 /// outside the map or where a neighbour is masked.
 fn sample(map: &[f32], w: usize, h: usize, x: f64, y: f64) -> Option<f64> {
