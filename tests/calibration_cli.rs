@@ -122,6 +122,12 @@ fn published_calibration_predicts_like_the_fitted_models() {
         (f64::NAN, 0.5),
     ]);
     assert_eq!(p.clamped_inputs, 2);
+    let (mel, hem, clamped) = cal.predict_one(grid[7].0, grid[7].1);
+    let batch = cal.predict(&grid[7..8]);
+    assert_eq!(
+        (mel, hem, clamped),
+        (batch.melanin[0], batch.hemoglobin[0], false)
+    );
     assert_eq!(
         p.melanin[0],
         cal.predict(&[(cal.range.c_m[1], cal.range.c_h[0])]).melanin[0]

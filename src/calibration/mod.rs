@@ -259,6 +259,13 @@ impl Calibration {
             .expect("the selected method is validated to exist")
     }
 
+    /// One pixel: the melanin layer's and the hemoglobin layer's CMYK (0..1),
+    /// and whether `(c_m, c_h)` was outside the calibrated range (clamped).
+    pub fn predict_one(&self, c_m: f64, c_h: f64) -> ([f64; 4], [f64; 4], bool) {
+        let p = self.predict(&[(c_m, c_h)]);
+        (p.melanin[0], p.hemoglobin[0], p.clamped_inputs > 0)
+    }
+
     /// As [`predict`](Self::predict) with any method in the file.
     pub fn predict_with(
         &self,
