@@ -132,6 +132,8 @@ fn demo_runs_on_the_embedded_default() {
         "mockup-photo/chart.tiff",
         "mockup-maps/melanin.tiff",
         "closed-loop.json",
+        "conventional/manifest.json",
+        "conventional-maps/melanin.tiff",
         "skin/skin.tiff",
         "skin/white.tiff",
         "skin/dark.tiff",
@@ -161,6 +163,16 @@ fn demo_runs_on_the_embedded_default() {
         let rmse = c[pigment]["rmse_percent_of_range"].as_f64().unwrap();
         assert!(r.is_finite() && rmse.is_finite() && rmse > 0.0, "{c}");
     }
+    // The calibrated two-layer mockup reproduces the melanin map better than
+    // the conventional one-layer print (hemoglobin: see the README's figures).
+    let conventional = &closed["conventional"];
+    assert!(
+        c["melanin"]["rmse_percent_of_range"].as_f64().unwrap()
+            < conventional["melanin"]["rmse_percent_of_range"]
+                .as_f64()
+                .unwrap(),
+        "{closed}"
+    );
     // The published calibration verifies.
     let o = skincal(&["verify", path(&out.join("registry"))]);
     assert!(o.status.success(), "{}", stderr(&o));

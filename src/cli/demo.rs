@@ -173,14 +173,19 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
             a.rmse_percent_of_range, a.mean_difference, a.correlation
         )
     };
+    for (what, c) in [
+        ("calibrated two-layer mockup", &closed.calibrated),
+        ("conventional one-layer print", &closed.conventional),
+    ] {
+        ui.say(&format!(
+            "closed loop, {what} vs the skin ({} pixels): {}; {}",
+            c.pixels,
+            line("melanin", &c.melanin),
+            line("hemoglobin", &c.hemoglobin)
+        ));
+    }
     ui.say(&format!(
-        "closed loop (mockup photo vs original skin, {} pixels): {}; {}",
-        closed.pixels,
-        line("melanin", &closed.melanin),
-        line("hemoglobin", &closed.hemoglobin)
-    ));
-    ui.say(&format!(
-        "wrote {0}/: skin/, basis.json, maps/, chart/, chart-photo/, meas/, fit/, registry/, mockup/, mockup-photo/, mockup-maps/, closed-loop.json — in {1:.1} s",
+        "wrote {0}/: skin/, basis.json, maps/, chart/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-maps}}/, conventional{{,-photo,-maps}}/, closed-loop.json — in {1:.1} s",
         dir.display(),
         started.elapsed().as_secs_f64()
     ));

@@ -5,11 +5,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use skincal::capture::load_rgb;
+use skincal::capture::radiometry::box_filter;
 use skincal::capture::{Radiometry, WhiteReference};
 use skincal::color::Transfer;
 use skincal::io::write_all_atomic;
 use skincal::pigment::compare::{ClosedLoop, compare_maps};
-use skincal::pigment::{PigmentBasis, PigmentMaps};
+use skincal::pigment::{DensitySource, PigmentBasis, PigmentMaps};
 use skincal::sim::print_photo::PhotoTruth;
 
 use super::progress::Ui;
@@ -66,7 +67,7 @@ pub fn calibration_loop(
     fast: bool,
     seed: u64,
     ui: &Ui,
-) -> Result<ClosedLoop, Failure> {
+) -> Result<Comparison, Failure> {
     let (chart, skin) = (dir.join("chart"), dir.join("skin"));
     let photos = dir.join("chart-photo");
     let camera = if fast { "1600x1200" } else { "2400x1800" };
@@ -162,48 +163,127 @@ pub fn calibration_loop(
             &s(&mockup),
         ]),
     )?;
-    let mockup_photo = dir.join("mockup-photo");
-    stage(
-        ui,
-        "print-photo",
-        &args(&[
-            "simulate",
-            "print-photo",
-            "--target",
-            &s(&mockup.join("manifest.json")),
-            "--camera-size",
-            "1600x1200",
-            "--rotation",
-            "3",
-            "--fill",
-            "0.9",
-            "--seed",
-            &seed_s,
-            "-o",
-            &s(&mockup_photo),
-        ]),
-    )?;
+    let calibrated = photograph_and_compare(dir, "mockup", original, basis, &seed_s, ui)?;
 
-    ui.step("separating the photographed mockup");
+    // The paper's comparison: the skin photo's colour through the ICC
+    // profile into one CMYK layer, no calibration.
+    ui.step("rendering the conventional single-layer mockup");
     let t = Instant::now();
-    let load = |name: &str| load_rgb(&mockup_photo.join(name), "mockup photo");
+    let load = |name: &str| load_rgb(&skin.join(name), "skin photo");
+    let skin_image = load("skin.tiff")?;
+    let mut radiometry = Radiometry::new(Transfer::Linear);
+    radiometry.white = WhiteReference::Image(box_filter(&load("white.tiff")?, 3));
+    radiometry.dark = Some(load("dark.tiff")?);
+    let dens = skincal::capture::radiometry::densities(&skin_image, &radiometry)?;
+    let reflectance: Vec<[f32; 3]> = (0..skin_image.pixel_count())
+        .map(|i| dens.density(i).map(|v| (-v).exp()))
+        .collect();
+    let chart_manifest = skincal::target::Manifest::read(&chart.join("manifest.json"))?;
+    let stack = skincal::target::spec::StackSpec {
+        n2: 0,
+        n3: 0,
+        ..chart_manifest.spec.stack
+    };
+    let job = skincal::render::render_conventional(
+        &reflectance,
+        skin_image.width,
+        skin_image.height,
+        &skincal::color::CmykConverter::fallback(),
+        *basis,
+        chart_manifest.chart.dpi,
+        &skincal::render::RenderSettings {
+            width_mm: MOCKUP_WIDTH_MM,
+            stack,
+            scan: skincal::halftone::Scan::Raster,
+            source: s(&skin.join("skin.tiff")),
+            calibration_id: "conventional".into(),
+        },
+    )?;
+    let conventional_dir = dir.join("conventional");
+    write_all_atomic(
+        &job.files
+            .into_iter()
+            .map(|(n, b)| (conventional_dir.join(n), b))
+            .collect::<Vec<_>>(),
+    )?;
+    ui.say(&format!(
+        "{:<12} {:>5.1} s   the skin photo's sRGB through the ICC profile into one CMYK layer (the paper's comparison) -> {}",
+        "conventional",
+        t.elapsed().as_secs_f64(),
+        conventional_dir.display()
+    ));
+    let conventional = photograph_and_compare(dir, "conventional", original, basis, &seed_s, ui)?;
+    write_all_atomic(&[(
+        dir.join("closed-loop.json"),
+        serde_json::to_vec_pretty(&serde_json::json!({
+            "format": "skincal.closed-loop",
+            "calibration": format!("{DEMO_CALIBRATION} (latest in {})", registry.display()),
+            "mockup_width_mm": MOCKUP_WIDTH_MM,
+            "comparison": calibrated,
+            "conventional": conventional,
+        }))
+        .map_err(Failure::internal)?,
+    )])?;
+    Ok(Comparison {
+        calibrated,
+        conventional,
+    })
+}
+
+/// The calibrated and the conventional mockup against the original.
+pub struct Comparison {
+    pub calibrated: ClosedLoop,
+    pub conventional: ClosedLoop,
+}
+
+/// Prints and photographs `DIR/{name}/manifest.json` into `DIR/{name}-photo`,
+/// separates the photo with `basis` into `DIR/{name}-maps` and compares the
+/// maps with `original`.
+fn photograph_and_compare(
+    dir: &Path,
+    name: &str,
+    original: &PigmentMaps,
+    basis: &PigmentBasis,
+    seed: &str,
+    ui: &Ui,
+) -> Result<ClosedLoop, Failure> {
+    let print = dir.join(name);
+    let photo = dir.join(format!("{name}-photo"));
+    let args = [
+        "simulate",
+        "print-photo",
+        "--target",
+        &s(&print.join("manifest.json")),
+        "--camera-size",
+        "1600x1200",
+        "--rotation",
+        "3",
+        "--fill",
+        "0.9",
+        "--seed",
+        seed,
+        "-o",
+        &s(&photo),
+    ]
+    .map(String::from);
+    stage(ui, "print-photo", &args)?;
+    ui.step(&format!("separating the photographed {name}"));
+    let t = Instant::now();
+    let load = |file: &str| load_rgb(&photo.join(file), "mockup photo");
     // The camera resolves the demo print's halftone dots (180 x 300 dpi, ~3.5
     // photo pixels per dot): average the light over ~0.5 mm, as the eye
     // does, before separating (the original was averaged the same way).
-    let image = skincal::capture::radiometry::box_filter(&load("chart.tiff")?, MOCKUP_SMOOTH_PX);
+    let image = box_filter(&load("chart.tiff")?, MOCKUP_SMOOTH_PX);
     let mut radiometry = Radiometry::new(Transfer::Linear);
-    radiometry.white = WhiteReference::Image(skincal::capture::radiometry::box_filter(
-        &load("white.tiff")?,
-        3,
-    ));
+    radiometry.white = WhiteReference::Image(box_filter(&load("white.tiff")?, 3));
     radiometry.dark = Some(load("dark.tiff")?);
-    let mockup_maps = separate(&image, &radiometry, basis, ui)?;
-    let truth_text = skincal::io::read_text(&mockup_photo.join("truth.json"))?;
+    let maps = separate(&image, &radiometry, basis, ui)?;
+    let truth_text = skincal::io::read_text(&photo.join("truth.json"))?;
     let truth: PhotoTruth = serde_json::from_str(&truth_text).map_err(Failure::internal)?;
-    let manifest = skincal::target::Manifest::read(&mockup.join("manifest.json"))?;
+    let manifest = skincal::target::Manifest::read(&print.join("manifest.json"))?;
     let (mw, mh) = (manifest.chart.width_mm, manifest.chart.height_mm);
-    // Original pixel centre -> millimetres on the print -> mockup photo pixel.
-    let result = compare_maps(original, &mockup_maps, |x, y| {
+    // Original pixel centre -> millimetres on the print -> photo pixel.
+    let result = compare_maps(original, &maps, |x, y| {
         let x_mm = (x + 0.5) / original.width as f64 * mw;
         let y_mm = (y + 0.5) / original.height as f64 * mh;
         let [u, v] = truth.homography.apply(x_mm, y_mm);
@@ -211,26 +291,20 @@ pub fn calibration_loop(
     })
     .ok_or_else(|| {
         Failure::internal(anyhow::anyhow!(
-            "the mockup photo does not overlap the original"
+            "the {name} photo does not overlap the original"
         ))
     })?;
-    let (mut files, _) = separation_outputs(
-        &dir.join("mockup-maps"),
-        &mockup_maps,
+    let (files, _) = separation_outputs(
+        &dir.join(format!("{name}-maps")),
+        &maps,
         basis,
         Default::default(),
     )?;
-    files.push((
-        dir.join("closed-loop.json"),
-        serde_json::to_vec_pretty(&serde_json::json!({
-            "format": "skincal.closed-loop",
-            "calibration": format!("{DEMO_CALIBRATION} (latest in {})", registry.display()),
-            "mockup_width_mm": MOCKUP_WIDTH_MM,
-            "comparison": result,
-        }))
-        .map_err(Failure::internal)?,
-    ));
     write_all_atomic(&files)?;
-    ui.say(&format!("{:<12} {:>5.1} s   mockup photo separated with the basis and compared with the original maps", "closed loop", t.elapsed().as_secs_f64()));
+    ui.say(&format!(
+        "{:<12} {:>5.1} s   {name} photo separated with the basis and compared with the original maps",
+        "compare",
+        t.elapsed().as_secs_f64()
+    ));
     Ok(result)
 }

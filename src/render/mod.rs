@@ -64,30 +64,113 @@ pub fn print_size(w: usize, h: usize, width_mm: f64, dpi: [u32; 2]) -> (f64, usi
     (height_mm, wx, hy)
 }
 
-/// Concentrations at photo position `(x, y)` (pixel centres at integers):
-/// bilinear, or the nearest pixel when a neighbour is masked; `None` if
-/// that one is masked too.
-fn sample(maps: &PigmentMaps, x: f64, y: f64) -> Option<(f64, f64)> {
-    let (w, h) = (maps.width, maps.height);
+/// The `N` values of a `w × h` image at position `(x, y)` (pixel centres at
+/// integers): bilinear, or the nearest pixel when a neighbour is masked (any
+/// value not finite); `None` if that one is masked too.
+fn bilinear<const N: usize>(
+    w: usize,
+    h: usize,
+    at: impl Fn(usize) -> [f32; N],
+    x: f64,
+    y: f64,
+) -> Option<[f64; N]> {
     let x = x.clamp(0.0, (w - 1) as f64);
     let y = y.clamp(0.0, (h - 1) as f64);
     let (x0, y0) = (x.floor() as usize, y.floor() as usize);
     let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
     let (fx, fy) = (x - x0 as f64, y - y0 as f64);
-    let idx = [y0 * w + x0, y0 * w + x1, y1 * w + x0, y1 * w + x1];
-    let m = idx.map(|i| maps.melanin[i] as f64);
-    let c = idx.map(|i| maps.hemoglobin[i] as f64);
-    if m.iter().chain(&c).all(|v| v.is_finite()) {
-        let bil = |v: [f64; 4]| {
-            let top = v[0] + (v[1] - v[0]) * fx;
-            let bottom = v[2] + (v[3] - v[2]) * fx;
+    let v = [y0 * w + x0, y0 * w + x1, y1 * w + x0, y1 * w + x1].map(&at);
+    if v.iter().flatten().all(|c| c.is_finite()) {
+        return Some(std::array::from_fn(|k| {
+            let top = v[0][k] as f64 + (v[1][k] - v[0][k]) as f64 * fx;
+            let bottom = v[2][k] as f64 + (v[3][k] - v[2][k]) as f64 * fx;
             top + (bottom - top) * fy
-        };
-        return Some((bil(m), bil(c)));
+        }));
     }
-    let near = (y.round() as usize) * w + x.round() as usize;
-    let (nm, nh) = (maps.melanin[near] as f64, maps.hemoglobin[near] as f64);
-    (nm.is_finite() && nh.is_finite()).then_some((nm, nh))
+    let near = at((y.round() as usize) * w + x.round() as usize);
+    near.iter()
+        .all(|c| c.is_finite())
+        .then(|| near.map(f64::from))
+}
+
+/// Concentrations `(c_m, c_h)` at photo position `(x, y)`.
+fn sample(maps: &PigmentMaps, x: f64, y: f64) -> Option<(f64, f64)> {
+    let [m, h] = bilinear(
+        maps.width,
+        maps.height,
+        |i| [maps.melanin[i], maps.hemoglobin[i]],
+        x,
+        y,
+    )?;
+    Some((m, h))
+}
+
+/// The paper's conventional comparison (no calibration): the photo's own
+/// colour — `reflectance`, linear RGB relative to white, NaN where masked —
+/// encoded as sRGB and taken through the ICC profile into one CMYK layer
+/// (printed in the melanin layer's place; the hemoglobin layer stays empty).
+pub fn render_conventional(
+    reflectance: &[[f32; 3]],
+    w: usize,
+    h: usize,
+    converter: &crate::color::CmykConverter,
+    basis: crate::pigment::PigmentBasis,
+    dpi: [u32; 2],
+    settings: &RenderSettings,
+) -> Result<PrintJob, RenderError> {
+    if reflectance.len() != w * h || w == 0 || h == 0 {
+        return Err(RenderError::Invalid("the photo has no pixels".into()));
+    }
+    let (height_mm, wx, hy) = print_size(w, h, settings.width_mm, dpi);
+    if settings.width_mm.is_nan() || settings.width_mm <= 0.0 || wx.saturating_mul(hy) > MAX_DOTS {
+        return Err(RenderError::Invalid(format!(
+            "a {} mm wide print is not possible here",
+            settings.width_mm
+        )));
+    }
+    let (sx, sy) = (w as f64 / wx as f64, h as f64 / hy as f64);
+    let srgb = crate::color::Transfer::Srgb;
+    let colours: Vec<Option<[u16; 3]>> = (0..wx * hy)
+        .into_par_iter()
+        .map(|i| {
+            let (x, y) = (i % wx, i / wx);
+            let (px, py) = ((x as f64 + 0.5) * sx - 0.5, (y as f64 + 0.5) * sy - 0.5);
+            let v = bilinear(w, h, |k| reflectance[k], px, py)?;
+            Some(v.map(|c| (srgb.from_linear(c.clamp(0.0, 1.0) as f32) * 65535.0).round() as u16))
+        })
+        .collect();
+    let known: Vec<[u16; 3]> = colours.iter().map(|c| c.unwrap_or([65535; 3])).collect();
+    let cmyk = converter.convert(&known);
+    let coverage = fill_planes(wx, hy, |x, y| {
+        let i = y * wx + x;
+        colours[i]?;
+        Some((cmyk[i].map(f64::from), [0.0; 4], false))
+    });
+    let info = RenderInfo {
+        calibration: "none (conventional: sRGB through the ICC profile, one layer)".into(),
+        calibration_checksum: String::new(),
+        method: "conventional".into(),
+        source: settings.source.clone(),
+        source_px: [w, h],
+        dots: wx * hy,
+        masked_dots: coverage.masked,
+        clamped_dots: 0,
+    };
+    let chart = ChartSize {
+        width_mm: settings.width_mm,
+        height_mm,
+        dpi,
+        width_px: wx,
+        height_px: hy,
+    };
+    encode_job(
+        coverage,
+        chart,
+        settings,
+        basis,
+        converter.info().clone(),
+        info,
+    )
 }
 
 /// Renders the print job of `maps` with `calibration`.
@@ -115,12 +198,62 @@ pub fn render(
     }
     let baked = &calibration.baked;
     let (rm, rh) = (calibration.range.c_m, calibration.range.c_h);
-    // Coverage 0..=65535 per dot: [mel C, M, Y, K, hem C, M, Y, K]; plus the ink mask.
-    let mut planes: Vec<Vec<u16>> = vec![vec![0u16; wx * hy]; 8];
-    let mut ink = vec![false; wx * hy];
     let sx = maps.width as f64 / wx as f64;
     let sy = maps.height as f64 / hy as f64;
-    let rows: Vec<(usize, usize)> = {
+    let coverage = fill_planes(wx, hy, |x, y| {
+        let (px, py) = ((x as f64 + 0.5) * sx - 0.5, (y as f64 + 0.5) * sy - 0.5);
+        let (cm, ch) = sample(maps, px, py)?;
+        let clamped = cm < rm[0] || cm > rm[1] || ch < rh[0] || ch > rh[1];
+        let (mel, hem) = baked.lookup(cm, ch);
+        Some((mel, hem, clamped))
+    });
+    let info = RenderInfo {
+        calibration: settings.calibration_id.clone(),
+        calibration_checksum: calibration.checksum.clone(),
+        method: calibration.selected_method.to_string(),
+        source: settings.source.clone(),
+        source_px: [maps.width, maps.height],
+        dots: wx * hy,
+        masked_dots: coverage.masked,
+        clamped_dots: coverage.clamped,
+    };
+    let chart = ChartSize {
+        width_mm: settings.width_mm,
+        height_mm,
+        dpi,
+        width_px: wx,
+        height_px: hy,
+    };
+    encode_job(
+        coverage,
+        chart,
+        settings,
+        calibration.basis,
+        calibration.device.profile.clone(),
+        info,
+    )
+}
+
+/// Per-dot coverage of the eight pigment planes and the ink mask.
+struct Coverage {
+    /// 0..=65535 per dot: `[mel C, M, Y, K, hem C, M, Y, K]`.
+    planes: Vec<Vec<u16>>,
+    /// Dots that get ink (not background).
+    ink: Vec<bool>,
+    masked: usize,
+    clamped: usize,
+}
+
+/// Fills the planes row by row in parallel from `dot(x, y)` -> both layers'
+/// CMYK (0..1) and whether the input was clamped; `None` = background.
+fn fill_planes(
+    wx: usize,
+    hy: usize,
+    dot: impl Fn(usize, usize) -> Option<([f64; 4], [f64; 4], bool)> + Sync,
+) -> Coverage {
+    let mut planes: Vec<Vec<u16>> = vec![vec![0u16; wx * hy]; 8];
+    let mut ink = vec![false; wx * hy];
+    let counts: Vec<(usize, usize)> = {
         let mut plane_rows: Vec<_> = planes.iter_mut().map(|p| p.chunks_mut(wx)).collect();
         let mut ink_rows = ink.chunks_mut(wx);
         let mut work = Vec::with_capacity(hy);
@@ -134,17 +267,12 @@ pub fn render(
         work.into_par_iter()
             .map(|(y, mut rows, ink_row)| {
                 let (mut masked, mut clamped) = (0, 0);
-                let py = (y as f64 + 0.5) * sy - 0.5;
                 for x in 0..wx {
-                    let px = (x as f64 + 0.5) * sx - 0.5;
-                    let Some((cm, ch)) = sample(maps, px, py) else {
+                    let Some((mel, hem, was_clamped)) = dot(x, y) else {
                         masked += 1;
                         continue;
                     };
-                    if cm < rm[0] || cm > rm[1] || ch < rh[0] || ch > rh[1] {
-                        clamped += 1;
-                    }
-                    let (mel, hem) = baked.lookup(cm, ch);
+                    clamped += usize::from(was_clamped);
                     for k in 0..4 {
                         rows[k][x] = (mel[k].clamp(0.0, 1.0) * 65535.0).round() as u16;
                         rows[4 + k][x] = (hem[k].clamp(0.0, 1.0) * 65535.0).round() as u16;
@@ -155,9 +283,25 @@ pub fn render(
             })
             .collect()
     };
-    let masked_dots: usize = rows.iter().map(|r| r.0).sum();
-    let clamped_dots: usize = rows.iter().map(|r| r.1).sum();
+    Coverage {
+        planes,
+        ink,
+        masked: counts.iter().map(|c| c.0).sum(),
+        clamped: counts.iter().map(|c| c.1).sum(),
+    }
+}
 
+/// Halftones and encodes the planes and writes the manifest of the job.
+fn encode_job(
+    coverage: Coverage,
+    chart: ChartSize,
+    settings: &RenderSettings,
+    basis: crate::pigment::PigmentBasis,
+    profile: crate::color::ProfileInfo,
+    info: RenderInfo,
+) -> Result<PrintJob, RenderError> {
+    let (wx, hy, dpi) = (chart.width_px, chart.height_px, chart.dpi);
+    let Coverage { planes, ink, .. } = coverage;
     const INKS: [&str; 4] = ["C", "M", "Y", "K"];
     const LAYERS: [&str; 2] = ["melanin", "hemoglobin"];
     enum Job {
@@ -231,31 +375,16 @@ pub fn render(
         spec,
         melanin_levels: Vec::new(),
         hemoglobin_levels: Vec::new(),
-        basis: calibration.basis,
-        profile: calibration.device.profile.clone(),
-        chart: ChartSize {
-            width_mm: settings.width_mm,
-            height_mm,
-            dpi,
-            width_px: wx,
-            height_px: hy,
-        },
+        basis,
+        profile,
+        chart,
         fiducials: Vec::new(),
         patches: Vec::new(),
         stack: StackDescription::new(settings.stack),
         clear_series: Vec::new(),
         plane_coverage: coverage,
         files: hashes,
-        render: Some(RenderInfo {
-            calibration: settings.calibration_id.clone(),
-            calibration_checksum: calibration.checksum.clone(),
-            method: calibration.selected_method.to_string(),
-            source: settings.source.clone(),
-            source_px: [maps.width, maps.height],
-            dots: wx * hy,
-            masked_dots,
-            clamped_dots,
-        }),
+        render: Some(info),
     };
     files.push(("manifest.json".into(), manifest.to_json().into_bytes()));
     Ok(PrintJob { files, manifest })
