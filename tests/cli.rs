@@ -156,7 +156,7 @@ fn demo_runs_on_the_embedded_default() {
     let closed: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("closed-loop.json")).unwrap())
             .unwrap();
-    let c = &closed["comparison"];
+    let c = &closed["comparison"]["maps"];
     assert_eq!(c["pixels"], 640 * 480);
     for pigment in ["melanin", "hemoglobin"] {
         let r = c[pigment]["correlation"].as_f64().unwrap();
@@ -165,7 +165,24 @@ fn demo_runs_on_the_embedded_default() {
     }
     // The calibrated two-layer mockup reproduces the melanin map better than
     // the conventional one-layer print (hemoglobin: see the README's figures).
-    let conventional = &closed["conventional"];
+    let conventional = &closed["conventional"]["maps"];
+    for which in ["comparison", "conventional"] {
+        let a = &closed[which]["appearance"];
+        let (mean, p95, max) = (
+            a["mean"].as_f64().unwrap(),
+            a["p95"].as_f64().unwrap(),
+            a["max"].as_f64().unwrap(),
+        );
+        assert!(mean > 0.0 && mean <= p95 * 1.5 && p95 <= max, "{a}");
+    }
+    for png in [
+        "original.png",
+        "mockup.png",
+        "mockup-delta-e00.png",
+        "conventional.png",
+    ] {
+        assert!(out.join("closed-loop").join(png).is_file(), "{png}");
+    }
     assert!(
         c["melanin"]["rmse_percent_of_range"].as_f64().unwrap()
             < conventional["melanin"]["rmse_percent_of_range"]

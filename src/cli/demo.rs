@@ -158,14 +158,14 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     // halftone over: the light of both photos is averaged over that window
     // before separating (averaging densities instead would make any print
     // look lighter than its original, by Jensen's inequality).
-    let smoothed = separate(
-        &box_filter(&image, super::demo_loop::ORIGINAL_SMOOTH_PX),
-        &radiometry,
-        &basis,
-        ui,
-    )?;
+    let smoothed_image = box_filter(&image, super::demo_loop::ORIGINAL_SMOOTH_PX);
+    let smoothed = separate(&smoothed_image, &radiometry, &basis, ui)?;
+    let original = super::demo_loop::Original {
+        maps: smoothed,
+        reflectance: super::demo_loop::reflectance(&smoothed_image, &radiometry)?,
+    };
     let closed =
-        super::demo_loop::calibration_loop(dir, &smoothed, &basis, args.fast, args.seed, ui)?;
+        super::demo_loop::calibration_loop(dir, &original, &basis, args.fast, args.seed, ui)?;
     ui.clear();
     let line = |name: &str, a: &skincal::pigment::compare::MapAgreement| {
         format!(
@@ -179,10 +179,16 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     ] {
         ui.say(&format!(
             "closed loop, {what} vs the skin ({} pixels): {}; {}",
-            c.pixels,
-            line("melanin", &c.melanin),
-            line("hemoglobin", &c.hemoglobin)
+            c.maps.pixels,
+            line("melanin", &c.maps.melanin),
+            line("hemoglobin", &c.maps.hemoglobin)
         ));
+        if let Some(a) = &c.appearance {
+            ui.say(&format!(
+                "            appearance CIEDE2000 (D65, camera RGB as linear sRGB): mean {:.2}, p95 {:.2}, max {:.2}",
+                a.mean, a.p95, a.max
+            ));
+        }
     }
     ui.say(&format!(
         "wrote {0}/: skin/, basis.json, maps/, chart/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-maps}}/, conventional{{,-photo,-maps}}/, closed-loop.json — in {1:.1} s",

@@ -4,12 +4,15 @@
 use std::path::Path;
 use std::time::Instant;
 
+use skincal::capture::image_file::encode_srgb_preview_png;
 use skincal::capture::load_rgb;
 use skincal::capture::radiometry::box_filter;
 use skincal::capture::{Radiometry, WhiteReference};
 use skincal::color::Transfer;
 use skincal::io::write_all_atomic;
-use skincal::pigment::compare::{ClosedLoop, compare_maps};
+use skincal::pigment::compare::{
+    AppearanceDifference, ClosedLoop, compare_appearance, compare_maps,
+};
 use skincal::pigment::{DensitySource, PigmentBasis, PigmentMaps};
 use skincal::sim::print_photo::PhotoTruth;
 
@@ -62,7 +65,7 @@ fn s(p: &Path) -> String {
 /// (the skin's maps separated from its photo averaged over ~0.5 mm).
 pub fn calibration_loop(
     dir: &Path,
-    original: &PigmentMaps,
+    original: &Original,
     basis: &PigmentBasis,
     fast: bool,
     seed: u64,
@@ -232,8 +235,33 @@ pub fn calibration_loop(
 
 /// The calibrated and the conventional mockup against the original.
 pub struct Comparison {
-    pub calibrated: ClosedLoop,
-    pub conventional: ClosedLoop,
+    pub calibrated: MockupComparison,
+    pub conventional: MockupComparison,
+}
+
+/// One mockup against the original: pigment maps and appearance.
+#[derive(serde::Serialize)]
+pub struct MockupComparison {
+    pub maps: ClosedLoop,
+    pub appearance: Option<AppearanceDifference>,
+}
+
+/// The skin photo as the closed loop compares it (averaged over ~0.5 mm).
+pub struct Original {
+    pub maps: PigmentMaps,
+    /// Linear RGB relative to white per pixel, NaN where masked.
+    pub reflectance: Vec<[f32; 3]>,
+}
+
+/// Linear RGB relative to white of every pixel (NaN where masked).
+pub fn reflectance(
+    image: &skincal::capture::RgbImage,
+    radiometry: &Radiometry,
+) -> Result<Vec<[f32; 3]>, Failure> {
+    let dens = skincal::capture::radiometry::densities(image, radiometry)?;
+    Ok((0..image.pixel_count())
+        .map(|i| dens.density(i).map(|v| (-v).exp()))
+        .collect())
 }
 
 /// Prints and photographs `DIR/{name}/manifest.json` into `DIR/{name}-photo`,
@@ -242,11 +270,11 @@ pub struct Comparison {
 fn photograph_and_compare(
     dir: &Path,
     name: &str,
-    original: &PigmentMaps,
+    original: &Original,
     basis: &PigmentBasis,
     seed: &str,
     ui: &Ui,
-) -> Result<ClosedLoop, Failure> {
+) -> Result<MockupComparison, Failure> {
     let print = dir.join(name);
     let photo = dir.join(format!("{name}-photo"));
     let args = [
@@ -283,28 +311,53 @@ fn photograph_and_compare(
     let manifest = skincal::target::Manifest::read(&print.join("manifest.json"))?;
     let (mw, mh) = (manifest.chart.width_mm, manifest.chart.height_mm);
     // Original pixel centre -> millimetres on the print -> photo pixel.
-    let result = compare_maps(original, &maps, |x, y| {
-        let x_mm = (x + 0.5) / original.width as f64 * mw;
-        let y_mm = (y + 0.5) / original.height as f64 * mh;
+    let (w, h) = (original.maps.width, original.maps.height);
+    let to_photo = |x: f64, y: f64| {
+        let x_mm = (x + 0.5) / w as f64 * mw;
+        let y_mm = (y + 0.5) / h as f64 * mh;
         let [u, v] = truth.homography.apply(x_mm, y_mm);
         [u - 0.5, v - 0.5]
-    })
-    .ok_or_else(|| {
+    };
+    let result = compare_maps(&original.maps, &maps, to_photo).ok_or_else(|| {
         Failure::internal(anyhow::anyhow!(
             "the {name} photo does not overlap the original"
         ))
     })?;
-    let (files, _) = separation_outputs(
+    let photo_rgb = reflectance(&image, &radiometry)?;
+    let (warped, delta, appearance) = compare_appearance(
+        &original.reflectance,
+        w,
+        h,
+        &photo_rgb,
+        image.width,
+        image.height,
+        to_photo,
+    );
+    let (mut files, _) = separation_outputs(
         &dir.join(format!("{name}-maps")),
         &maps,
         basis,
         Default::default(),
     )?;
+    // Side by side for people: the original, the photographed print in the
+    // original's geometry, and the CIEDE2000 map (black 0, white >= 10).
+    let side = dir.join("closed-loop");
+    let png = |rgb: &[[f32; 3]]| encode_srgb_preview_png(w, h, rgb);
+    let delta_grey: Vec<[f32; 3]> = delta.iter().map(|d| [(d / 10.0).min(1.0); 3]).collect();
+    files.push((side.join("original.png"), png(&original.reflectance)?));
+    files.push((side.join(format!("{name}.png")), png(&warped)?));
+    files.push((
+        side.join(format!("{name}-delta-e00.png")),
+        png(&delta_grey)?,
+    ));
     write_all_atomic(&files)?;
     ui.say(&format!(
         "{:<12} {:>5.1} s   {name} photo separated with the basis and compared with the original maps",
         "compare",
         t.elapsed().as_secs_f64()
     ));
-    Ok(result)
+    Ok(MockupComparison {
+        maps: result,
+        appearance,
+    })
 }

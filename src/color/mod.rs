@@ -3,6 +3,7 @@
 //!
 //! Knows nothing about charts, pigments or models.
 
+pub mod appearance;
 pub mod density;
 pub mod icc;
 pub mod transfer;
