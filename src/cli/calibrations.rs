@@ -45,11 +45,13 @@ pub struct PublishArgs {
     /// A note stored in the file and the index.
     #[arg(long)]
     pub note: Option<String>,
-    /// Printer model, ink set and clear ink, recorded in the file.
+    /// Printer model, recorded in the file (e.g. 'UJF-6042 MkII').
     #[arg(long, default_value = "unspecified")]
     pub printer: String,
+    /// Ink set, recorded in the file (e.g. 'LH-100').
     #[arg(long, default_value = "unspecified")]
     pub ink_set: String,
+    /// Clear ink, recorded in the file.
     #[arg(long, default_value = "unspecified")]
     pub clear_ink: String,
     /// The chart's manifest.json, if the path ingest recorded is not reachable from here.

@@ -156,13 +156,7 @@ pub fn render_conventional(
         masked_dots: coverage.masked,
         clamped_dots: 0,
     };
-    let chart = ChartSize {
-        width_mm: settings.width_mm,
-        height_mm,
-        dpi,
-        width_px: wx,
-        height_px: hy,
-    };
+    let chart = print_chart(settings.width_mm, height_mm, dpi, wx, hy);
     encode_job(
         coverage,
         chart,
@@ -217,13 +211,7 @@ pub fn render(
         masked_dots: coverage.masked,
         clamped_dots: coverage.clamped,
     };
-    let chart = ChartSize {
-        width_mm: settings.width_mm,
-        height_mm,
-        dpi,
-        width_px: wx,
-        height_px: hy,
-    };
+    let chart = print_chart(settings.width_mm, height_mm, dpi, wx, hy);
     encode_job(
         coverage,
         chart,
@@ -232,6 +220,17 @@ pub fn render(
         calibration.device.profile.clone(),
         info,
     )
+}
+
+/// The manifest's size block of a print.
+fn print_chart(width_mm: f64, height_mm: f64, dpi: [u32; 2], wx: usize, hy: usize) -> ChartSize {
+    ChartSize {
+        width_mm,
+        height_mm,
+        dpi,
+        width_px: wx,
+        height_px: hy,
+    }
 }
 
 /// Per-dot coverage of the eight pigment planes and the ink mask.
