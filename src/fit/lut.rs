@@ -164,9 +164,10 @@ fn cross_validate_neighbours(
     folds: &Folds,
     k: usize,
     combine: impl Fn(&[(usize, f64)]) -> [f64; 4] + Sync,
-) -> Vec<[f64; 4]> {
+    progress: Progress<'_>,
+) -> CvPredictions {
     let feats = features(data);
-    (0..data.len())
+    let predictions = (0..data.len())
         .into_par_iter()
         .map(|i| {
             let fold = folds.fold_of(i);
@@ -177,7 +178,9 @@ fn cross_validate_neighbours(
                 .filter(|&(j, _)| folds.fold_of(j) != fold);
             combine(&k_nearest(&feats[i], candidates, k))
         })
-        .collect()
+        .collect();
+    progress(1, 1);
+    CvPredictions::new(predictions)
 }
 
 impl Method for Lut {
@@ -198,9 +201,13 @@ impl Method for Lut {
         folds: &Folds,
         progress: Progress<'_>,
     ) -> Result<CvPredictions, FitError> {
-        let predictions = cross_validate_neighbours(data, folds, 1, |n| data.targets[n[0].0]);
-        progress(1, 1);
-        Ok(CvPredictions::new(predictions))
+        Ok(cross_validate_neighbours(
+            data,
+            folds,
+            1,
+            |n| data.targets[n[0].0],
+            progress,
+        ))
     }
 }
 
@@ -226,11 +233,10 @@ impl Method for LutIdw {
         progress: Progress<'_>,
     ) -> Result<CvPredictions, FitError> {
         self.validate()?;
-        let predictions = cross_validate_neighbours(data, folds, self.k, |n| {
-            idw_mean(n, &data.targets, self.power)
-        });
-        progress(1, 1);
-        Ok(CvPredictions::new(predictions))
+        let combine = |n: &[(usize, f64)]| idw_mean(n, &data.targets, self.power);
+        Ok(cross_validate_neighbours(
+            data, folds, self.k, combine, progress,
+        ))
     }
 }
 
