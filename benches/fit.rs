@@ -14,9 +14,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use skincal::fit::lut::{Lut, LutIdw};
 use skincal::fit::mlp::Mlp;
 use skincal::fit::regression::Regression;
-use skincal::fit::{
-    FitData, Folds, Layer, LayerData, Method, MethodName, PatchInputs, fit_data, read_measurements,
-};
+use skincal::fit::{FitData, Folds, Layer, LayerData, Method, MethodName, PatchInputs, fit_data};
 
 /// 30 x 30 levels with a saturating ink response and noisy measurement.
 fn synthetic_chart() -> FitData {
@@ -80,7 +78,8 @@ fn main() {
     let table = std::env::args().skip(1).find(|a| !a.starts_with('-'));
     let data = match &table {
         Some(path) => {
-            let df = read_measurements(std::path::Path::new(path)).expect("a measurement table");
+            let df = skincal::table::read_measurements(std::path::Path::new(path))
+                .expect("a measurement table");
             fit_data(&df, false).expect("usable patches")
         }
         None => synthetic_chart(),

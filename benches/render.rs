@@ -17,6 +17,7 @@ use skincal::calibration::{
 };
 use skincal::capture::radiometry::densities;
 use skincal::capture::{Radiometry, WhiteReference};
+use skincal::chart::spec::StackSpec;
 use skincal::color::{ProfileInfo, RenderingIntent, Transfer};
 use skincal::fit::summary::TTestTable;
 use skincal::fit::{MethodName, Scheme};
@@ -25,7 +26,6 @@ use skincal::pigment::Decomposer;
 use skincal::render::{RenderSettings, render};
 use skincal::sim::{SkinOptions, synthesize_skin};
 use skincal::stats::TTestKind;
-use skincal::target::spec::StackSpec;
 
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -8,16 +8,16 @@
 use std::time::Instant;
 
 use skincal::capture::image_file::encode_rgb16_tiff;
+use skincal::chart::{ChartLevels, ChartSpec, build_chart};
 use skincal::color::CmykConverter;
 use skincal::io::write_all_atomic;
 use skincal::sim::print_photo::{read_manifest, read_planes};
 use skincal::sim::{PrintPhotoOptions, print_and_photograph};
-use skincal::target::{ChartLevels, ChartSpec, build_target};
 
 fn main() {
     let spec = ChartSpec::default_spec();
     let basis = skincal::sim::skin::reference_basis();
-    let target = build_target(
+    let target = build_chart(
         &spec,
         &ChartLevels::from_spec(&spec),
         &basis,

@@ -6,9 +6,9 @@
 
 use std::time::Instant;
 
+use skincal::chart::{ChartLevels, ChartSpec, build_chart};
 use skincal::color::CmykConverter;
 use skincal::io::write_all_atomic;
-use skincal::target::{ChartLevels, ChartSpec, build_target};
 
 fn main() {
     let spec = ChartSpec::default_spec();
@@ -26,7 +26,7 @@ fn main() {
     for run in 0..3 {
         let t = Instant::now();
         let target =
-            build_target(&spec, &levels, &basis, &converter, &[]).expect("default chart builds");
+            build_chart(&spec, &levels, &basis, &converter, &[]).expect("default chart builds");
         let built = t.elapsed().as_secs_f64();
         let files: Vec<_> = target
             .files

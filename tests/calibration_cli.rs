@@ -344,7 +344,7 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
         path(&print),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let m = skincal::target::Manifest::read(&print.join("manifest.json")).unwrap();
+    let m = skincal::chart::Manifest::read(&print.join("manifest.json")).unwrap();
     // 40 mm at 180 x 300 dpi (the chart's), 30 mm high from the 4:3 photo.
     assert_eq!(m.chart.dpi, [180, 300]);
     assert_eq!(

@@ -236,7 +236,7 @@ fn ingest_errors_are_user_errors() {
     );
 
     // The photo of another chart (20 x 20 levels) ingested against this manifest.
-    let other_spec = skincal::target::spec::DEFAULT_SPEC_TOML.replace("count = 30", "count = 20");
+    let other_spec = skincal::chart::spec::DEFAULT_SPEC_TOML.replace("count = 30", "count = 20");
     let (_, other) = chart_and_photo(dir.path(), "other", Some(&other_spec), &["1"]);
     assert_user_error(&ingest(&chart, &other, &[], &out), "--corners", &out);
 

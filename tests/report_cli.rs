@@ -251,7 +251,7 @@ fn chromium() -> Option<PathBuf> {
 #[test]
 fn report_renders_in_headless_chromium() {
     let Some(chromium) = chromium() else {
-        eprintln!("SKIPPED: no chromium on this machine (.ci/run installs Debian's chromium)");
+        common::missing_tool("no chromium on this machine (.ci/run installs Debian's chromium)");
         return;
     };
     let dir = reported().join("out");

@@ -123,7 +123,7 @@ fn bad_manifests_name_the_file() {
     assert_user_error(&run(&manifest), "melanin-C.tiff", &out);
     std::fs::rename(chart.join("moved.tiff"), chart.join("melanin-C.tiff")).unwrap();
 
-    let small = skincal::target::tiff_out::encode_bilevel(
+    let small = skincal::chart::tiff_out::encode_bilevel(
         &skincal::halftone::BitPlane::new(10, 10),
         [60, 100],
     )
@@ -133,7 +133,11 @@ fn bad_manifests_name_the_file() {
     assert_user_error(&run(&manifest), "10x10", &out);
 
     let not_manifest = dir.path().join("basis.json");
-    assert_user_error(&run(&not_manifest), "not a skincal target manifest", &out);
+    assert_user_error(
+        &run(&not_manifest),
+        "expected \"skincal.target-manifest\"",
+        &out,
+    );
     assert_user_error(&run(&dir.path().join("missing.json")), "missing.json", &out);
 }
 

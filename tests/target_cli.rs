@@ -11,8 +11,8 @@ use common::{assert_user_error, path, skincal, stderr, write_basis};
 use sha2::{Digest, Sha256};
 use skincal::capture::Samples;
 use skincal::capture::image_file::encode_rgb16_tiff;
+use skincal::chart::spec::DEFAULT_SPEC_TOML;
 use skincal::sim::{SkinOptions, synthesize_skin};
-use skincal::target::spec::DEFAULT_SPEC_TOML;
 
 const DEBIAN_CMYK_PROFILE: &str = "/usr/share/color/icc/ghostscript/default_cmyk.icc";
 
@@ -91,7 +91,9 @@ fn default_chart_at_reduced_dpi_has_every_file_and_patch() {
 #[test]
 fn real_icc_profile_is_recorded_with_its_hashes() {
     if !Path::new(DEBIAN_CMYK_PROFILE).is_file() {
-        eprintln!("SKIPPED: {DEBIAN_CMYK_PROFILE} not installed (apt-get install libgs-common)");
+        common::missing_tool(&format!(
+            "{DEBIAN_CMYK_PROFILE} not installed (apt-get install libgs-common)"
+        ));
         return;
     }
     let dir = tempfile::tempdir().unwrap();

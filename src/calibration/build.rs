@@ -10,10 +10,10 @@ use super::{
     Calibration, CalibrationError, DeviceSetup, FORMAT, LayerModels, OUT_OF_RANGE_RULE, Producer,
     Range, SCHEMA_VERSION, Validation, invalid,
 };
+use crate::chart::Manifest;
 use crate::fit::summary::{FitSummary, InputFile};
 use crate::fit::{FittedModel, Layer, MethodName};
 use crate::pigment::BasisFile;
-use crate::target::Manifest;
 
 /// What the fit directory does not say.
 #[derive(Clone, Debug)]
@@ -57,14 +57,14 @@ fn locate(
     role: &str,
     flag: &str,
     override_path: &Option<PathBuf>,
-    recorded: &serde_json::Value,
+    recorded: Option<&InputFile>,
     fit_dir: &Path,
 ) -> Result<(PathBuf, String), CalibrationError> {
-    let sha = recorded["sha256"].as_str().map(String::from);
+    let sha = recorded.map(|r| r.sha256.clone());
     let path = match override_path {
         Some(p) => p.clone(),
         None => {
-            let given = recorded["path"].as_str().ok_or_else(|| {
+            let given = recorded.map(|r| r.path.as_str()).ok_or_else(|| {
                 invalid(format!(
                     "the fit's summary does not record the {role} (fit a measurement table written by `skincal ingest`), pass {flag}"
                 ))
@@ -108,12 +108,8 @@ pub fn from_fit_dir(
         )));
     }
     let summary_text = crate::io::read_text(&summary_path)?;
-    let summary: FitSummary = serde_json::from_str(&summary_text).map_err(|e| {
-        invalid(format!(
-            "{}: not a skincal fit summary ({e})",
-            summary_path.display()
-        ))
-    })?;
+    let summary =
+        FitSummary::parse(&summary_path, &summary_text).map_err(|e| invalid(e.to_string()))?;
     let selected = options.method.unwrap_or(summary.best);
     if !summary.methods.iter().any(|m| m.method == selected) {
         let fitted: Vec<&str> = summary.methods.iter().map(|m| m.method.as_str()).collect();
@@ -149,12 +145,13 @@ pub fn from_fit_dir(
             },
         );
     }
-    let ingest = &summary.ingest_inputs;
+    let ingest = summary.ingest_inputs.as_ref();
+    let recorded = |role: &str| ingest.and_then(|i| i.inputs.get(role));
     let (target_path, target_sha) = locate(
         "target manifest",
         "--target",
         &options.target,
-        &ingest["inputs"]["target"],
+        recorded("target"),
         fit_dir,
     )?;
     let manifest = Manifest::read(&target_path).map_err(|e| invalid(e.to_string()))?;
@@ -162,16 +159,15 @@ pub fn from_fit_dir(
         "basis",
         "--basis",
         &options.basis,
-        &ingest["inputs"]["basis"],
+        recorded("basis"),
         fit_dir,
     )?;
     let basis = BasisFile::from_json(&crate::io::read_text(&basis_path)?)
         .map_err(|e| invalid(format!("{}: {e}", basis_path.display())))?
         .basis;
-    let transfer = ingest["radiometry"]["transfer"]
-        .as_str()
-        .unwrap_or("linear")
-        .to_string();
+    // A fit of a table without its ingest.json has no recorded transfer;
+    // `skincal ingest` reads 16-bit and float photos (the charts') as linear.
+    let transfer = ingest.map_or_else(|| "linear".to_string(), |i| i.radiometry.transfer.clone());
     let range = Range {
         c_m: summary.measured_range[&Layer::Melanin],
         c_h: summary.measured_range[&Layer::Hemoglobin],
@@ -200,34 +196,12 @@ pub fn from_fit_dir(
         },
     );
     for role in ["white", "dark"] {
-        if let (Some(p), Some(h)) = (
-            ingest["inputs"][role]["path"].as_str(),
-            ingest["inputs"][role]["sha256"].as_str(),
-        ) {
-            provenance.insert(
-                role.into(),
-                InputFile {
-                    path: p.into(),
-                    sha256: h.into(),
-                },
-            );
+        if let Some(file) = recorded(role) {
+            provenance.insert(role.into(), file.clone());
         }
     }
-    for (i, photo) in ingest["photos"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .enumerate()
-    {
-        if let (Some(p), Some(h)) = (photo["path"].as_str(), photo["sha256"].as_str()) {
-            provenance.insert(
-                format!("photo_{}", i + 1),
-                InputFile {
-                    path: p.into(),
-                    sha256: h.into(),
-                },
-            );
-        }
+    for (i, photo) in ingest.into_iter().flat_map(|i| &i.photos).enumerate() {
+        provenance.insert(format!("photo_{}", i + 1), photo.clone());
     }
 
     let mut calibration = Calibration {

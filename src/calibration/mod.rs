@@ -19,18 +19,25 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::chart::spec::StackSpec;
 use crate::color::ProfileInfo;
 use crate::fit::summary::{InputFile, MethodFigures, TTestTable};
 use crate::fit::{FittedModel, Layer, MethodName, PatchInputs, Scheme};
 use crate::pigment::PigmentBasis;
-use crate::target::spec::StackSpec;
 use baked::BakedTable;
 
 /// `format` of every calibration file.
 pub const FORMAT: &str = "skincal.calibration";
+/// The calibration file's format, for [`crate::format`]'s check (the major
+/// version of [`SCHEMA_VERSION`] is the one this skincal reads).
+pub const CALIBRATION: crate::format::FileFormat = crate::format::FileFormat {
+    name: FORMAT,
+    version: SCHEMA_VERSION,
+    file: "calibration file",
+    written_by: "`skincal publish`",
+};
 /// The schema this build writes; it reads every `1.x.y`.
 pub const SCHEMA_VERSION: &str = "1.0.0";
-const SUPPORTED_MAJOR: u64 = 1;
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -178,22 +185,12 @@ impl Calibration {
     pub fn from_json(text: &str) -> Result<Self, CalibrationError> {
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| invalid(format!("not valid JSON ({e})")))?;
-        if value["format"] != FORMAT {
-            return Err(invalid(format!(
-                "not a skincal calibration file (format is {}, expected \"{FORMAT}\")",
-                value["format"]
-            )));
-        }
-        let version = value["schema_version"].as_str().unwrap_or("");
-        let major = version
-            .split('.')
-            .next()
-            .and_then(|m| m.parse::<u64>().ok());
-        if major != Some(SUPPORTED_MAJOR) {
-            return Err(invalid(format!(
-                "schema_version {version:?} is not supported: this skincal reads {SUPPORTED_MAJOR}.x.y (writes {SCHEMA_VERSION})"
-            )));
-        }
+        CALIBRATION
+            .check_header(
+                value["format"].as_str().unwrap_or(""),
+                value["schema_version"].as_str().unwrap_or(""),
+            )
+            .map_err(|e| invalid(e.to_string()))?;
         let stated = value["checksum"].as_str().unwrap_or("").to_string();
         let actual =
             crate::io::sha256_hex(canonical::canonical_without_checksum(&value).as_bytes());

@@ -9,6 +9,7 @@ pub mod homography;
 pub mod image_file;
 pub mod overlay;
 pub mod patches;
+pub mod photo_set;
 pub mod radiometry;
 pub mod region;
 pub mod registration;

@@ -6,8 +6,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::homography::PlaneHomography;
+use crate::chart::manifest::ManifestPatch;
 use crate::pigment::{Decomposer, DensitySource, PigmentBasis};
-use crate::target::manifest::ManifestPatch;
 
 /// Tuning of [`read_patches`].
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -1,5 +1,5 @@
 //! Finding the chart in a photo: the four solid corner fiducials and the
-//! half-size orientation mark beside the top-left one (see `target::layout`)
+//! half-size orientation mark beside the top-left one (see `chart::layout`)
 //! are the darkest compact blobs on the chart; their centres give a
 //! homography from chart millimetres to photo pixels at any rotation.
 //!
@@ -12,8 +12,8 @@
 //! top-left; the mark points along the top edge to the top-right.
 
 use super::homography::PlaneHomography;
+use crate::chart::layout::Fiducial;
 use crate::stats::percentile;
-use crate::target::layout::Fiducial;
 
 /// Why the chart was not found.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -6,17 +6,11 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 use skincal::calibration::build::{BuildOptions, from_fit_dir};
 use skincal::calibration::registry::{self, publish, read_index, resolve, verify};
-use skincal::calibration::{Calibration, CalibrationError, CalibrationRef};
+use skincal::calibration::{Calibration, CalibrationRef};
 use skincal::fit::MethodName;
 
 use super::Failure;
 use super::progress::Ui;
-
-impl From<CalibrationError> for Failure {
-    fn from(e: CalibrationError) -> Self {
-        Failure::user(e)
-    }
-}
 
 /// Publish a fit as the next version of a named calibration in a registry.
 ///

@@ -9,20 +9,21 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::Args;
-use skincal::capture::radiometry::box_filter;
-use skincal::capture::{Radiometry, Region, RgbImage, Samples, WhiteReference};
-use skincal::color::{CmykConverter, Transfer};
+use skincal::capture::photo_set::{WHITE_SMOOTH_PX, radiometry_from_frames};
+use skincal::capture::{Region, RgbImage, Samples};
+use skincal::chart::{ChartLevels, ChartSpec, build_chart};
+use skincal::closed_loop::{MapAgreement, Original};
+use skincal::color::CmykConverter;
 use skincal::io::write_all_atomic;
 use skincal::pigment::{BasisFile, EstimationOptions};
+use skincal::sim::photo_files::skin_photo_files;
 use skincal::sim::skin_model::simulate_skin;
 use skincal::stats::pearson;
-use skincal::target::{ChartLevels, ChartSpec, build_target};
 
 use super::Failure;
 use super::basis::{estimate, print_basis};
 use super::progress::Ui;
 use super::separate::{separate, separation_outputs};
-use super::simulate::skin_photo_files;
 
 /// Plate resolution of the demo chart, dpi (x, y): a quarter of the printer's.
 const DEMO_CHART_DPI: [u32; 2] = [180, 300];
@@ -68,9 +69,11 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         },
     };
     let image = frame(&photo.skin);
-    let mut radiometry = Radiometry::new(Transfer::Linear);
-    radiometry.white = WhiteReference::Image(box_filter(&frame(&photo.white), 3));
-    radiometry.dark = Some(frame(&photo.dark));
+    let radiometry = radiometry_from_frames(
+        &frame(&photo.white),
+        Some(frame(&photo.dark)),
+        WHITE_SMOOTH_PX,
+    );
     let region = Region::new(w, h, None, None)?;
 
     let (basis, report) = estimate(
@@ -85,7 +88,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     ui.step("making the chart");
     let mut spec = ChartSpec::default_spec();
     spec.layout.dpi = DEMO_CHART_DPI;
-    let chart = build_target(
+    let chart = build_chart(
         &spec,
         &ChartLevels::from_spec(&spec),
         &basis,
@@ -156,18 +159,14 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     ));
     // The closed loop compares at the ~0.5 mm scale the eye integrates a
     // halftone over: the light of both photos is averaged over that window
-    // before separating (averaging densities instead would make any print
-    // look lighter than its original, by Jensen's inequality).
-    let smoothed_image = box_filter(&image, super::demo_loop::ORIGINAL_SMOOTH_PX);
-    let smoothed = separate(&smoothed_image, &radiometry, &basis, ui)?;
-    let original = super::demo_loop::Original {
-        maps: smoothed,
-        reflectance: super::demo_loop::reflectance(&smoothed_image, &radiometry)?,
-    };
+    // before separating (averaging densities instead would make a halftoned
+    // print look darker than its original, by Jensen's inequality: the mean
+    // of -ln v is at least -ln of the mean of v).
+    let original = Original::from_photo(&image, &radiometry, &basis)?;
     let closed =
         super::demo_loop::calibration_loop(dir, &original, &basis, args.fast, args.seed, ui)?;
     ui.clear();
-    let line = |name: &str, a: &skincal::pigment::compare::MapAgreement| {
+    let line = |name: &str, a: &MapAgreement| {
         format!(
             "{name} RMSE {:.1} % of range (mean offset {:+.3}), r = {:.3}",
             a.rmse_percent_of_range, a.mean_difference, a.correlation

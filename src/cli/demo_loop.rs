@@ -4,28 +4,22 @@
 use std::path::Path;
 use std::time::Instant;
 
-use skincal::capture::image_file::encode_srgb_preview_png;
-use skincal::capture::load_rgb;
-use skincal::capture::radiometry::box_filter;
-use skincal::capture::{Radiometry, WhiteReference};
-use skincal::color::Transfer;
-use skincal::io::write_all_atomic;
-use skincal::pigment::compare::{
-    CLOSED_LOOP_FORMAT, ClosedLoopFile, MockupComparison, compare_appearance, compare_maps,
+use skincal::capture::photo_set::load_photo_set;
+use skincal::chart::Manifest;
+use skincal::closed_loop::{
+    CLOSED_LOOP_FORMAT, CLOSED_LOOP_SCHEMA_VERSION, ClosedLoopFile, MockupComparison, Original,
+    reflectance, side_by_side_pngs,
 };
-use skincal::pigment::{DensitySource, PigmentBasis, PigmentMaps};
-use skincal::sim::print_photo::PhotoTruth;
+use skincal::io::write_all_atomic;
+use skincal::pigment::PigmentBasis;
+use skincal::sim::lab::compare_photographed;
 
 use super::progress::Ui;
-use super::separate::{separate, separation_outputs};
+use super::separate::separation_outputs;
 use super::{Failure, run_line};
 
 /// Width of the printed mockup, mm.
 const MOCKUP_WIDTH_MM: f64 = 60.0;
-/// Box-filter radius on the mockup photo (13 px ≈ 0.5 mm at its scale).
-const MOCKUP_SMOOTH_PX: usize = 6;
-/// Box-filter radius on the original photo (7 px ≈ 0.5 mm at the print's scale).
-pub const ORIGINAL_SMOOTH_PX: usize = 3;
 /// Name of the demo's calibration in `DIR/registry`.
 pub const DEMO_CALIBRATION: &str = "demo-skin";
 
@@ -40,12 +34,6 @@ fn stage(ui: &Ui, label: &str, args: &[String]) -> Result<(), Failure> {
         shown(args)
     ));
     Ok(())
-}
-
-/// [`stage`] for a command line of string slices.
-pub fn run_stage(ui: &Ui, label: &str, args: &[&str]) -> Result<(), Failure> {
-    let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
-    stage(ui, label, &args)
 }
 
 /// Quotes an argument for display when it has spaces.
@@ -178,17 +166,10 @@ pub fn calibration_loop(
     // profile into one CMYK layer, no calibration.
     ui.step("rendering the conventional single-layer mockup");
     let t = Instant::now();
-    let load = |name: &str| load_rgb(&skin.join(name), "skin photo");
-    let skin_image = load("skin.tiff")?;
-    let mut radiometry = Radiometry::new(Transfer::Linear);
-    radiometry.white = WhiteReference::Image(box_filter(&load("white.tiff")?, 3));
-    radiometry.dark = Some(load("dark.tiff")?);
-    let dens = skincal::capture::radiometry::densities(&skin_image, &radiometry)?;
-    let reflectance: Vec<[f32; 3]> = (0..skin_image.pixel_count())
-        .map(|i| dens.density(i).map(|v| (-v).exp()))
-        .collect();
-    let chart_manifest = skincal::target::Manifest::read(&chart.join("manifest.json"))?;
-    let stack = skincal::target::spec::StackSpec {
+    let (skin_image, radiometry) = load_photo_set(&skin, "skin.tiff", "skin photo")?;
+    let reflectance = reflectance(&skin_image, &radiometry)?;
+    let chart_manifest = Manifest::read(&chart.join("manifest.json"))?;
+    let stack = skincal::chart::spec::StackSpec {
         n2: 0,
         n3: 0,
         ..chart_manifest.spec.stack
@@ -224,6 +205,7 @@ pub fn calibration_loop(
     let conventional = photograph_and_compare(dir, "conventional", original, basis, &seed_s, ui)?;
     let file = ClosedLoopFile {
         format: CLOSED_LOOP_FORMAT.into(),
+        schema_version: CLOSED_LOOP_SCHEMA_VERSION.into(),
         calibration: format!("{DEMO_CALIBRATION} (latest in {})", registry.display()),
         mockup_width_mm: MOCKUP_WIDTH_MM,
         comparison: calibrated,
@@ -257,27 +239,10 @@ pub fn calibration_loop(
     Ok(file)
 }
 
-/// The skin photo as the closed loop compares it (averaged over ~0.5 mm).
-pub struct Original {
-    pub maps: PigmentMaps,
-    /// Linear RGB relative to white per pixel, NaN where masked.
-    pub reflectance: Vec<[f32; 3]>,
-}
-
-/// Linear RGB relative to white of every pixel (NaN where masked).
-pub fn reflectance(
-    image: &skincal::capture::RgbImage,
-    radiometry: &Radiometry,
-) -> Result<Vec<[f32; 3]>, Failure> {
-    let dens = skincal::capture::radiometry::densities(image, radiometry)?;
-    Ok((0..image.pixel_count())
-        .map(|i| dens.density(i).map(|v| (-v).exp()))
-        .collect())
-}
-
-/// Prints and photographs `DIR/{name}/manifest.json` into `DIR/{name}-photo`,
-/// separates the photo with `basis` into `DIR/{name}-maps` and compares the
-/// maps with `original`.
+/// Prints and photographs `DIR/{name}/manifest.json` into `DIR/{name}-photo`
+/// (as `skincal simulate print-photo` does), separates the photo with `basis`
+/// into `DIR/{name}-maps` and compares it with `original`
+/// ([`skincal::closed_loop`]); the side-by-side images go to `DIR/closed-loop/`.
 pub fn photograph_and_compare(
     dir: &Path,
     name: &str,
@@ -308,67 +273,24 @@ pub fn photograph_and_compare(
     stage(ui, "print-photo", &args)?;
     ui.step(&format!("separating the photographed {name}"));
     let t = Instant::now();
-    let load = |file: &str| load_rgb(&photo.join(file), "mockup photo");
-    // The camera resolves the demo print's halftone dots (180 x 300 dpi, ~3.5
-    // photo pixels per dot): average the light over ~0.5 mm, as the eye
-    // does, before separating (the original was averaged the same way).
-    let image = box_filter(&load("chart.tiff")?, MOCKUP_SMOOTH_PX);
-    let mut radiometry = Radiometry::new(Transfer::Linear);
-    radiometry.white = WhiteReference::Image(box_filter(&load("white.tiff")?, 3));
-    radiometry.dark = Some(load("dark.tiff")?);
-    let maps = separate(&image, &radiometry, basis, ui)?;
-    let truth_text = skincal::io::read_text(&photo.join("truth.json"))?;
-    let truth: PhotoTruth = serde_json::from_str(&truth_text).map_err(Failure::internal)?;
-    let manifest = skincal::target::Manifest::read(&print.join("manifest.json"))?;
-    let (mw, mh) = (manifest.chart.width_mm, manifest.chart.height_mm);
-    // Original pixel centre -> millimetres on the print -> photo pixel.
-    let (w, h) = (original.maps.width, original.maps.height);
-    let to_photo = |x: f64, y: f64| {
-        let x_mm = (x + 0.5) / w as f64 * mw;
-        let y_mm = (y + 0.5) / h as f64 * mh;
-        let [u, v] = truth.homography.apply(x_mm, y_mm);
-        [u - 0.5, v - 0.5]
-    };
-    let result = compare_maps(&original.maps, &maps, to_photo).ok_or_else(|| {
-        Failure::internal(anyhow::anyhow!(
-            "the {name} photo does not overlap the original"
-        ))
-    })?;
-    let photo_rgb = reflectance(&image, &radiometry)?;
-    let (warped, delta, appearance) = compare_appearance(
-        &original.reflectance,
-        w,
-        h,
-        &photo_rgb,
-        image.width,
-        image.height,
-        to_photo,
-    );
+    let compared = compare_photographed(&print, &photo, original, basis)?;
     let (mut files, _) = separation_outputs(
         &dir.join(format!("{name}-maps")),
-        &maps,
+        &compared.maps,
         basis,
         Default::default(),
     )?;
-    // Side by side for people: the original, the photographed print in the
-    // original's geometry, and the CIEDE2000 map (black 0, white >= 10).
     let side = dir.join("closed-loop");
-    let png = |rgb: &[[f32; 3]]| encode_srgb_preview_png(w, h, rgb);
-    let delta_grey: Vec<[f32; 3]> = delta.iter().map(|d| [(d / 10.0).min(1.0); 3]).collect();
-    files.push((side.join("original.png"), png(&original.reflectance)?));
-    files.push((side.join(format!("{name}.png")), png(&warped)?));
-    files.push((
-        side.join(format!("{name}-delta-e00.png")),
-        png(&delta_grey)?,
-    ));
+    files.extend(
+        side_by_side_pngs(original, &compared, name)?
+            .into_iter()
+            .map(|(n, b)| (side.join(n), b)),
+    );
     write_all_atomic(&files)?;
     ui.say(&format!(
         "{:<12} {:>5.1} s   {name} photo separated with the basis and compared with the original maps",
         "compare",
         t.elapsed().as_secs_f64()
     ));
-    Ok(MockupComparison {
-        maps: result,
-        appearance,
-    })
+    Ok(compared.comparison)
 }

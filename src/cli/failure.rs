@@ -1,9 +1,27 @@
-//! A command failure with its exit code.
+//! A command failure with its exit code, and the one place that decides the
+//! code of every library error.
+//!
+//! The convention: exit code 2 when the user can fix it by changing the
+//! command line or its input files — an invalid argument or input, a missing
+//! or unreadable input file, an output location that cannot be written —
+//! and exit code 1 for everything else (an encoder or a numerical method
+//! failing, a bug). Each module's error type says which of its variants are
+//! the user's (`is_user_error`); this file maps that to the code.
 
+use skincal::calibration::CalibrationError;
 use skincal::capture::CaptureError;
+use skincal::chart::ChartError;
+use skincal::closed_loop::ClosedLoopError;
+use skincal::fit::FitError;
+use skincal::format::FormatError;
+use skincal::ingest::IngestError;
 use skincal::io::IoError;
 use skincal::pigment::PigmentError;
-use skincal::target::TargetError;
+use skincal::render::RenderError;
+use skincal::report::ReportError;
+use skincal::sim::SimError;
+use skincal::sim::lab::LabError;
+use skincal::table::TableError;
 
 /// Exit code of a user mistake: something the user can fix in the command or its inputs.
 pub const USER_ERROR: u8 = 2;
@@ -37,38 +55,80 @@ impl Failure {
     }
 }
 
-impl From<CaptureError> for Failure {
-    fn from(e: CaptureError) -> Self {
+/// Whose fault a library error is.
+trait Blame {
+    /// True when the user can fix it (exit code 2).
+    fn is_user_error(&self) -> bool;
+}
+
+impl<E: Blame + std::error::Error + Send + Sync + 'static> From<E> for Failure {
+    fn from(e: E) -> Self {
         if e.is_user_error() {
-            Self::user(e)
+            Failure::user(e)
         } else {
-            Self::internal(e)
+            Failure::internal(e)
         }
     }
 }
 
-impl From<TargetError> for Failure {
-    fn from(e: TargetError) -> Self {
-        if e.is_user_error() {
-            Self::user(e)
-        } else {
-            Self::internal(e)
+/// Errors that are the user's to fix in every variant: unreadable or
+/// malformed inputs, unwritable outputs, invalid settings.
+macro_rules! always_the_users {
+    ($($t:ty),* $(,)?) => {
+        $(impl Blame for $t {
+            fn is_user_error(&self) -> bool {
+                true
+            }
+        })*
+    };
+}
+always_the_users!(IoError, FormatError, CalibrationError, SimError);
+
+/// Errors that say themselves which variants are the user's.
+macro_rules! as_the_error_says {
+    ($($t:ty),* $(,)?) => {
+        $(impl Blame for $t {
+            fn is_user_error(&self) -> bool {
+                <$t>::is_user_error(self)
+            }
+        })*
+    };
+}
+as_the_error_says!(
+    CaptureError,
+    ChartError,
+    FitError,
+    ReportError,
+    IngestError,
+    ClosedLoopError,
+    TableError,
+);
+
+impl Blame for PigmentError {
+    /// Everything but FastICA failing to converge.
+    fn is_user_error(&self) -> bool {
+        !matches!(self, PigmentError::Ica(_))
+    }
+}
+
+impl Blame for RenderError {
+    fn is_user_error(&self) -> bool {
+        match self {
+            RenderError::Invalid(_) => true,
+            RenderError::Target(t) => t.is_user_error(),
         }
     }
 }
 
-impl From<PigmentError> for Failure {
-    fn from(e: PigmentError) -> Self {
-        match e {
-            PigmentError::Ica(_) => Self::internal(e),
-            _ => Self::user(e),
+impl Blame for LabError {
+    fn is_user_error(&self) -> bool {
+        match self {
+            LabError::Sim(e) => e.is_user_error(),
+            LabError::Capture(e) => e.is_user_error(),
+            LabError::Format(e) => e.is_user_error(),
+            LabError::Chart(e) => e.is_user_error(),
+            LabError::ClosedLoop(e) => e.is_user_error(),
+            LabError::Io(e) => e.is_user_error(),
         }
-    }
-}
-
-impl From<IoError> for Failure {
-    /// Unreadable inputs and unwritable output paths are both the user's to fix.
-    fn from(e: IoError) -> Self {
-        Self::user(e)
     }
 }

@@ -6,10 +6,11 @@ use std::time::Instant;
 
 use clap::Args;
 use skincal::fit::summary::{FitSummary, InputFile, SummaryContext, model_path};
-use skincal::fit::{Evaluation, FitError, FitPlan, Layer, MethodName, Scheme, evaluate};
-use skincal::io::{OutputFile, sha256_file, write_all_atomic};
+use skincal::fit::tables::{curves_frame, loo_frame};
+use skincal::fit::{FitPlan, Layer, MethodEvaluation, MethodName, Scheme, evaluate_methods};
+use skincal::ingest::IngestRecord;
+use skincal::io::{OutputFile, write_all_atomic};
 use skincal::stats::TTestKind;
-use skincal::table::results::{curves_frame, loo_frame};
 use skincal::table::{to_csv, to_parquet};
 
 use super::Failure;
@@ -71,16 +72,6 @@ pub struct FitArgs {
     pub output: PathBuf,
 }
 
-impl From<FitError> for Failure {
-    fn from(e: FitError) -> Self {
-        if e.is_user_error() {
-            Failure::user(e)
-        } else {
-            Failure::internal(e)
-        }
-    }
-}
-
 /// Runs `skincal fit`.
 pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
@@ -111,38 +102,22 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
         ..Default::default()
     };
     ui.step(&format!("reading {}", table.display()));
-    let df = skincal::fit::read_measurements(&table)?;
+    let df = skincal::table::read_measurements(&table)?;
     let data = skincal::fit::fit_data(&df, args.exclude_flagged)?;
     plan.validate(data.len())?;
-    let evaluation = evaluate(&data, &plan, &|stage, done, total| {
+    let evaluation = evaluate_methods(&data, &plan, &|stage, done, total| {
         ui.progress(&format!("fitting {stage}"), done, total)
     })?;
 
     ui.step("writing the results");
     let mut inputs = BTreeMap::new();
-    inputs.insert(
-        "measurements".to_string(),
-        InputFile {
-            path: table.display().to_string(),
-            sha256: sha256_file(&table)?,
-        },
-    );
+    inputs.insert("measurements".to_string(), InputFile::hashed(&table)?);
     let ingest_json = table.with_file_name("ingest.json");
-    let mut ingest_inputs = serde_json::Value::Null;
+    let mut ingest_inputs = None;
     if ingest_json.is_file() {
-        inputs.insert(
-            "ingest".to_string(),
-            InputFile {
-                path: ingest_json.display().to_string(),
-                sha256: sha256_file(&ingest_json)?,
-            },
-        );
-        let text = skincal::io::read_text(&ingest_json)?;
-        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
-            ingest_inputs = serde_json::json!({"inputs": v["inputs"], "radiometry": v["radiometry"], "photos": v["photos"]
-                .as_array()
-                .map(|a| a.iter().map(|p| serde_json::json!({"path": p["path"], "sha256": p["sha256"]})).collect::<Vec<_>>())});
-        }
+        inputs.insert("ingest".to_string(), InputFile::hashed(&ingest_json)?);
+        let record = IngestRecord::read(&ingest_json).map_err(Failure::user)?;
+        ingest_inputs = Some(record.provenance());
     }
     let summary = FitSummary::new(
         &evaluation,
@@ -171,7 +146,7 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
 
 fn output_files(
     dir: &Path,
-    evaluation: &Evaluation,
+    evaluation: &MethodEvaluation,
     data: &skincal::fit::FitData,
     summary: &FitSummary,
 ) -> Result<Vec<OutputFile>, Failure> {
@@ -204,7 +179,7 @@ fn output_files(
     Ok(files)
 }
 
-fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &Evaluation) {
+fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &MethodEvaluation) {
     let scheme = match summary.scheme {
         Scheme::LeaveOneOut => "leave-one-out".to_string(),
         Scheme::KFold { k, .. } => format!("{k}-fold"),
@@ -258,7 +233,12 @@ fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &Evaluation) {
     }
 }
 
-fn verdict(evaluation: &Evaluation, best: MethodName, other: MethodName, alpha: f64) -> String {
+fn verdict(
+    evaluation: &MethodEvaluation,
+    best: MethodName,
+    other: MethodName,
+    alpha: f64,
+) -> String {
     let c = evaluation.comparisons.iter().find(|c| {
         c.scope == "both" && ((c.a == best && c.b == other) || (c.a == other && c.b == best))
     });

@@ -1,20 +1,14 @@
 //! `skincal ingest`: read photos of a printed chart into a measurement table.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use skincal::capture::homography::PlaneHomography;
-use skincal::capture::overlay::render_overlay;
-use skincal::capture::patches::{PatchReading, ReadOptions, merge_readings, read_patches};
-use skincal::capture::radiometry::densities;
-use skincal::capture::registration::{Registration, luminance, register};
-use skincal::capture::{Radiometry, load_rgb};
+use skincal::capture::load_rgb;
+use skincal::capture::patches::ReadOptions;
+use skincal::chart::Manifest;
+use skincal::ingest::{ChartPhoto, IngestInputs, RadiometryRecord, ingest};
 use skincal::io::write_all_atomic;
-use skincal::pigment::DensitySource;
-use skincal::table::{measurements_frame, to_csv, to_parquet, write_ti3};
-use skincal::target::{Manifest, TargetError};
 
 use super::Failure;
 use super::args::RadiometryArgs;
@@ -67,177 +61,57 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
     let manifest = Manifest::read(&args.target)?;
     let basis = load_basis(&args.basis)?;
-    let options = ReadOptions {
-        window: args.window,
-        ..Default::default()
-    };
-    let mut per_photo: Vec<Vec<PatchReading>> = Vec::new();
-    let mut photos_json = Vec::new();
-    let mut overlay = None;
     // The references are read (and the white smoothed) once, with the first photo.
-    let mut shared: Option<(u8, Radiometry)> = None;
-    let mut radiometry_json = BTreeMap::new();
-    for photo in &args.photo {
-        let (image, radiometry) = match &shared {
-            None => {
-                let (image, radiometry, provenance) = args.radiometry.load(photo, ui)?;
-                radiometry_json = provenance;
-                radiometry_json.remove("image");
-                shared = Some((image.file_bits(), radiometry.clone()));
-                (image, radiometry)
-            }
-            Some((bits, radiometry)) => {
-                ui.step(&format!("reading {}", photo.display()));
-                let image = load_rgb(photo, "photo")?;
-                if image.file_bits() != *bits {
-                    return Err(Failure::user(anyhow::anyhow!(
-                        "{} is {}-bit but the first photo is {bits}-bit: all photos of one ingest must come from the same camera settings",
-                        photo.display(),
-                        image.file_bits()
-                    )));
-                }
-                (image, radiometry.clone())
-            }
-        };
-        ui.step(&format!("flat-fielding {}", photo.display()));
-        let dens = densities(&image, &radiometry)?;
-        ui.step(&format!("finding the chart in {}", photo.display()));
-        let registration = match args.corners {
-            Some(c) => manual_registration(&manifest, c)?,
-            None => register(
-                &luminance(&dens),
-                image.width,
-                image.height,
-                &manifest.fiducials,
-            )
-            .map_err(|e| Failure::user(anyhow::anyhow!("{}: {e}", photo.display())))?,
-        };
-        ui.step(&format!("reading {} patches", manifest.patches.len()));
-        let readings = read_patches(
-            &dens,
-            image.width,
-            image.height,
-            &registration.homography,
-            &manifest.patches,
-            &basis,
-            &options,
-        );
-        photos_json.push(serde_json::json!({
-            "path": photo.display().to_string(),
-            "sha256": sha256_file(photo)?,
-            "width": image.width,
-            "height": image.height,
-            "homography": registration.homography,
-            "fiducial_centres_px": registration.fiducial_centres_px,
-            "fiducial_residuals_px": registration.residuals_px,
-        }));
-        if overlay.is_none() {
-            let (w, h) = (image.width, image.height);
-            let png = render_overlay(
-                w,
-                h,
-                |x, y| dens.density(y * w + x).map(|d| (-d).exp()),
-                &registration.fiducial_centres_px,
-                &readings,
-            )?;
-            overlay = Some(png);
+    let (first, radiometry, mut provenance) = args.radiometry.load(&args.photo[0], ui)?;
+    provenance.remove("image");
+    let mut photos = vec![ChartPhoto {
+        path: args.photo[0].clone(),
+        image: first,
+    }];
+    for path in &args.photo[1..] {
+        ui.step(&format!("reading {}", path.display()));
+        let image = load_rgb(path, "photo")?;
+        let bits = photos[0].image.file_bits();
+        if image.file_bits() != bits {
+            return Err(Failure::user(anyhow::anyhow!(
+                "{} is {}-bit but the first photo is {bits}-bit: all photos of one ingest must come from the same camera settings",
+                path.display(),
+                image.file_bits()
+            )));
         }
-        per_photo.push(readings);
+        photos.push(ChartPhoto {
+            path: path.clone(),
+            image,
+        });
     }
-    let merged = merge_readings(&per_photo);
-    let mut warnings: Vec<String> = Vec::new();
-    let flagged = merged.iter().filter(|m| m.reading.flags.any()).count();
-    if flagged * 10 > merged.len() {
-        warnings.push(format!(
-            "{flagged} of {} patches are flagged: look at overlay.png",
-            merged.len()
-        ));
-    }
-    for p in &photos_json {
-        let worst = p["fiducial_residuals_px"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|v| v.as_f64())
-            .fold(0.0, f64::max);
-        if worst > 1.0 {
-            warnings.push(format!(
-                "{}: a fiducial residual of {worst:.2} px: check the registration in overlay.png",
-                p["path"].as_str().unwrap_or("?")
-            ));
-        }
-    }
-    let mut df = measurements_frame(&manifest.patches, &merged).map_err(Failure::internal)?;
-    let created = skincal::io::utc_timestamp();
-    let producer = format!("skincal {}", env!("CARGO_PKG_VERSION"));
-    let count = |f: &dyn Fn(&skincal::capture::patches::PatchFlags) -> bool| {
-        merged.iter().filter(|m| f(&m.reading.flags)).count()
+    let inputs = IngestInputs {
+        manifest: &manifest,
+        manifest_path: &args.target,
+        basis: &basis,
+        basis_path: &args.basis,
+        radiometry: &radiometry,
+        radiometry_record: radiometry_record(provenance),
+        white_path: args.radiometry.white.as_deref(),
+        dark_path: args.radiometry.dark.as_deref(),
+        corners: args.corners,
+        options: ReadOptions {
+            window: args.window,
+            ..Default::default()
+        },
     };
-    let flags = BTreeMap::from([
-        ("nonuniform", count(&|f| f.nonuniform)),
-        ("clipped", count(&|f| f.clipped)),
-        ("dark", count(&|f| f.dark)),
-        ("outlier", count(&|f| f.outlier)),
-        ("missing", count(&|f| f.missing)),
-    ]);
-    let mut inputs = BTreeMap::new();
-    for (role, path) in [
-        ("target", Some(&args.target)),
-        ("basis", Some(&args.basis)),
-        ("white", args.radiometry.white.as_ref()),
-        ("dark", args.radiometry.dark.as_ref()),
-    ] {
-        if let Some(p) = path {
-            inputs.insert(
-                role,
-                serde_json::json!({"path": p.display().to_string(), "sha256": sha256_file(p)?}),
-            );
-        }
-    }
-    let ingest = serde_json::json!({
-        "format": "skincal.ingest",
-        "schema_version": "1.0.0",
-        "created": created,
-        "producer": producer,
-        "inputs": inputs,
-        "radiometry": radiometry_json,
-        "photos": photos_json,
-        "read_options": options,
-        "patches": merged.len(),
-        "flag_counts": flags,
-        "warnings": warnings,
-        "basis": basis,
-    });
-    let out = &args.output;
-    let files = vec![
-        (
-            out.join("measurements.parquet"),
-            to_parquet(&mut df).map_err(Failure::internal)?,
-        ),
-        (
-            out.join("measurements.csv"),
-            to_csv(&mut df).map_err(Failure::internal)?,
-        ),
-        (
-            out.join("measurements.ti3"),
-            write_ti3(&manifest.patches, &merged, &producer, &created).into_bytes(),
-        ),
-        (
-            out.join("ingest.json"),
-            (serde_json::to_string_pretty(&ingest).map_err(Failure::internal)? + "\n").into_bytes(),
-        ),
-        (out.join("overlay.png"), overlay.unwrap_or_default()),
-    ];
-    write_all_atomic(&files)?;
+    let ingested = ingest(&inputs, &photos, &|s| ui.step(s))?;
+    let (flagged, total) = (ingested.flagged(), ingested.merged.len());
+    let record = ingested.record.clone();
+    write_all_atomic(&ingested.files_in(&args.output))?;
     ui.clear();
-    for w in &warnings {
+    for w in &record.warnings {
         ui.warn(w);
     }
     ui.say(&format!(
-        "read {} patches from {} photo(s): {flagged} flagged ({})",
-        merged.len(),
+        "read {total} patches from {} photo(s): {flagged} flagged ({})",
         args.photo.len(),
-        flags
+        record
+            .flag_counts
             .iter()
             .map(|(k, v)| format!("{k} {v}"))
             .collect::<Vec<_>>()
@@ -245,48 +119,21 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
     ));
     ui.say(&format!(
         "wrote {0}/measurements.{{parquet,csv,ti3}}, ingest.json and overlay.png in {1:.1} s",
-        out.display(),
+        args.output.display(),
         started.elapsed().as_secs_f64()
     ));
     Ok(())
 }
 
-/// A registration from the four corner fiducial centres given by hand.
-fn manual_registration(
-    manifest: &Manifest,
-    corners: [[f64; 2]; 4],
-) -> Result<Registration, Failure> {
-    let order = ["top-left", "top-right", "bottom-right", "bottom-left"];
-    let plane: Vec<[f64; 2]> = order
-        .iter()
-        .map(|name| {
-            manifest
-                .fiducials
-                .iter()
-                .find(|f| f.name == *name)
-                .map(|f| [f.x_mm + f.size_mm / 2.0, f.y_mm + f.size_mm / 2.0])
-                .ok_or_else(|| {
-                    Failure::user(TargetError::Spec(format!(
-                        "the manifest has no {name} fiducial"
-                    )))
-                })
-        })
-        .collect::<Result<_, _>>()?;
-    let homography = PlaneHomography::fit(&plane, &corners).ok_or_else(|| {
-        Failure::user(anyhow::anyhow!(
-            "--corners: the four points are degenerate (repeated or collinear)"
-        ))
-    })?;
-    let residuals = homography.residuals(&plane, &corners);
-    Ok(Registration {
-        homography,
-        fiducial_centres_px: corners.to_vec(),
-        residuals_px: residuals,
-    })
-}
-
-fn sha256_file(path: &Path) -> Result<String, Failure> {
-    Ok(skincal::io::sha256_file(path)?)
+/// The radiometry provenance of [`RadiometryArgs::load`] as the record's fields.
+fn radiometry_record(mut p: std::collections::BTreeMap<String, String>) -> RadiometryRecord {
+    RadiometryRecord {
+        transfer: p.remove("transfer").unwrap_or_default(),
+        white: p.remove("white"),
+        white_level: p.remove("white_level"),
+        white_smooth_px: p.remove("white_smooth_px"),
+        dark: p.remove("dark"),
+    }
 }
 
 fn parse_corners(s: &str) -> Result<[[f64; 2]; 4], String> {

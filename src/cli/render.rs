@@ -7,11 +7,11 @@ use clap::Args;
 use skincal::calibration::registry::resolve;
 use skincal::calibration::{Calibration, CalibrationRef};
 use skincal::capture::Roi;
+use skincal::chart::spec::StackSpec;
 use skincal::halftone::Scan;
 use skincal::io::write_all_atomic;
 use skincal::pigment::PigmentMaps;
-use skincal::render::{RenderError, RenderSettings, render};
-use skincal::target::spec::StackSpec;
+use skincal::render::{RenderSettings, render};
 
 use super::Failure;
 use super::args::RadiometryArgs;
@@ -58,15 +58,6 @@ pub struct RenderArgs {
     /// Output directory.
     #[arg(short, long, value_name = "PRINT_DIR")]
     pub output: PathBuf,
-}
-
-impl From<RenderError> for Failure {
-    fn from(e: RenderError) -> Self {
-        match e {
-            RenderError::Invalid(_) => Failure::user(e),
-            RenderError::Target(t) => t.into(),
-        }
-    }
 }
 
 /// Loads a calibration named on the command line.

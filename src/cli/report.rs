@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use skincal::io::write_all_atomic;
-use skincal::report::{Locations, ReportError, Sources, build};
+use skincal::report::{Locations, Sources, build};
 
 use super::Failure;
 use super::progress::Ui;
@@ -52,16 +52,6 @@ pub struct ReportArgs {
     /// The HTML file to write.
     #[arg(short, long, value_name = "REPORT.html")]
     pub output: PathBuf,
-}
-
-impl From<ReportError> for Failure {
-    fn from(e: ReportError) -> Self {
-        if e.is_user_error() {
-            Failure::user(e)
-        } else {
-            Failure::internal(e)
-        }
-    }
 }
 
 /// The directory the separate SVGs go to: `report.html` -> `report-plots/`.

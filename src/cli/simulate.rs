@@ -1,15 +1,14 @@
 //! `skincal simulate`: the virtual lab standing in for the printer and the camera.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, Subcommand};
-use skincal::capture::image_file::{encode_f32_tiff, encode_rgb16_tiff, encode_srgb_preview_png};
-use skincal::io::{OutputFile, write_all_atomic};
-use skincal::sim::print_photo::{read_manifest, read_planes};
+use skincal::io::write_all_atomic;
+use skincal::sim::photo_files::{print_and_photograph_job, print_photo_files, skin_photo_files};
 use skincal::sim::printer::PrinterDefects;
-use skincal::sim::skin_model::{SkinPhoto, simulate_skin};
-use skincal::sim::{PrintPhotoOptions, SimError, SkinModel, VirtualPrinter, print_and_photograph};
+use skincal::sim::skin_model::simulate_skin;
+use skincal::sim::{PrintPhotoOptions, VirtualPrinter};
 
 use super::Failure;
 use super::progress::Ui;
@@ -102,12 +101,6 @@ struct PrintPhotoArgs {
     output: PathBuf,
 }
 
-impl From<SimError> for Failure {
-    fn from(e: SimError) -> Self {
-        Self::user(e)
-    }
-}
-
 /// Runs `skincal simulate ...`.
 pub fn run(args: SimulateArgs, ui: &Ui) -> Result<(), Failure> {
     match args.what {
@@ -132,49 +125,6 @@ fn skin(args: SkinArgs, ui: &Ui) -> Result<(), Failure> {
         args.output.display()
     ));
     Ok(())
-}
-
-/// The files of a simulated skin photo: the three frames, the truth maps
-/// (float TIFF: model concentrations and shading in density units) and truth.json.
-pub fn skin_photo_files(
-    dir: &Path,
-    photo: &SkinPhoto,
-    seed: u64,
-) -> Result<Vec<OutputFile>, Failure> {
-    let (w, h) = (photo.width, photo.height);
-    let model = SkinModel::default();
-    let truth = serde_json::json!({
-        "format": "skincal.skin-truth",
-        "schema_version": "1.0.0",
-        "seed": seed,
-        "model": model,
-        "units": "melanin and hemoglobin: model concentrations; melanosome fraction = melanin_fraction_base + melanin_fraction_per_unit * melanin, blood fraction likewise; shading: density (natural log)",
-        "reference_reflectance": skincal::sim::print_photo::REFERENCE_REFLECTANCE,
-    });
-    Ok(vec![
-        (dir.join("skin.tiff"), encode_rgb16_tiff(w, h, &photo.skin)?),
-        (
-            dir.join("white.tiff"),
-            encode_rgb16_tiff(w, h, &photo.white)?,
-        ),
-        (dir.join("dark.tiff"), encode_rgb16_tiff(w, h, &photo.dark)?),
-        (
-            dir.join("truth-melanin.tiff"),
-            encode_f32_tiff(w, h, &photo.maps.melanin)?,
-        ),
-        (
-            dir.join("truth-hemoglobin.tiff"),
-            encode_f32_tiff(w, h, &photo.maps.hemoglobin)?,
-        ),
-        (
-            dir.join("truth-shading.tiff"),
-            encode_f32_tiff(w, h, &photo.maps.shading)?,
-        ),
-        (
-            dir.join("truth.json"),
-            (serde_json::to_string_pretty(&truth).map_err(Failure::internal)? + "\n").into_bytes(),
-        ),
-    ])
 }
 
 fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
@@ -203,36 +153,12 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
     }
     options.camera.cross_polarised = !args.no_polariser;
 
-    ui.step("reading the target");
-    let manifest = read_manifest(&args.target)?;
-    let dir = args
-        .target
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
-    let planes = read_planes(&manifest, &dir)?;
     ui.step("printing and photographing");
-    let photo = print_and_photograph(&manifest, &planes, &options);
+    let (manifest, photo) = print_and_photograph_job(&args.target, &options)?;
     ui.step("writing");
     let (w, h) = (photo.width, photo.height);
     let out = &args.output;
-    let truth = serde_json::to_string_pretty(&photo.truth).map_err(Failure::internal)? + "\n";
-    write_all_atomic(&[
-        (
-            out.join("chart.tiff"),
-            encode_rgb16_tiff(w, h, &photo.chart)?,
-        ),
-        (
-            out.join("white.tiff"),
-            encode_rgb16_tiff(w, h, &photo.white)?,
-        ),
-        (out.join("dark.tiff"), encode_rgb16_tiff(w, h, &photo.dark)?),
-        (out.join("truth.json"), truth.into_bytes()),
-        (
-            out.join("preview.png"),
-            preview(&photo.chart, w, h, options.camera.exposure)?,
-        ),
-    ])?;
+    write_all_atomic(&print_photo_files(out, &photo, options.camera.exposure)?)?;
     ui.clear();
     ui.say(&format!(
         "printed {} patches on '{}' and photographed them at {w}x{h} ({}polarised), seed {}",
@@ -251,29 +177,6 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     ));
     Ok(())
-}
-
-/// A 1/8-size sRGB preview of a raw frame (box average, scaled so the
-/// exposure's white is white), for people to look at.
-fn preview(frame: &[u16], w: usize, h: usize, exposure: f64) -> Result<Vec<u8>, Failure> {
-    const F: usize = 8;
-    let (pw, ph) = (w / F, h / F);
-    let scale = 1.0 / (65535.0 * exposure as f32 * (F * F) as f32);
-    let pixels: Vec<[f32; 3]> = (0..pw * ph)
-        .map(|i| {
-            let (px, py) = (i % pw, i / pw);
-            let mut acc = [0.0f32; 3];
-            for y in py * F..(py + 1) * F {
-                for x in px * F..(px + 1) * F {
-                    for c in 0..3 {
-                        acc[c] += frame[(y * w + x) * 3 + c] as f32;
-                    }
-                }
-            }
-            acc.map(|v| v * scale)
-        })
-        .collect();
-    Ok(encode_srgb_preview_png(pw, ph, &pixels)?)
 }
 
 fn parse_offset(s: &str) -> Result<[f64; 2], String> {

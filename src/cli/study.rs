@@ -6,23 +6,19 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 use skincal::calibration::Calibration;
-use skincal::capture::edge::{EdgeSpread, edge_spread};
-use skincal::capture::radiometry::box_filter;
-use skincal::capture::{Radiometry, WhiteReference, load_rgb};
-use skincal::color::{CmykConverter, Transfer};
+use skincal::closed_loop::{Original, reflectance};
+use skincal::color::CmykConverter;
 use skincal::halftone::Scan;
 use skincal::io::{utc_timestamp, write_all_atomic};
 use skincal::render::{PrintJob, RenderSettings, render, render_conventional, render_edge_test};
-use skincal::sim::print_photo::PhotoTruth;
+use skincal::sim::lab;
 use skincal::study::clear::{
     ObjectiveMeasures, STUDY_FORMAT, STUDY_SCHEMA_VERSION, SampleKind, StudyFile, StudySample, plan,
 };
 use skincal::study::ratings::{DEFAULT_PAIRS, template_csv};
-use skincal::target::Manifest;
 
 use super::Failure;
 use super::args::RadiometryArgs;
-use super::demo_loop::{Original, photograph_and_compare, reflectance, run_stage};
 use super::progress::Ui;
 use super::render::load_calibration;
 use super::separate::separate;
@@ -187,15 +183,7 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
         DEFAULT_PAIRS.len()
     ));
     if args.virtual_lab {
-        let original = Original {
-            maps: separate(
-                &box_filter(&image, ORIGINAL_SMOOTH_PX),
-                &radiometry,
-                &calibration.basis,
-                ui,
-            )?,
-            reflectance: reflectance(&box_filter(&image, ORIGINAL_SMOOTH_PX), &radiometry)?,
-        };
+        let original = Original::from_photo(&image, &radiometry, &calibration.basis)?;
         study.objective = measure(&args, &study.samples, &original, &calibration, ui)?;
         write_all_atomic(&[(args.output.join("study.json"), study_json(&study)?)])?;
         print_measures(&study, ui);
@@ -210,8 +198,6 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
 
 /// Width of the edge test print, mm.
 const EDGE_PRINT_MM: f64 = 10.0;
-/// Box-filter radius on the source photo before comparing (as the demo's).
-const ORIGINAL_SMOOTH_PX: usize = super::demo_loop::ORIGINAL_SMOOTH_PX;
 
 fn push_job(files: &mut Vec<(PathBuf, Vec<u8>)>, dir: &Path, job: PrintJob) {
     files.extend(job.files.into_iter().map(|(n, b)| (dir.join(n), b)));
@@ -244,92 +230,35 @@ fn measure(
     ui: &Ui,
 ) -> Result<Vec<ObjectiveMeasures>, Failure> {
     let root = args.output.join("samples");
-    let seed = args.seed.to_string();
     let mut out = Vec::new();
-    for sample in samples {
-        let closed_loop =
-            photograph_and_compare(&root, &sample.id, original, &calibration.basis, &seed, ui)?;
+    for (i, sample) in samples.iter().enumerate() {
+        ui.progress(
+            &format!("printing and photographing sample {}", sample.id),
+            i as u64,
+            samples.len() as u64,
+        );
+        let (print, photo) = (
+            root.join(&sample.id),
+            root.join(format!("{}-photo", sample.id)),
+        );
+        lab::photograph_job(&print, &photo, &lab::mockup_photo_options(args.seed))?;
+        let compared = lab::compare_photographed(&print, &photo, original, &calibration.basis)?;
         let edge_spread = match sample.kind {
             SampleKind::TwoLayer => {
-                let edge = root.join(&sample.id).join("edge");
-                let photo = root.join(format!("{}-edge-photo", sample.id));
-                run_stage(
-                    ui,
-                    "print-photo",
-                    &[
-                        "simulate",
-                        "print-photo",
-                        "--target",
-                        &edge.join("manifest.json").display().to_string(),
-                        "--camera-size",
-                        "1600x1200",
-                        "--fill",
-                        "0.9",
-                        "--no-defects",
-                        "--seed",
-                        &seed,
-                        "-o",
-                        &photo.display().to_string(),
-                    ],
-                )?;
-                measure_edge(&photo, &edge.join("manifest.json"))?
+                let edge = print.join("edge");
+                let edge_photo = root.join(format!("{}-edge-photo", sample.id));
+                lab::photograph_job(&edge, &edge_photo, &lab::edge_photo_options(args.seed))?;
+                lab::measure_edge_photo(&edge, &edge_photo)?
             }
             SampleKind::Conventional => None,
         };
         out.push(ObjectiveMeasures {
             sample: sample.id.clone(),
-            closed_loop,
+            closed_loop: compared.comparison,
             edge_spread,
         });
     }
     Ok(out)
-}
-
-/// The 10–90 % width (mm) of the edge print's green reflectance across its
-/// vertical edge, averaged over the middle 40 % of its height.
-fn measure_edge(photo: &Path, manifest: &Path) -> Result<Option<EdgeSpread>, Failure> {
-    let load = |f: &str| load_rgb(&photo.join(f), "edge photo");
-    let image = load("chart.tiff")?;
-    let mut radiometry = Radiometry::new(Transfer::Linear);
-    radiometry.white = WhiteReference::Image(box_filter(&load("white.tiff")?, 3));
-    radiometry.dark = Some(load("dark.tiff")?);
-    let rgb = reflectance(&image, &radiometry)?;
-    let truth: PhotoTruth =
-        serde_json::from_str(&skincal::io::read_text(&photo.join("truth.json"))?)
-            .map_err(Failure::internal)?;
-    let chart = Manifest::read(manifest)?.chart;
-    let (w, h) = (chart.width_mm, chart.height_mm);
-    let green = |u: f64, v: f64| -> f64 {
-        let (x, y) = (u.floor() as isize, v.floor() as isize);
-        if x < 0 || y < 0 || x as usize + 1 >= image.width || y as usize + 1 >= image.height {
-            return f64::NAN;
-        }
-        let (fx, fy) = (u - x as f64, v - y as f64);
-        let at =
-            |dx: usize, dy: usize| rgb[(y as usize + dy) * image.width + x as usize + dx][1] as f64;
-        (1.0 - fy) * ((1.0 - fx) * at(0, 0) + fx * at(1, 0))
-            + fy * ((1.0 - fx) * at(0, 1) + fx * at(1, 1))
-    };
-    const STEP_MM: f64 = 0.005;
-    const ROWS: usize = 60;
-    let xs = ((0.5 * w) / STEP_MM) as usize;
-    let profile: Vec<f64> = (0..xs)
-        .map(|i| {
-            let x_mm = 0.25 * w + i as f64 * STEP_MM;
-            let values: Vec<f64> = (0..ROWS)
-                .map(|r| {
-                    let y_mm = h * (0.3 + 0.4 * r as f64 / (ROWS - 1) as f64);
-                    let [u, v] = truth.homography.apply(x_mm, y_mm);
-                    green(u - 0.5, v - 0.5)
-                })
-                .filter(|v| v.is_finite())
-                .collect();
-            values.iter().sum::<f64>() / values.len().max(1) as f64
-        })
-        .collect();
-    // Solid ink has no halftone ripple; 3 samples (0.015 mm) of smoothing
-    // only take the camera noise off the crossings.
-    Ok(edge_spread(&profile, STEP_MM, 0.15, 3))
 }
 
 fn print_measures(study: &StudyFile, ui: &Ui) {

@@ -6,15 +6,15 @@ use std::time::Instant;
 use clap::Args;
 use skincal::capture::radiometry::densities;
 use skincal::capture::{Radiometry, WhiteReference, load_rgb};
+use skincal::chart::levels::{levels, range_from_percentiles};
+use skincal::chart::spec::{DEFAULT_SPEC_TOML, FromImage};
+use skincal::chart::stack::parse_clear_series;
+use skincal::chart::{ChartError, ChartLevels, ChartSpec, build_chart};
 use skincal::color::{CmykConverter, RenderingIntent, Transfer};
 use skincal::halftone::Scan;
 use skincal::io::{read_text, write_all_atomic};
 use skincal::pigment::{Decomposer, PigmentBasis};
 use skincal::stats::percentiles;
-use skincal::target::levels::{levels, range_from_percentiles};
-use skincal::target::spec::{DEFAULT_SPEC_TOML, FromImage};
-use skincal::target::stack::parse_clear_series;
-use skincal::target::{ChartLevels, ChartSpec, TargetError, build_target};
 
 use super::Failure;
 use super::progress::Ui;
@@ -89,7 +89,7 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
     spec.validate()?;
     let basis = load_basis(&args.basis)?;
     let converter = match &spec.color.profile {
-        Some(p) => CmykConverter::from_profile(p, spec.color.intent).map_err(TargetError::from)?,
+        Some(p) => CmykConverter::from_profile(p, spec.color.intent).map_err(ChartError::from)?,
         None => {
             ui.warn("no ICC profile given: using the built-in approximate sRGB-to-CMYK conversion; pass --profile with the printer's CMYK profile for a real print");
             CmykConverter::fallback()
@@ -112,7 +112,7 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
         "rendering plates at {} x {} dpi",
         spec.layout.dpi[0], spec.layout.dpi[1]
     ));
-    let target = build_target(&spec, &chart_levels, &basis, &converter, &series)?;
+    let target = build_chart(&spec, &chart_levels, &basis, &converter, &series)?;
     ui.step("writing");
     let files: Vec<_> = target
         .files
@@ -186,7 +186,7 @@ fn apply_overrides(spec: &mut ChartSpec, args: &TargetArgs, spec_dir: &Path) {
 }
 
 /// The `from_image` rule: separate the photo with the basis, take the
-/// percentile range of each map, widen it (see `target::levels`).
+/// percentile range of each map, widen it (see `chart::levels`).
 fn levels_from_image(
     spec: &ChartSpec,
     from: &FromImage,
@@ -202,9 +202,7 @@ fn levels_from_image(
     let image = load_rgb(&path, "levels.from_image image")?;
     let transfer = match &from.transfer {
         Some(t) => t.parse::<Transfer>().map_err(|e| {
-            Failure::user(TargetError::Spec(format!(
-                "levels.from_image.transfer: {e}"
-            )))
+            Failure::user(ChartError::Spec(format!("levels.from_image.transfer: {e}")))
         })?,
         None => image.default_transfer(),
     };
@@ -220,7 +218,7 @@ fn levels_from_image(
     let [lo, hi] = from.percentiles;
     let range = |map: &[f32], name: &str| -> Result<(f64, f64), Failure> {
         let q = percentiles(map, &[lo, hi]).ok_or_else(|| {
-            Failure::user(TargetError::Spec(format!(
+            Failure::user(ChartError::Spec(format!(
                 "levels.from_image: every pixel of {} is masked",
                 path.display()
             )))

@@ -177,7 +177,10 @@ mod tests {
     #[test]
     fn matches_a_direct_littlecms_transform() {
         let Some(path) = installed_cmyk_profile() else {
-            eprintln!("SKIPPED: no CMYK ICC profile installed (apt-get install libgs-common)");
+            let why = "no CMYK ICC profile installed (apt-get install libgs-common)";
+            // CI sets SKINCAL_REQUIRE_ALL=1: there a missing tool fails the test.
+            assert!(std::env::var_os("SKINCAL_REQUIRE_ALL").is_none(), "{why}");
+            eprintln!("SKIPPED: {why}");
             return;
         };
         let colours: [[u8; 3]; 6] = [

@@ -2,12 +2,12 @@
 //! both pigments (inputs) and the CMYK that printed each layer (targets), read
 //! from ingest's measurement table.
 
-use std::path::Path;
-
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::FitError;
+use crate::table::columns;
+use crate::table::schema::{CHANNELS as RGB, FLAG_MISSING, FLAGS, INKS};
 
 /// Fewest usable patches a fit accepts: LOO, a 10 % validation hold-out and
 /// the regression's 4..10 coefficients all need a margin above the parameters.
@@ -37,8 +37,8 @@ impl Layer {
 
     fn cmyk_prefix(self) -> &'static str {
         match self {
-            Layer::Melanin => "mel_cmyk",
-            Layer::Hemoglobin => "hem_cmyk",
+            Layer::Melanin => crate::table::schema::MELANIN_CMYK,
+            Layer::Hemoglobin => crate::table::schema::HEMOGLOBIN_CMYK,
         }
     }
 }
@@ -146,40 +146,6 @@ impl FitData {
     }
 }
 
-const FLAGS: [&str; 5] = [
-    "flag_nonuniform",
-    "flag_clipped",
-    "flag_dark",
-    "flag_outlier",
-    "flag_missing",
-];
-const INKS: [&str; 4] = ["c", "m", "y", "k"];
-const RGB: [&str; 3] = ["r", "g", "b"];
-
-/// Reads `measurements.parquet` (or `.csv`) written by `skincal ingest`.
-pub fn read_measurements(path: &Path) -> Result<DataFrame, FitError> {
-    let bad = |e: PolarsError| {
-        FitError::Input(format!(
-            "cannot read '{}' as a measurement table: {e}",
-            path.display()
-        ))
-    };
-    let is_csv = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    if is_csv {
-        CsvReadOptions::default()
-            .with_has_header(true)
-            .try_into_reader_with_file_path(Some(path.to_path_buf()))
-            .and_then(|r| r.finish())
-            .map_err(bad)
-    } else {
-        let file = std::fs::File::open(path)
-            .map_err(|e| FitError::Input(format!("cannot read '{}': {e}", path.display())))?;
-        ParquetReader::new(file).finish().map_err(bad)
-    }
-}
-
 /// Builds the training data from a measurement table.
 ///
 /// Patches flagged `missing` are always left out (nothing was measured);
@@ -212,36 +178,9 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
             missing.join(", ")
         )));
     }
-    let ints = |name: &str| -> Result<Vec<i64>, FitError> {
-        let col = df
-            .column(name)
-            .and_then(|c| c.cast(&DataType::Int64))
-            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
-        let ca = col
-            .i64()
-            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
-        Ok(ca.iter().map(|v| v.unwrap_or(-1)).collect())
-    };
-    let floats = |name: &str| -> Result<Vec<f64>, FitError> {
-        let col = df
-            .column(name)
-            .and_then(|c| c.cast(&DataType::Float64))
-            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
-        let ca = col
-            .f64()
-            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
-        Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-    };
-    let bools = |name: &str| -> Result<Vec<bool>, FitError> {
-        let col = df
-            .column(name)
-            .and_then(|c| c.cast(&DataType::Boolean))
-            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
-        let ca = col
-            .bool()
-            .map_err(|e| FitError::Input(format!("column {name}: {e}")))?;
-        Ok(ca.iter().map(|v| v.unwrap_or(false)).collect())
-    };
+    let ints = |name: &str| columns::ints(df, name).map_err(FitError::Input);
+    let floats = |name: &str| columns::floats(df, name).map_err(FitError::Input);
+    let bools = |name: &str| columns::bools(df, name).map_err(FitError::Input);
     let ids = ints("id")?;
     let mel_idx = ints("melanin_index")?;
     let hem_idx = ints("hemoglobin_index")?;
@@ -280,7 +219,7 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
             .filter(|(_, f)| f[i])
             .map(|(name, _)| name.trim_start_matches("flag_").to_string())
             .collect();
-        let is_missing = flags[4][i];
+        let is_missing = flags[FLAG_MISSING][i];
         if is_missing || (exclude_flagged && !raised.is_empty()) {
             excluded.push(Excluded {
                 id: ids[i],

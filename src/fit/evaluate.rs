@@ -149,7 +149,7 @@ pub struct MethodResult {
 
 /// A t-test between two methods on one scope (`melanin`, `hemoglobin`, `both`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Comparison {
+pub struct MethodComparison {
     pub scope: String,
     pub a: MethodName,
     pub b: MethodName,
@@ -165,17 +165,17 @@ pub struct Comparison {
 
 /// Everything a fit produced.
 #[derive(Clone, Debug)]
-pub struct Evaluation {
+pub struct MethodEvaluation {
     pub scheme: Scheme,
     pub results: Vec<MethodResult>,
     /// Per method, scores of both layers together.
     pub both: Vec<(MethodName, Scores)>,
-    pub comparisons: Vec<Comparison>,
+    pub comparisons: Vec<MethodComparison>,
     /// The network's training/validation curve per layer (when `mlp` ran).
     pub curves: Vec<(Layer, ValidationCurve)>,
 }
 
-impl Evaluation {
+impl MethodEvaluation {
     /// The result of a method on a layer.
     pub fn result(&self, method: MethodName, layer: Layer) -> Option<&MethodResult> {
         self.results
@@ -195,11 +195,11 @@ impl Evaluation {
 pub type EvalProgress<'a> = &'a (dyn Fn(&str, u64, u64) + Sync);
 
 /// Fits and cross-validates every method of the plan on both layers.
-pub fn evaluate(
+pub fn evaluate_methods(
     data: &FitData,
     plan: &FitPlan,
     progress: EvalProgress<'_>,
-) -> Result<Evaluation, FitError> {
+) -> Result<MethodEvaluation, FitError> {
     plan.validate(data.len())?;
     let folds = Folds::new(plan.scheme, data.len());
     let mut results = Vec::new();
@@ -275,7 +275,7 @@ pub fn evaluate(
     for scope in [None, Some(Layer::Melanin), Some(Layer::Hemoglobin)] {
         comparisons.extend(compare(&plan.methods, scope, plan, &errors));
     }
-    Ok(Evaluation {
+    Ok(MethodEvaluation {
         scheme: plan.scheme,
         results,
         both,
@@ -289,9 +289,9 @@ fn compare(
     scope: Option<Layer>,
     plan: &FitPlan,
     errors: &dyn Fn(MethodName, Option<Layer>) -> Vec<f64>,
-) -> Vec<Comparison> {
+) -> Vec<MethodComparison> {
     let scope_name = scope.map_or("both", Layer::name).to_string();
-    let mut out: Vec<Comparison> = Vec::new();
+    let mut out: Vec<MethodComparison> = Vec::new();
     for (i, &a) in methods.iter().enumerate() {
         for &b in &methods[i + 1..] {
             let (ea, eb) = (errors(a, scope), errors(b, scope));
@@ -299,7 +299,7 @@ fn compare(
                 Ok(t) => (Some(t), None),
                 Err(e) => (None, Some(e.to_string())),
             };
-            out.push(Comparison {
+            out.push(MethodComparison {
                 scope: scope_name.clone(),
                 a,
                 b,

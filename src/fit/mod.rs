@@ -20,9 +20,12 @@ pub mod method;
 pub mod mlp;
 pub mod regression;
 pub mod summary;
+pub mod tables;
 
-pub use data::{FitData, Layer, LayerData, PatchInputs, fit_data, read_measurements};
-pub use evaluate::{Comparison, Evaluation, FitPlan, MethodResult, Scores, evaluate};
+pub use data::{FitData, Layer, LayerData, PatchInputs, fit_data};
+pub use evaluate::{
+    FitPlan, MethodComparison, MethodEvaluation, MethodResult, Scores, evaluate_methods,
+};
 pub use folds::{Folds, Scheme};
 pub use method::{CvPredictions, FittedModel, Method, MethodName};
 

@@ -6,9 +6,10 @@
 //! The log features are collinear by construction (`ln R_mel = -c_m s_m,R`:
 //! all three are multiples of one concentration), so ordinary least squares
 //! is singular. The solve is ridge regression with an unpenalised intercept
-//! and a fixed tiny `λ` ([`RIDGE_LAMBDA`]) through the SVD of the centred
-//! design (Hastie, Tibshirani & Friedman, *Elements of Statistical
-//! Learning*, 2nd ed., Eq. 3.47), which is stable at any rank and keeps the
+//! and a fixed tiny `λ` ([`RIDGE_LAMBDA`]), solved by QR of the augmented
+//! centred design `[X_c; √λ I]` (Hastie, Tibshirani & Friedman, *Elements of
+//! Statistical Learning*, 2nd ed., Eq. 3.44 and Ex. 3.12; the SVD only
+//! supplies the reported singular values), which is stable at any rank and keeps the
 //! exact leave-one-out shortcut: for a linear smoother `ŷ = H y` with a fixed
 //! penalty, the residuals of the refits without a fold `F` are
 //! `(I − H_FF)⁻¹ e_F` (for one patch `e_i / (1 − h_ii)`; ESL Eq. 7.52).

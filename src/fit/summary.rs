@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::data::{Excluded, FitData, Layer};
-use super::evaluate::{Comparison, Evaluation, FitPlan, Scores};
+use super::evaluate::{FitPlan, MethodComparison, MethodEvaluation, Scores};
 use super::folds::Scheme;
 use super::method::{FittedModel, MethodName};
 use super::mlp::{MlpConfig, ValidationCurve};
@@ -17,13 +17,15 @@ use crate::stats::TTestKind;
 pub const SUMMARY_FORMAT: &str = "skincal.fit";
 /// Version of the `summary.json` schema.
 pub const SUMMARY_SCHEMA_VERSION: &str = "1.0.0";
+/// `summary.json`'s format, for [`crate::format`]'s check.
+pub const SUMMARY: crate::format::FileFormat = crate::format::FileFormat {
+    name: SUMMARY_FORMAT,
+    version: SUMMARY_SCHEMA_VERSION,
+    file: "summary.json",
+    written_by: "`skincal fit`",
+};
 
-/// A file the fit read, with its SHA-256 (hex).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct InputFile {
-    pub path: String,
-    pub sha256: String,
-}
+pub use crate::ingest::{IngestProvenance, InputFile};
 
 /// One method on one layer.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,7 +55,7 @@ pub struct TTestTable {
     pub kind: TTestKind,
     pub alpha: f64,
     pub correction: String,
-    pub comparisons: Vec<Comparison>,
+    pub comparisons: Vec<MethodComparison>,
 }
 
 /// The network's setup and Fig. 8 style curves.
@@ -75,7 +77,7 @@ pub struct FitSummary {
     /// ingest.json's own inputs (target manifest, photos, white, basis), copied
     /// so a calibration can cite them without the measurement directory.
     #[serde(default)]
-    pub ingest_inputs: serde_json::Value,
+    pub ingest_inputs: Option<IngestProvenance>,
     pub scheme: Scheme,
     pub exclude_flagged: bool,
     pub patches_used: usize,
@@ -104,15 +106,20 @@ pub struct SummaryContext {
     pub created: String,
     pub producer: String,
     pub inputs: BTreeMap<String, InputFile>,
-    pub ingest_inputs: serde_json::Value,
+    pub ingest_inputs: Option<IngestProvenance>,
     pub exclude_flagged: bool,
     pub seconds_total: f64,
 }
 
 impl FitSummary {
+    /// Parses and checks `summary.json` text (`path` names it in messages).
+    pub fn parse(path: &std::path::Path, text: &str) -> Result<Self, crate::format::FormatError> {
+        SUMMARY.parse_json(path, text)
+    }
+
     /// The summary of `evaluation` of `data` under `plan`.
     pub fn new(
-        evaluation: &Evaluation,
+        evaluation: &MethodEvaluation,
         data: &FitData,
         plan: &FitPlan,
         ctx: SummaryContext,

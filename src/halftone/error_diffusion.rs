@@ -113,6 +113,14 @@ fn diffuse_row_backward(row: &[u16], err_this: &[i32], err_next: &mut [i32], bit
 }
 
 /// Diffuses a plane of coverages 0..1 (row-major; values are clamped).
+///
+/// ```
+/// use skincal::halftone::{Scan, diffuse_f32};
+///
+/// // A 25 % grey: a quarter of the dots are set.
+/// let plane = diffuse_f32(&vec![0.25; 64 * 64], 64, 64, Scan::Raster);
+/// assert!((plane.coverage(0, 0, 64, 64) - 0.25).abs() < 0.01);
+/// ```
 pub fn diffuse_f32(plane: &[f32], width: usize, height: usize, scan: Scan) -> BitPlane {
     diffuse(width, height, scan, |y, row| {
         for (o, &v) in row.iter_mut().zip(&plane[y * width..(y + 1) * width]) {

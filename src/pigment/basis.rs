@@ -13,6 +13,13 @@ use super::estimate::EstimationReport;
 pub const BASIS_FORMAT: &str = "skincal.pigment-basis";
 /// Semver of the basis file format this build writes and reads (major 1).
 pub const BASIS_SCHEMA_VERSION: &str = "1.0.0";
+/// The basis file's format, for [`crate::format`]'s check.
+pub const BASIS: crate::format::FileFormat = crate::format::FileFormat {
+    name: BASIS_FORMAT,
+    version: BASIS_SCHEMA_VERSION,
+    file: "basis.json",
+    written_by: "`skincal basis`",
+};
 
 /// Smallest accepted angle between the two pigment vectors (degrees).
 pub const MIN_ANGLE_DEG: f64 = 5.0;
@@ -26,6 +33,21 @@ pub const UNIT_TOLERANCE: f64 = 1.0e-4;
 /// All three are in optical-density space (natural-log units per RGB
 /// channel). `melanin` and `hemoglobin` are unit vectors; concentrations are
 /// measured along them in density units.
+///
+/// ```
+/// use skincal::pigment::{Decomposer, PigmentBasis};
+///
+/// // Melanin absorbs most in the blue, hemoglobin in the green.
+/// let basis = PigmentBasis::new([0.3, 0.5, 0.8], [0.3, 0.9, 0.5], [0.1, 0.2, 0.3]).unwrap();
+/// assert!(basis.angle_deg() > 20.0);
+/// // A pixel of 0.2 melanin, 0.1 hemoglobin and no shading over the origin…
+/// let d: [f64; 3] = std::array::from_fn(|i| {
+///     basis.origin[i] + 0.2 * basis.melanin[i] + 0.1 * basis.hemoglobin[i]
+/// });
+/// // …decomposes back into those concentrations.
+/// let [c_m, c_h, k] = Decomposer::new(&basis).concentrations_f64(d);
+/// assert!((c_m - 0.2).abs() < 1e-9 && (c_h - 0.1).abs() < 1e-9 && k.abs() < 1e-9);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PigmentBasis {
     /// Unit melanin vector (R, G, B); melanin absorbs more in B than in G.
@@ -170,26 +192,9 @@ impl BasisFile {
     /// version this build knows, and the basis numbers. Vectors within
     /// [`UNIT_TOLERANCE`] of unit length are renormalised.
     pub fn from_json(text: &str) -> Result<Self, PigmentError> {
-        let value: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| PigmentError::BasisFormat(format!("not JSON ({e})")))?;
-        let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
-        if format != BASIS_FORMAT {
-            return Err(PigmentError::BasisFormat(format!(
-                "its \"format\" is {format:?}, expected {BASIS_FORMAT:?} (write one with `skincal basis`)"
-            )));
-        }
-        let version = value
-            .get("schema_version")
-            .and_then(|v| v.as_str())
-            .unwrap_or("");
-        let major = BASIS_SCHEMA_VERSION.split('.').next().unwrap_or("1");
-        if version.split('.').next() != Some(major) {
-            return Err(PigmentError::BasisFormat(format!(
-                "schema_version {version:?} is not supported; this skincal reads {major}.x"
-            )));
-        }
-        let mut file: BasisFile =
-            serde_json::from_value(value).map_err(|e| PigmentError::BasisFormat(e.to_string()))?;
+        let mut file: BasisFile = BASIS
+            .parse_json_text(text)
+            .map_err(|e| PigmentError::BasisFormat(e.to_string()))?;
         file.basis.validate()?;
         // Renormalise only vectors that are not unit to rounding, so that a
         // written basis reads back bit for bit.

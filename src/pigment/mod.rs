@@ -16,7 +16,6 @@
 //! and `e` the origin of the pigment plane. This module never reads files.
 
 pub mod basis;
-pub mod compare;
 pub mod decompose;
 pub mod estimate;
 mod ica;

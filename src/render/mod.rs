@@ -13,13 +13,13 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 
 use crate::calibration::Calibration;
+use crate::chart::manifest::{ChartSize, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION, RenderInfo};
+use crate::chart::raster::encode_plates;
+use crate::chart::spec::StackSpec;
+use crate::chart::stack::StackDescription;
+use crate::chart::{ChartSpec, Manifest};
 use crate::halftone::Scan;
 use crate::pigment::PigmentMaps;
-use crate::target::manifest::{ChartSize, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION, RenderInfo};
-use crate::target::raster::encode_plates;
-use crate::target::spec::StackSpec;
-use crate::target::stack::StackDescription;
-use crate::target::{ChartSpec, Manifest};
 
 /// Most printer dots a render accepts per plane (about a 300 × 300 mm print at 720 × 1200 dpi).
 pub const MAX_DOTS: usize = 400_000_000;
@@ -30,7 +30,7 @@ pub enum RenderError {
     #[error("{0}")]
     Invalid(String),
     #[error(transparent)]
-    Target(#[from] crate::target::TargetError),
+    Target(#[from] crate::chart::ChartError),
 }
 
 /// How to print.

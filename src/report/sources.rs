@@ -8,14 +8,16 @@
 use std::path::{Path, PathBuf};
 
 use crate::calibration::Calibration;
-use crate::fit::data::read_measurements;
+use crate::chart::Manifest;
+use crate::closed_loop::ClosedLoopFile;
 use crate::fit::summary::FitSummary;
 use crate::fit::{Layer, MethodName};
+use crate::ingest::IngestRecord;
 use crate::io::{read_text, sha256_file};
 use crate::pigment::PigmentBasis;
-use crate::pigment::compare::{CLOSED_LOOP_FORMAT, ClosedLoopFile};
 use crate::table::columns::{bools, floats, ints, strings};
-use crate::target::Manifest;
+use crate::table::read_measurements;
+use crate::table::schema::{FLAGS, INKS};
 
 use super::ReportError;
 
@@ -63,7 +65,7 @@ pub struct Measurements {
     pub table: Located,
     pub patches: Vec<MeasuredPatch>,
     /// `ingest.json`, when beside the table.
-    pub ingest: Option<serde_json::Value>,
+    pub ingest: Option<IngestRecord>,
     /// `overlay.png`, when beside the table.
     pub overlay_png: Option<PathBuf>,
 }
@@ -122,8 +124,8 @@ impl Sources {
                 fit_dir.display()
             )));
         }
-        let summary: FitSummary = serde_json::from_str(&read_text(&summary_path)?)
-            .map_err(|e| ReportError::Input(format!("{}: {e}", summary_path.display())))?;
+        let summary = FitSummary::parse(&summary_path, &read_text(&summary_path)?)
+            .map_err(|e| ReportError::Input(e.to_string()))?;
         let loo = read_loo(&fit_dir.join("loo.parquet"))?;
         let mut missing = Vec::new();
 
@@ -142,7 +144,7 @@ impl Sources {
             missing.push("the target manifest (pass --target TARGET_DIR)".into());
         }
         let basis = ingest
-            .and_then(|i| serde_json::from_value::<PigmentBasis>(i["basis"].clone()).ok())
+            .map(|i| i.basis)
             .or_else(|| target.as_ref().map(|t| t.manifest.basis));
         let closed_loop = match &locations.closed_loop {
             Some(p) => Some(read_closed_loop(p)?),
@@ -227,10 +229,7 @@ fn find_measurements(
     let dir = fit_parent(&table);
     let ingest_path = dir.join("ingest.json");
     let ingest = if ingest_path.is_file() {
-        Some(
-            serde_json::from_str(&read_text(&ingest_path)?)
-                .map_err(|e| ReportError::Input(format!("{}: {e}", ingest_path.display())))?,
-        )
+        Some(IngestRecord::read(&ingest_path).map_err(|e| ReportError::Input(e.to_string()))?)
     } else {
         None
     };
@@ -259,14 +258,7 @@ fn measured_patches(df: &polars::prelude::DataFrame) -> Result<Vec<MeasuredPatch
         f("g_trimmed_mean")?,
         f("b_trimmed_mean")?,
     );
-    let flag_names = [
-        "flag_nonuniform",
-        "flag_clipped",
-        "flag_dark",
-        "flag_outlier",
-        "flag_missing",
-    ];
-    let flags: Vec<Vec<bool>> = flag_names
+    let flags: Vec<Vec<bool>> = FLAGS
         .iter()
         .map(|n| bools(df, n))
         .collect::<Result<_, _>>()?;
@@ -286,15 +278,17 @@ fn measured_patches(df: &polars::prelude::DataFrame) -> Result<Vec<MeasuredPatch
 fn find_target(
     fit_dir: &Path,
     summary: &FitSummary,
-    ingest: Option<&serde_json::Value>,
+    ingest: Option<&IngestRecord>,
     locations: &Locations,
 ) -> Result<Option<Target>, ReportError> {
-    let recorded = ingest
-        .map(|i| &i["inputs"]["target"])
-        .or(Some(&summary.ingest_inputs["inputs"]["target"]))
-        .filter(|t| t.is_object());
-    let recorded_path = recorded.and_then(|t| t["path"].as_str());
-    let recorded_sha = recorded.and_then(|t| t["sha256"].as_str());
+    let recorded = ingest.and_then(|i| i.inputs.get("target")).or_else(|| {
+        summary
+            .ingest_inputs
+            .as_ref()
+            .and_then(|i| i.inputs.get("target"))
+    });
+    let recorded_path = recorded.map(|t| t.path.as_str());
+    let recorded_sha = recorded.map(|t| t.sha256.as_str());
     let path = match &locations.target_dir {
         Some(dir) => {
             let p = if dir.is_file() {
@@ -325,19 +319,7 @@ fn find_target(
 }
 
 fn read_closed_loop(path: &Path) -> Result<ClosedLoop, ReportError> {
-    let file: ClosedLoopFile = serde_json::from_str(&read_text(path)?).map_err(|e| {
-        ReportError::Input(format!(
-            "{} is not a closed-loop.json written by `skincal demo`: {e}",
-            path.display()
-        ))
-    })?;
-    if file.format != CLOSED_LOOP_FORMAT {
-        return Err(ReportError::Input(format!(
-            "{}: format '{}', expected '{CLOSED_LOOP_FORMAT}'",
-            path.display(),
-            file.format
-        )));
-    }
+    let file = ClosedLoopFile::read(path).map_err(|e| ReportError::Input(e.to_string()))?;
     Ok(ClosedLoop {
         file,
         images: path.with_file_name("closed-loop"),
@@ -357,7 +339,7 @@ fn read_loo(path: &Path) -> Result<Vec<LooRow>, ReportError> {
         .finish()
         .map_err(|e| bad(e.to_string()))?;
     let four = |prefix: &str| -> Result<Vec<[f64; 4]>, String> {
-        let cols: Vec<Vec<f64>> = ["c", "m", "y", "k"]
+        let cols: Vec<Vec<f64>> = INKS
             .iter()
             .map(|c| floats(&df, &format!("{prefix}_{c}")))
             .collect::<Result<_, _>>()?;

@@ -3,7 +3,9 @@
 //! production code paths.
 
 pub mod camera;
+pub mod lab;
 pub mod noise;
+pub mod photo_files;
 pub mod print_photo;
 pub mod printer;
 pub mod skin;

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::camera::{Camera, Homography, Placement};
 use super::printer::VirtualPrinter;
 use super::spectral::{BANDS, Spectrum, flat};
-use crate::target::Manifest;
+use crate::chart::Manifest;
 
 /// Why a print-photo cannot be simulated.
 #[derive(Debug, thiserror::Error)]
@@ -83,9 +83,7 @@ pub struct LayerPlanes {
 /// Reads a manifest file (see [`Manifest::read`]).
 pub fn read_manifest(path: &Path) -> Result<Manifest, SimError> {
     Manifest::read(path).map_err(|e| match e {
-        crate::target::TargetError::Manifest { path, reason } => {
-            SimError::Manifest { path, reason }
-        }
+        crate::chart::ChartError::Manifest { path, reason } => SimError::Manifest { path, reason },
         other => SimError::Manifest {
             path: path.to_path_buf(),
             reason: other.to_string(),

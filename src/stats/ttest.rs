@@ -49,6 +49,15 @@ pub enum TTestError {
 }
 
 /// Two-sided paired t-test on `a[i] - b[i]`.
+///
+/// ```
+/// // Per-patch errors of two methods on the same five patches.
+/// let a = [0.031, 0.029, 0.035, 0.030, 0.033];
+/// let b = [0.028, 0.027, 0.031, 0.029, 0.030];
+/// let t = skincal::stats::ttest::paired(&a, &b).unwrap();
+/// assert_eq!(t.df, 4.0);
+/// assert!(t.mean_difference > 0.0 && t.p < 0.05);
+/// ```
 pub fn paired(a: &[f64], b: &[f64]) -> Result<TTest, TTestError> {
     if a.len() != b.len() {
         return Err(TTestError::Unpaired(a.len(), b.len()));

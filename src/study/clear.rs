@@ -6,13 +6,20 @@
 use serde::{Deserialize, Serialize};
 
 use crate::capture::edge::EdgeSpread;
-use crate::pigment::compare::MockupComparison;
-use crate::target::spec::StackSpec;
+use crate::chart::spec::StackSpec;
+use crate::closed_loop::MockupComparison;
 
 /// The format name of `study.json`.
 pub const STUDY_FORMAT: &str = "skincal.study";
 /// Version of the `study.json` schema.
 pub const STUDY_SCHEMA_VERSION: &str = "1.0.0";
+/// `study.json`'s format, for [`crate::format`]'s check.
+pub const STUDY: crate::format::FileFormat = crate::format::FileFormat {
+    name: STUDY_FORMAT,
+    version: STUDY_SCHEMA_VERSION,
+    file: "study.json",
+    written_by: "`skincal study clear`",
+};
 /// The paper's clear-layer counts for n2 and n3.
 pub const PAPER_CLEAR_COUNTS: [u32; 3] = [2, 4, 6];
 
@@ -71,6 +78,13 @@ pub struct StudyFile {
     /// Present when the virtual lab printed and photographed the samples.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub objective: Vec<ObjectiveMeasures>,
+}
+
+impl StudyFile {
+    /// Reads and checks a `study.json`.
+    pub fn read(path: &std::path::Path) -> Result<Self, crate::format::FormatError> {
+        STUDY.read_json(path)
+    }
 }
 
 /// The samples of a study: every (n2, n3) combination, then the paper's two

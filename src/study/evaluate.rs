@@ -7,7 +7,7 @@
 //! average of its mean scores on that factor's pairs. Samples are ranked by
 //! value and compared pairwise with paired t-tests across subjects.
 //!
-//! # Evaluation value
+//! # RatingEvaluation value
 //!
 //! With `a_j` the loading of pair `j` on the skin-ness factor (factor 1 when
 //! no skin-ness factor is found) and `x̄_sj` the mean score of sample `s` on
@@ -32,9 +32,9 @@ use crate::stats::factor::{
 use crate::stats::{TTestError, holm, paired};
 use crate::study::ratings::{AdjectivePair, Ratings, SKIN_LIKE_PAIR_ID, csv_field};
 
-/// `format` of a serialised [`Evaluation`].
+/// `format` of a serialised [`RatingEvaluation`].
 pub const FORMAT: &str = "skincal.evaluation";
-/// `schema_version` of a serialised [`Evaluation`].
+/// `schema_version` of a serialised [`RatingEvaluation`].
 pub const SCHEMA_VERSION: &str = "1.0.0";
 /// Smallest |loading| of the skin-like pair for its factor to be named skin-ness.
 pub const SKIN_NESS_MIN_LOADING: f64 = 0.5;
@@ -95,7 +95,7 @@ fn names(list: &[String]) -> String {
     }
 }
 
-/// An adjective pair as recorded in an [`Evaluation`].
+/// An adjective pair as recorded in an [`RatingEvaluation`].
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PairInfo {
     pub id: String,
@@ -109,11 +109,11 @@ pub struct PairInfo {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SampleResult {
     pub sample: String,
-    /// Evaluation value on the SD scale (see the module documentation).
+    /// RatingEvaluation value on the SD scale (see the module documentation).
     pub value: f64,
     /// 1 = highest value; ties keep the sample order.
     pub rank: usize,
-    /// Mean score over subjects per pair, in the order of `Evaluation::pairs`.
+    /// Mean score over subjects per pair, in the order of `RatingEvaluation::pairs`.
     pub mean_scores: Vec<f64>,
     /// Mean Thurstone factor score over the sample's observations, per factor
     /// (standard-deviation units of the factor).
@@ -122,7 +122,7 @@ pub struct SampleResult {
 
 /// A paired t-test of two samples' per-subject values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Comparison {
+pub struct SampleComparison {
     pub a: String,
     pub b: String,
     /// Mean over subjects of `value(a) - value(b)` (SD scale units).
@@ -145,7 +145,7 @@ pub struct Comparison {
 
 /// Everything `skincal evaluate` reports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Evaluation {
+pub struct RatingEvaluation {
     /// Always [`FORMAT`].
     pub format: String,
     /// Always [`SCHEMA_VERSION`].
@@ -179,11 +179,11 @@ pub struct Evaluation {
     /// Per sample, in sample order.
     pub sample_results: Vec<SampleResult>,
     /// Every pair of samples `(a, b)` with `a` before `b` in sample order.
-    pub comparisons: Vec<Comparison>,
+    pub comparisons: Vec<SampleComparison>,
     pub alpha: f64,
 }
 
-impl Evaluation {
+impl RatingEvaluation {
     /// The sample results sorted by rank (best first).
     pub fn ranking(&self) -> Vec<&SampleResult> {
         let mut ranked: Vec<&SampleResult> = self.sample_results.iter().collect();
@@ -203,6 +203,15 @@ pub fn evaluation_value(loadings: &[f64], scores: &[f64]) -> f64 {
     loadings.iter().zip(scores).map(|(a, x)| a * x).sum::<f64>() / weight
 }
 
+impl RatingEvaluation {
+    /// The samples' results, best evaluation value first.
+    pub fn ranked(&self) -> Vec<&SampleResult> {
+        let mut v: Vec<_> = self.sample_results.iter().collect();
+        v.sort_by_key(|r| r.rank);
+        v
+    }
+}
+
 /// Factor-analyses the ratings, names the skin-ness factor, computes each
 /// sample's evaluation value, ranks the samples and compares every pair of
 /// samples (see the module documentation).
@@ -212,11 +221,11 @@ pub fn evaluation_value(loadings: &[f64], scores: &[f64]) -> f64 {
 /// cumulative threshold would need as many factors as pairs, one factor
 /// fewer is extracted, with a warning. With a single subject there are no
 /// paired comparisons (a warning says so).
-pub fn evaluate(
+pub fn evaluate_ratings(
     ratings: &Ratings,
     pairs: &[AdjectivePair],
     opts: &EvaluateOptions,
-) -> Result<Evaluation, EvaluateError> {
+) -> Result<RatingEvaluation, EvaluateError> {
     if !(opts.alpha > 0.0 && opts.alpha < 1.0) {
         return Err(EvaluateError::InvalidAlpha(opts.alpha));
     }
@@ -370,7 +379,7 @@ pub fn evaluate(
         compare(ratings, &subject_values, opts.alpha, &mut warnings)
     };
 
-    Ok(Evaluation {
+    Ok(RatingEvaluation {
         format: FORMAT.to_string(),
         schema_version: SCHEMA_VERSION.to_string(),
         subjects: ratings.subjects.clone(),
@@ -464,7 +473,7 @@ fn compare(
     values: &[Vec<f64>],
     alpha: f64,
     warnings: &mut Vec<String>,
-) -> Vec<Comparison> {
+) -> Vec<SampleComparison> {
     let n = ratings.samples.len();
     let df = ratings.subjects.len() as f64 - 1.0;
     let mut comparisons = Vec::new();
@@ -500,7 +509,7 @@ fn compare(
             } else {
                 None
             };
-            comparisons.push(Comparison {
+            comparisons.push(SampleComparison {
                 a: name_a.clone(),
                 b: name_b.clone(),
                 mean_difference,
@@ -522,9 +531,9 @@ fn compare(
 }
 
 /// One row per sample: `sample,value,rank,factor1_score,...,factorK_score,
-/// <pair id>_mean,...` (header first, pairs in `Evaluation::pairs` order,
+/// <pair id>_mean,...` (header first, pairs in `RatingEvaluation::pairs` order,
 /// samples in sample order), a plain CSV for spreadsheets and pandas.
-pub fn samples_csv(e: &Evaluation) -> String {
+pub fn samples_csv(e: &RatingEvaluation) -> String {
     let mut header = vec![
         "sample".to_string(),
         "value".to_string(),
@@ -628,7 +637,7 @@ mod tests {
         1.0 - 6.0 * d2 / (n * (n * n - 1.0))
     }
 
-    fn check_latent_model(e: &Evaluation) {
+    fn check_latent_model(e: &RatingEvaluation) {
         let f = e.skin_ness_factor.expect("skin-ness factor found");
         assert_eq!(e.factor_names[f], SKIN_NESS);
         assert_eq!(e.value_factor, f);
@@ -689,11 +698,12 @@ mod tests {
                 factors: FactorCount::Fixed(3),
                 ..EvaluateOptions::default()
             };
-            let e = evaluate(&ratings, &DEFAULT_PAIRS, &fixed).unwrap();
+            let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &fixed).unwrap();
             assert_eq!(e.factor_solution.factors(), 3);
             assert_eq!(e.observations, 270);
             check_latent_model(&e);
-            let e = evaluate(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+            let e =
+                evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
             check_latent_model(&e);
             // Extreme samples differ significantly after Holm.
             let c = e
@@ -721,7 +731,7 @@ mod tests {
         sign[0] = -1.0;
         for seed in [5, 6] {
             let ratings = model_ratings(12, seed, &latent_of_pair, &sign);
-            let e = evaluate(
+            let e = evaluate_ratings(
                 &ratings,
                 &DEFAULT_PAIRS,
                 &EvaluateOptions {
@@ -772,7 +782,7 @@ mod tests {
         // In evaluate: each value is the formula on the sample means with
         // the value factor's loadings, and the mean of the per-subject values.
         let ratings = latent_ratings(4, 9);
-        let e = evaluate(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+        let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
         let f = e.value_factor;
         let a: Vec<f64> = e
             .factor_solution
@@ -811,7 +821,7 @@ mod tests {
             ids(&pairs),
             |u, s, j| x[u][s][j],
         );
-        let e = evaluate(
+        let e = evaluate_ratings(
             &ratings,
             &pairs,
             &EvaluateOptions {
@@ -836,7 +846,7 @@ mod tests {
     #[test]
     fn one_subject_gives_no_comparisons_and_a_note() {
         let ratings = latent_ratings(1, 4);
-        let e = evaluate(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+        let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
         assert!(e.comparisons.is_empty());
         assert!(
             e.warnings.iter().any(|w| w.contains("only one subject")),
@@ -856,7 +866,7 @@ mod tests {
             base.pairs.clone(),
             |u, s, j| if j == 7 { 2.0 } else { base.score(u, s, j) },
         );
-        let e = evaluate(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+        let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
         assert_eq!(e.dropped_pairs, ["hard_soft"]);
         assert_eq!(e.analysed_pairs.len(), 12);
         assert!(!e.analysed_pairs.contains(&"hard_soft".to_string()));
@@ -881,7 +891,7 @@ mod tests {
                 if j == 0 { base.score(u, s, 0) } else { 1.0 }
             },
         );
-        let error = evaluate(&flat, pairs, &EvaluateOptions::default()).unwrap_err();
+        let error = evaluate_ratings(&flat, pairs, &EvaluateOptions::default()).unwrap_err();
         let message = error.to_string();
         assert!(
             message.contains("artificial_natural, opaque_translucent"),
@@ -898,11 +908,11 @@ mod tests {
             ..EvaluateOptions::default()
         };
         assert_eq!(
-            evaluate(&ratings, &DEFAULT_PAIRS, &bad).unwrap_err(),
+            evaluate_ratings(&ratings, &DEFAULT_PAIRS, &bad).unwrap_err(),
             EvaluateError::InvalidAlpha(1.0)
         );
         assert!(matches!(
-            evaluate(&ratings, &DEFAULT_PAIRS[..12], &EvaluateOptions::default()).unwrap_err(),
+            evaluate_ratings(&ratings, &DEFAULT_PAIRS[..12], &EvaluateOptions::default()).unwrap_err(),
             EvaluateError::PairNotDescribed(id) if id == "dark_light"
         ));
         let threshold = EvaluateOptions {
@@ -910,14 +920,14 @@ mod tests {
             ..EvaluateOptions::default()
         };
         assert!(matches!(
-            evaluate(&ratings, &DEFAULT_PAIRS, &threshold).unwrap_err(),
+            evaluate_ratings(&ratings, &DEFAULT_PAIRS, &threshold).unwrap_err(),
             EvaluateError::Factor(FactorError::InvalidThreshold(_))
         ));
     }
 
     #[test]
     fn json_round_trip_and_samples_csv() {
-        let e = evaluate(
+        let e = evaluate_ratings(
             &latent_ratings(5, 3),
             &DEFAULT_PAIRS,
             &EvaluateOptions::default(),
@@ -926,7 +936,7 @@ mod tests {
         let json = serde_json::to_string(&e).unwrap();
         assert!(json.contains("\"format\":\"skincal.evaluation\""));
         assert!(json.contains("\"schema_version\":\"1.0.0\""));
-        let back: Evaluation = serde_json::from_str(&json).unwrap();
+        let back: RatingEvaluation = serde_json::from_str(&json).unwrap();
         assert_eq!(back, e);
         let csv = samples_csv(&e);
         let lines: Vec<&str> = csv.lines().collect();

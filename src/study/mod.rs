@@ -6,4 +6,5 @@
 pub mod clear;
 
 pub mod evaluate;
+pub mod html;
 pub mod ratings;

@@ -169,7 +169,7 @@ impl Ratings {
 
 /// A cell of the sheet: its CSV line, its column and what it held.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Cell {
+pub struct SheetCell {
     pub line: usize,
     pub column: String,
     pub value: String,
@@ -227,24 +227,24 @@ pub enum RatingsError {
         "empty subject or sample: {}. Every row needs both a subject and a sample name",
         list(cells.iter().map(|c| format!("line {} ({})", c.line, c.column)))
     )]
-    EmptyId { cells: Vec<Cell> },
+    EmptyId { cells: Vec<SheetCell> },
     #[error(
         "score is not a number: {}. Enter a whole number from {} to +{}",
         list(cells.iter().map(cell_text)), SCALE.0, SCALE.1
     )]
-    NotANumber { cells: Vec<Cell> },
+    NotANumber { cells: Vec<SheetCell> },
     #[error(
         "score off the SD scale: {}. Scores must be whole numbers from {} to +{} \
          ({} = left adjective, +{} = right adjective)",
         list(cells.iter().map(cell_text)), SCALE.0, SCALE.1, SCALE.0, SCALE.1
     )]
-    OffScale { cells: Vec<Cell> },
+    OffScale { cells: Vec<SheetCell> },
     #[error(
         "unknown adjective pair: {}. Use a pair id or its `left-right` text; known pairs: {}",
         list(cells.iter().map(cell_text)), known.join(", ")
     )]
     UnknownPair {
-        cells: Vec<Cell>,
+        cells: Vec<SheetCell>,
         known: Vec<String>,
     },
     #[error(
@@ -252,7 +252,7 @@ pub enum RatingsError {
         list(cells.iter().map(cell_text)), known.join(", ")
     )]
     UnknownSample {
-        cells: Vec<Cell>,
+        cells: Vec<SheetCell>,
         known: Vec<String>,
     },
     #[error(
@@ -268,7 +268,7 @@ pub enum RatingsError {
         "empty score cell(s): {}. Every subject must rate every sample on every pair",
         list(cells.iter().map(|c| format!("line {} column `{}`", c.line, c.column)))
     )]
-    EmptyCells { cells: Vec<Cell> },
+    EmptyCells { cells: Vec<SheetCell> },
     #[error(
         "{} rating(s) missing (subject / sample / pair): {}. Every subject must rate every \
          sample on every pair: add the missing ratings or remove the incomplete subject",
@@ -291,7 +291,7 @@ fn quoted(names: &[String]) -> String {
         .join(", ")
 }
 
-fn cell_text(cell: &Cell) -> String {
+fn cell_text(cell: &SheetCell) -> String {
     format!(
         "line {} (`{}` = \"{}\")",
         cell.line, cell.column, cell.value
@@ -387,13 +387,13 @@ struct Sheet<'a> {
     pair_order: Vec<usize>,
     /// (subject, sample, pair index in `pairs`) → (score, line).
     ratings: HashMap<(usize, usize, usize), (f64, usize)>,
-    empty_ids: Vec<Cell>,
-    not_numbers: Vec<Cell>,
-    off_scale: Vec<Cell>,
-    unknown_pairs: Vec<Cell>,
-    unknown_samples: Vec<Cell>,
+    empty_ids: Vec<SheetCell>,
+    not_numbers: Vec<SheetCell>,
+    off_scale: Vec<SheetCell>,
+    unknown_pairs: Vec<SheetCell>,
+    unknown_samples: Vec<SheetCell>,
     duplicates: Vec<Duplicate>,
-    empty_cells: Vec<Cell>,
+    empty_cells: Vec<SheetCell>,
 }
 
 impl<'a> Sheet<'a> {
@@ -430,8 +430,8 @@ impl<'a> Sheet<'a> {
             .filter(|c| !c.is_empty())
     }
 
-    fn cell_ref(&self, row: usize, column: usize) -> Cell {
-        Cell {
+    fn cell_ref(&self, row: usize, column: usize) -> SheetCell {
+        SheetCell {
             line: row + 2,
             column: self.table.header[column].clone(),
             value: self.cell(row, column).unwrap_or_default().to_string(),

@@ -3,16 +3,17 @@
 //! for colour tools. Columns and units: `docs/measurements.md`.
 //!
 //! Computes no science: it lays out what ingest measured next to what the
-//! target designed. [`results`] holds the fit's result tables.
+//! target designed. [`schema`] owns the column names; the fit's result
+//! tables (`loo.parquet`, `curves.csv`) are `fit::tables`.
 
 pub mod columns;
-pub mod results;
+pub mod schema;
 
 use polars::prelude::*;
 
 use crate::capture::patches::MergedReading;
-use crate::target::cgats::{CgatsHeader, cgats_document, percent};
-use crate::target::manifest::ManifestPatch;
+use crate::chart::cgats::{CgatsHeader, cgats_document, percent};
+use crate::chart::manifest::ManifestPatch;
 
 /// Why a table could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -23,10 +24,43 @@ pub enum TableError {
     /// polars failed to build or encode the table.
     #[error("cannot write the measurement table: {0}")]
     Encode(String),
+    /// A table file that cannot be read.
+    #[error("{0}")]
+    Read(String),
 }
 
-const CHANNELS: [&str; 3] = ["r", "g", "b"];
-const INKS: [&str; 4] = ["c", "m", "y", "k"];
+impl TableError {
+    /// True when the user can fix it (an unreadable input table).
+    pub fn is_user_error(&self) -> bool {
+        matches!(self, TableError::Read(_))
+    }
+}
+
+/// Reads `measurements.parquet` (or `.csv`) written by `skincal ingest`.
+pub fn read_measurements(path: &std::path::Path) -> Result<DataFrame, TableError> {
+    let bad = |e: PolarsError| {
+        TableError::Read(format!(
+            "cannot read '{}' as a measurement table: {e}",
+            path.display()
+        ))
+    };
+    let is_csv = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if is_csv {
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .try_into_reader_with_file_path(Some(path.to_path_buf()))
+            .and_then(|r| r.finish())
+            .map_err(bad)
+    } else {
+        let file = std::fs::File::open(path)
+            .map_err(|e| TableError::Read(format!("cannot read '{}': {e}", path.display())))?;
+        ParquetReader::new(file).finish().map_err(bad)
+    }
+}
+
+use schema::{CHANNELS, FLAGS, INKS};
 
 /// The measurement table of a chart: design columns from the manifest,
 /// measured columns from the merged readings (same order, same ids).
@@ -140,11 +174,13 @@ pub fn measurements_frame(
     let flag = |name: &str, f: &dyn Fn(&MergedReading) -> bool| {
         Column::new(name.into(), readings.iter().map(f).collect::<Vec<bool>>())
     };
-    cols.push(flag("flag_nonuniform", &|r| r.reading.flags.nonuniform));
-    cols.push(flag("flag_clipped", &|r| r.reading.flags.clipped));
-    cols.push(flag("flag_dark", &|r| r.reading.flags.dark));
-    cols.push(flag("flag_outlier", &|r| r.reading.flags.outlier));
-    cols.push(flag("flag_missing", &|r| r.reading.flags.missing));
+    cols.push(flag(FLAGS[0], &|r| r.reading.flags.nonuniform));
+    cols.push(flag(FLAGS[1], &|r| r.reading.flags.clipped));
+    cols.push(flag(FLAGS[2], &|r| r.reading.flags.dark));
+    cols.push(flag(FLAGS[3], &|r| r.reading.flags.outlier));
+    cols.push(flag(FLAGS[schema::FLAG_MISSING], &|r| {
+        r.reading.flags.missing
+    }));
     DataFrame::new(patches.len(), cols).map_err(|e| TableError::Encode(e.to_string()))
 }
 

@@ -111,3 +111,14 @@ pub fn measured_chart(dir: &Path, seed: &str) -> PathBuf {
     assert!(o.status.success(), "{}", stderr(&o));
     meas
 }
+
+/// A test that needs a tool this machine lacks: skipped with a note, or —
+/// where `SKINCAL_REQUIRE_ALL` is set, as `.ci/run` sets it — failed, so a
+/// green CI cannot hide a test that never ran.
+pub fn missing_tool(why: &str) {
+    assert!(
+        std::env::var_os("SKINCAL_REQUIRE_ALL").is_none(),
+        "SKINCAL_REQUIRE_ALL is set and {why}"
+    );
+    eprintln!("SKIPPED: {why}");
+}

@@ -1,6 +1,6 @@
 //! Section 7 (the calibration) and the closed-loop verification.
 
-use crate::pigment::compare::MockupComparison;
+use crate::closed_loop::MockupComparison;
 use crate::report::html::Cell;
 use crate::report::{ReportError, Sources};
 
@@ -160,7 +160,7 @@ fn mockup_rows(name: &str, key: &str, m: &MockupComparison) -> Vec<Vec<Cell>> {
     let pair = |what: &str,
                 label: &str,
                 digits: usize,
-                pick: &dyn Fn(&crate::pigment::compare::MapAgreement) -> f64| {
+                pick: &dyn Fn(&crate::closed_loop::MapAgreement) -> f64| {
         vec![
             Cell::text(name),
             Cell::text(label),

@@ -107,18 +107,14 @@ pub(super) fn inputs(w: &mut Writer, sources: &Sources) {
             ),
         ));
     }
-    let ingest_inputs = &s.ingest_inputs;
-    if let Some(photos) = ingest_inputs["photos"].as_array() {
-        for (i, p) in photos.iter().enumerate() {
-            rows.push(text_row(
-                &format!("photo {}", i + 1),
-                p["path"].as_str().unwrap_or("?").to_string(),
-            ));
+    if let Some(ingest) = &s.ingest_inputs {
+        for (i, p) in ingest.photos.iter().enumerate() {
+            rows.push(text_row(&format!("photo {}", i + 1), p.path.clone()));
         }
-    }
-    for (what, key) in [("white reference", "white"), ("dark frame", "dark")] {
-        if let Some(p) = ingest_inputs["inputs"][key]["path"].as_str() {
-            rows.push(text_row(what, p.to_string()));
+        for (what, key) in [("white reference", "white"), ("dark frame", "dark")] {
+            if let Some(p) = ingest.inputs.get(key) {
+                rows.push(text_row(what, p.path.clone()));
+            }
         }
     }
     if let Some(m) = &sources.measurements {
@@ -155,12 +151,12 @@ pub(super) fn inputs(w: &mut Writer, sources: &Sources) {
         .measurements
         .as_ref()
         .and_then(|m| m.ingest.as_ref());
-    if let Some(counts) = ingest.and_then(|i| i["flag_counts"].as_object()) {
-        for (flag, n) in counts {
+    if let Some(ingest) = ingest {
+        for (flag, n) in &ingest.flag_counts {
             rows.push(number_row(
                 &format!("patches flagged {flag}"),
                 &format!("flag/{flag}"),
-                n.as_f64().unwrap_or(f64::NAN),
+                *n as f64,
                 0,
             ));
         }

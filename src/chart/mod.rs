@@ -31,7 +31,7 @@ use stack::StackDescription;
 
 /// Why a chart cannot be made.
 #[derive(Debug, thiserror::Error)]
-pub enum TargetError {
+pub enum ChartError {
     /// The spec is malformed or has an unusable value.
     #[error("chart spec: {0}")]
     Spec(String),
@@ -75,10 +75,10 @@ pub enum TargetError {
     },
 }
 
-impl TargetError {
+impl ChartError {
     /// True when the user can fix it (everything but an encoder failure).
     pub fn is_user_error(&self) -> bool {
-        !matches!(self, TargetError::Encode(_))
+        !matches!(self, ChartError::Encode(_))
     }
 }
 
@@ -109,7 +109,7 @@ impl ChartLevels {
 }
 
 /// Everything a chart consists of, ready to be written.
-pub struct TargetFiles {
+pub struct ChartFiles {
     /// `(file name, bytes)`, the manifest last.
     pub files: Vec<(String, Vec<u8>)>,
     /// The manifest (also among the files).
@@ -118,13 +118,13 @@ pub struct TargetFiles {
 
 /// Builds the whole chart in memory. Checks the bed fit and the memory the
 /// plates need before allocating them.
-pub fn build_target(
+pub fn build_chart(
     spec: &ChartSpec,
     levels: &ChartLevels,
     basis: &PigmentBasis,
     converter: &CmykConverter,
     clear_series: &[(u32, u32)],
-) -> Result<TargetFiles, TargetError> {
+) -> Result<ChartFiles, ChartError> {
     spec.validate()?;
     let layout = Layout::new(&spec.layout, levels.melanin.len(), levels.hemoglobin.len())?;
     let dpi = spec.layout.dpi;
@@ -133,7 +133,7 @@ pub fn build_target(
         // The plates are held once in memory and once more while hashing and
         // writing is not streamed: ask for twice their size.
         if 2 * needed > available {
-            return Err(TargetError::TooLarge {
+            return Err(ChartError::TooLarge {
                 needed_mib: 2 * needed / (1 << 20),
                 available_mib: available / (1 << 20),
             });
@@ -202,7 +202,7 @@ pub fn build_target(
         render: None,
     };
     files.push(("manifest.json".into(), manifest.to_json().into_bytes()));
-    Ok(TargetFiles { files, manifest })
+    Ok(ChartFiles { files, manifest })
 }
 
 fn hex(bytes: &[u8]) -> String {

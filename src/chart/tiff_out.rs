@@ -9,15 +9,15 @@ use std::io::Cursor;
 use tiff::encoder::{Rational, TiffEncoder, colortype};
 use tiff::tags::{ResolutionUnit, Tag};
 
-use super::TargetError;
+use super::ChartError;
 use crate::halftone::BitPlane;
 
-fn encode_error(what: &str) -> impl Fn(tiff::TiffError) -> TargetError + '_ {
-    move |e| TargetError::Encode(format!("{what}: {e}"))
+fn encode_error(what: &str) -> impl Fn(tiff::TiffError) -> ChartError + '_ {
+    move |e| ChartError::Encode(format!("{what}: {e}"))
 }
 
 /// A 1-bit TIFF (uncompressed, `WhiteIsZero`: bit 1 = ink) at `dpi` (x, y).
-pub fn encode_bilevel(plane: &BitPlane, dpi: [u32; 2]) -> Result<Vec<u8>, TargetError> {
+pub fn encode_bilevel(plane: &BitPlane, dpi: [u32; 2]) -> Result<Vec<u8>, ChartError> {
     let err = encode_error("1-bit TIFF");
     let mut buf = Cursor::new(Vec::new());
     {
@@ -56,7 +56,7 @@ pub fn encode_cmyk8<F: FnMut(usize, &mut [u8])>(
     height: usize,
     dpi: [u32; 2],
     mut fill_row: F,
-) -> Result<Vec<u8>, TargetError> {
+) -> Result<Vec<u8>, ChartError> {
     let err = encode_error("CMYK TIFF");
     let mut buf = Cursor::new(Vec::new());
     {

@@ -4,9 +4,9 @@
 
 use polars::prelude::*;
 
-use super::TableError;
-use crate::fit::evaluate::per_patch_errors;
-use crate::fit::{Evaluation, FitData};
+use super::evaluate::per_patch_errors;
+use super::{FitData, MethodEvaluation};
+use crate::table::TableError;
 
 const INKS: [&str; 4] = ["c", "m", "y", "k"];
 
@@ -17,7 +17,7 @@ fn encode(e: PolarsError) -> TableError {
 /// One row per usable patch × method × layer with the cross-validated
 /// prediction, the target, the per-channel errors (prediction − target) and
 /// the per-patch error (RMSE over the 4 channels).
-pub fn loo_frame(evaluation: &Evaluation, data: &FitData) -> Result<DataFrame, TableError> {
+pub fn loo_frame(evaluation: &MethodEvaluation, data: &FitData) -> Result<DataFrame, TableError> {
     let mut id = Vec::new();
     let mut mel_idx = Vec::new();
     let mut hem_idx = Vec::new();
@@ -67,7 +67,7 @@ pub fn loo_frame(evaluation: &Evaluation, data: &FitData) -> Result<DataFrame, T
 
 /// The network's curves: per layer and epoch (1-based) the training and
 /// validation RMSE of the hold-out run and the cross-validated RMSE.
-pub fn curves_frame(evaluation: &Evaluation) -> Result<DataFrame, TableError> {
+pub fn curves_frame(evaluation: &MethodEvaluation) -> Result<DataFrame, TableError> {
     let mut layer = Vec::new();
     let mut epoch = Vec::new();
     let mut train = Vec::new();

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::TargetError;
+use super::ChartError;
 use super::inks::LayerInk;
 use super::layout::Layout;
 use super::tiff_out::{encode_bilevel, encode_cmyk8};
@@ -19,19 +19,19 @@ const NO_CELL: u32 = u32::MAX;
 
 /// The two pigment layers of the stack.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Layer {
+pub enum PlateLayer {
     /// The upper layer (under n1 clear layers).
     Melanin,
     /// The lower layer (under n2 more clear layers).
     Hemoglobin,
 }
 
-impl Layer {
+impl PlateLayer {
     /// `melanin` or `hemoglobin`.
     pub fn name(self) -> &'static str {
         match self {
-            Layer::Melanin => "melanin",
-            Layer::Hemoglobin => "hemoglobin",
+            PlateLayer::Melanin => "melanin",
+            PlateLayer::Hemoglobin => "hemoglobin",
         }
     }
 }
@@ -144,12 +144,12 @@ struct RenderedPlate {
 }
 
 /// Coverage (0..=65535) of each ink at each grid cell, for one layer.
-fn cell_coverage(layout: &Layout, inks: &[LayerInk], layer: Layer, ink: usize) -> Vec<u16> {
+fn cell_coverage(layout: &Layout, inks: &[LayerInk], layer: PlateLayer, ink: usize) -> Vec<u16> {
     let mut cov = vec![0u16; layout.rows * layout.cols];
     for p in &layout.patches {
         let level = match layer {
-            Layer::Melanin => p.melanin_index,
-            Layer::Hemoglobin => p.hemoglobin_index,
+            PlateLayer::Melanin => p.melanin_index,
+            PlateLayer::Hemoglobin => p.hemoglobin_index,
         };
         cov[p.row * layout.cols + p.col] =
             (inks[level].cmyk[ink].clamp(0.0, 1.0) * 65535.0).round() as u16;
@@ -165,9 +165,12 @@ pub fn render_plates(
     dpi: [u32; 2],
     scan: Scan,
     white: bool,
-) -> Result<Plates, TargetError> {
+) -> Result<Plates, ChartError> {
     let grid = RasterGrid::new(layout, dpi);
-    let layers = [(Layer::Melanin, melanin), (Layer::Hemoglobin, hemoglobin)];
+    let layers = [
+        (PlateLayer::Melanin, melanin),
+        (PlateLayer::Hemoglobin, hemoglobin),
+    ];
     let coverage: Vec<Vec<u16>> = layers
         .iter()
         .flat_map(|&(layer, inks)| (0..4).map(move |k| cell_coverage(layout, inks, layer, k)))
@@ -197,8 +200,8 @@ pub fn encode_plates(
     white: bool,
     fill_row: impl Fn(usize, usize, &mut [u16]) + Sync,
     inked: Option<&[bool]>,
-) -> Result<Plates, TargetError> {
-    const LAYERS: [Layer; 2] = [Layer::Melanin, Layer::Hemoglobin];
+) -> Result<Plates, ChartError> {
+    const LAYERS: [PlateLayer; 2] = [PlateLayer::Melanin, PlateLayer::Hemoglobin];
     enum Job {
         Halftone(usize),
         Contone(usize),
@@ -209,7 +212,7 @@ pub fn encode_plates(
     if white {
         jobs.push(Job::Mask("white"));
     }
-    let results: Vec<Result<RenderedPlate, TargetError>> = jobs
+    let results: Vec<Result<RenderedPlate, ChartError>> = jobs
         .par_iter()
         .map(|job| match *job {
             Job::Halftone(j) => {
@@ -293,9 +296,9 @@ pub fn planned_bytes(layout: &Layout, dpi: [u32; 2], white: bool) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chart::inks::layer_inks;
+    use crate::chart::spec::ChartSpec;
     use crate::color::CmykConverter;
-    use crate::target::inks::layer_inks;
-    use crate::target::spec::ChartSpec;
 
     #[test]
     fn patches_map_to_their_cells_and_halftones_keep_tone() {

@@ -16,6 +16,13 @@ use crate::pigment::PigmentBasis;
 pub const MANIFEST_FORMAT: &str = "skincal.target-manifest";
 /// Semver of the manifest format.
 pub const MANIFEST_SCHEMA_VERSION: &str = "1.0.0";
+/// The manifest's format, for [`crate::format`]'s check.
+pub const MANIFEST: crate::format::FileFormat = crate::format::FileFormat {
+    name: MANIFEST_FORMAT,
+    version: MANIFEST_SCHEMA_VERSION,
+    file: "manifest.json",
+    written_by: "`skincal target` or `skincal render`",
+};
 
 /// One patch with its levels, position and inks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -151,27 +158,14 @@ impl Manifest {
     }
 
     /// Reads and checks a `manifest.json` (its format tag and major version).
-    pub fn read(path: &std::path::Path) -> Result<Self, super::TargetError> {
-        let err = |reason: String| super::TargetError::Manifest {
+    pub fn read(path: &std::path::Path) -> Result<Self, super::ChartError> {
+        let err = |reason: String| super::ChartError::Manifest {
             path: path.to_path_buf(),
             reason,
         };
         let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let manifest: Manifest = serde_json::from_str(&text)
-            .map_err(|e| err(format!("not a skincal target manifest ({e})")))?;
-        if manifest.format != MANIFEST_FORMAT {
-            return Err(err(format!(
-                "format is {:?}, expected {MANIFEST_FORMAT:?}",
-                manifest.format
-            )));
-        }
-        let major = MANIFEST_SCHEMA_VERSION.split('.').next();
-        if manifest.schema_version.split('.').next() != major {
-            return Err(err(format!(
-                "schema_version {:?} is not supported; this skincal reads {MANIFEST_SCHEMA_VERSION}",
-                manifest.schema_version
-            )));
-        }
-        Ok(manifest)
+        MANIFEST
+            .parse_json_text(&text)
+            .map_err(|e| err(e.to_string()))
     }
 }

@@ -1,9 +1,10 @@
-//! Closed-loop comparison of two sets of pigment maps: the maps of a skin
-//! photo and the maps separated from a photo of its printed mockup.
+//! Closed-loop comparison of two sets of pigment maps (the maps of a skin
+//! photo and the maps separated from a photo of its printed mockup) and of
+//! their appearance (CIEDE2000).
 
 use serde::{Deserialize, Serialize};
 
-use super::PigmentMaps;
+use crate::pigment::PigmentMaps;
 use crate::stats::{pearson, percentile};
 
 /// Agreement of one pigment's maps.
@@ -20,7 +21,7 @@ pub struct MapAgreement {
 
 /// Agreement of both pigments.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ClosedLoop {
+pub struct MapComparison {
     pub melanin: MapAgreement,
     pub hemoglobin: MapAgreement,
     /// Original pixels compared (unmasked in both).
@@ -39,28 +40,9 @@ pub struct AppearanceDifference {
 /// One printed mockup against the original: pigment maps and appearance.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MockupComparison {
-    pub maps: ClosedLoop,
+    pub maps: MapComparison,
     /// `None` when no pixel of the mockup overlaps the original unmasked.
     pub appearance: Option<AppearanceDifference>,
-}
-
-/// The format name of `closed-loop.json`.
-pub const CLOSED_LOOP_FORMAT: &str = "skincal.closed-loop";
-
-/// `closed-loop.json`: the calibrated mockup and the conventional
-/// single-layer print, each compared with the original skin photo.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ClosedLoopFile {
-    /// [`CLOSED_LOOP_FORMAT`].
-    pub format: String,
-    /// The calibration the mockup was rendered with.
-    pub calibration: String,
-    /// Printed width of both mockups, mm.
-    pub mockup_width_mm: f64,
-    /// The two-layer mockup rendered with the calibration.
-    pub comparison: MockupComparison,
-    /// The skin photo's sRGB through the ICC profile into one CMYK layer.
-    pub conventional: MockupComparison,
 }
 
 /// Per original pixel: the mockup's colour there (linear RGB relative to
@@ -153,7 +135,7 @@ pub fn compare_maps(
     original: &PigmentMaps,
     mockup: &PigmentMaps,
     to_mockup: impl Fn(f64, f64) -> [f64; 2],
-) -> Option<ClosedLoop> {
+) -> Option<MapComparison> {
     let mut pairs: [(Vec<f32>, Vec<f32>); 2] = Default::default();
     for y in 0..original.height {
         for x in 0..original.width {
@@ -173,7 +155,7 @@ pub fn compare_maps(
         }
     }
     let pixels = pairs[0].0.len();
-    (pixels >= 2).then(|| ClosedLoop {
+    (pixels >= 2).then(|| MapComparison {
         melanin: agreement(&pairs[0].0, &pairs[0].1),
         hemoglobin: agreement(&pairs[1].0, &pairs[1].1),
         pixels,

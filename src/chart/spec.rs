@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use super::TargetError;
+use super::ChartError;
 use crate::color::RenderingIntent;
 use crate::halftone::Scan;
 
@@ -20,6 +20,15 @@ pub const MAX_DPI: u32 = 4800;
 pub const MAX_CLEAR_LAYERS: u32 = 50;
 
 /// A whole chart specification.
+///
+/// ```
+/// use skincal::chart::ChartSpec;
+///
+/// // The built-in 30 × 30 chart (patches/skin-30x30.toml).
+/// let spec = ChartSpec::default_spec();
+/// assert_eq!(spec.levels.melanin.count * spec.levels.hemoglobin.count, 900);
+/// assert!(spec.validate().is_ok());
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChartSpec {
@@ -172,8 +181,8 @@ pub struct HalftoneSpec {
 
 impl ChartSpec {
     /// Parses TOML text (`origin` names it in error messages).
-    pub fn from_toml(text: &str, origin: &str) -> Result<Self, TargetError> {
-        toml::from_str(text).map_err(|e| TargetError::Spec(format!("{origin}: {e}")))
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, ChartError> {
+        toml::from_str(text).map_err(|e| ChartError::Spec(format!("{origin}: {e}")))
     }
 
     /// The built-in default spec.
@@ -184,8 +193,8 @@ impl ChartSpec {
 
     /// Checks every number for sanity (sizes positive, counts within limits).
     /// Bed fit and memory are checked by the layout and the writer.
-    pub fn validate(&self) -> Result<(), TargetError> {
-        let bad = |m: String| Err(TargetError::Spec(m));
+    pub fn validate(&self) -> Result<(), ChartError> {
+        let bad = |m: String| Err(ChartError::Spec(m));
         for (name, l) in [
             ("melanin", &self.levels.melanin),
             ("hemoglobin", &self.levels.hemoglobin),

@@ -2,7 +2,7 @@
 //! patch the product of its two layer colours over white (both layers
 //! transmit; Tsumura's model adds their densities), fiducials black.
 
-use super::TargetError;
+use super::ChartError;
 use super::inks::LayerInk;
 use super::layout::Layout;
 use crate::color::Transfer;
@@ -15,7 +15,7 @@ pub fn render_preview(
     layout: &Layout,
     melanin: &[LayerInk],
     hemoglobin: &[LayerInk],
-) -> Result<Vec<u8>, TargetError> {
+) -> Result<Vec<u8>, ChartError> {
     let s = PREVIEW_PX_PER_MM;
     let (w, h) = (
         (layout.width_mm * s).ceil() as u32,
@@ -47,6 +47,6 @@ pub fn render_preview(
     }
     let mut buf = std::io::Cursor::new(Vec::new());
     img.write_to(&mut buf, image::ImageFormat::Png)
-        .map_err(|e| TargetError::Encode(format!("preview PNG: {e}")))?;
+        .map_err(|e| ChartError::Encode(format!("preview PNG: {e}")))?;
     Ok(buf.into_inner())
 }

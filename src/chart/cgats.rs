@@ -170,9 +170,9 @@ pub(crate) mod tests {
 
     #[test]
     fn parses_back_with_the_right_counts() {
+        use crate::chart::inks::layer_inks;
+        use crate::chart::spec::ChartSpec;
         use crate::color::CmykConverter;
-        use crate::target::inks::layer_inks;
-        use crate::target::spec::ChartSpec;
         let spec = ChartSpec::default_spec();
         let layout = Layout::new(&spec.layout, 30, 30).unwrap();
         let levels: Vec<f64> = (0..30).map(|i| i as f64 * 0.03).collect();

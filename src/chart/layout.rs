@@ -7,7 +7,7 @@ use rand::seq::SliceRandom;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::TargetError;
+use super::ChartError;
 use super::spec::LayoutSpec;
 
 /// One patch: which levels it carries and where it is.
@@ -76,7 +76,7 @@ impl Layout {
         spec: &LayoutSpec,
         melanin_count: usize,
         hemoglobin_count: usize,
-    ) -> Result<Self, TargetError> {
+    ) -> Result<Self, ChartError> {
         let (rows, cols) = (melanin_count, hemoglobin_count);
         let pitch = spec.patch_mm + spec.gap_mm;
         let origin = spec.margin_mm + spec.fiducial_mm + spec.gap_mm.max(1.0);
@@ -84,7 +84,7 @@ impl Layout {
         let height = 2.0 * origin + rows as f64 * pitch - spec.gap_mm;
         let [bed_x, bed_y] = spec.bed_mm;
         if width > bed_x || height > bed_y {
-            return Err(TargetError::DoesNotFit {
+            return Err(ChartError::DoesNotFit {
                 width_mm: width,
                 height_mm: height,
                 bed_x_mm: bed_x,
@@ -170,7 +170,7 @@ fn row_letters(row: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::target::spec::ChartSpec;
+    use crate::chart::spec::ChartSpec;
 
     fn layout(scramble: bool, seed: u64) -> Layout {
         let mut spec = ChartSpec::default_spec().layout;

@@ -1,0 +1,47 @@
+//! A photo with its white reference and dark frame, as a photo session
+//! hands them over in one directory (`chart.tiff`, `white.tiff`,
+//! `dark.tiff`: what `skincal simulate print-photo` writes).
+
+use std::path::Path;
+
+use super::radiometry::box_filter;
+use super::{CaptureError, Radiometry, RgbImage, WhiteReference, load_rgb};
+use crate::color::Transfer;
+
+/// Box-filter radius applied to a white-reference image before use, pixels
+/// (takes the camera noise off the flat field; `--white-smooth`'s default).
+pub const WHITE_SMOOTH_PX: usize = 3;
+
+/// Linear-light radiometry from a white-reference frame (box-filtered over
+/// `white_smooth_px`, 0 = as taken) and an optional dark frame.
+pub fn radiometry_from_frames(
+    white: &RgbImage,
+    dark: Option<RgbImage>,
+    white_smooth_px: usize,
+) -> Radiometry {
+    let mut radiometry = Radiometry::new(Transfer::Linear);
+    radiometry.white = WhiteReference::Image(if white_smooth_px > 0 {
+        box_filter(white, white_smooth_px)
+    } else {
+        white.clone()
+    });
+    radiometry.dark = dark;
+    radiometry
+}
+
+/// Reads `dir/{photo}` with `dir/white.tiff` and `dir/dark.tiff` as its
+/// references (the white smoothed by [`WHITE_SMOOTH_PX`]). `what` names
+/// the photo in messages.
+pub fn load_photo_set(
+    dir: &Path,
+    photo: &str,
+    what: &'static str,
+) -> Result<(RgbImage, Radiometry), CaptureError> {
+    let image = load_rgb(&dir.join(photo), what)?;
+    let white = load_rgb(&dir.join("white.tiff"), "white reference")?;
+    let dark = load_rgb(&dir.join("dark.tiff"), "dark frame")?;
+    Ok((
+        image,
+        radiometry_from_frames(&white, Some(dark), WHITE_SMOOTH_PX),
+    ))
+}

@@ -1,0 +1,54 @@
+//! `closed-loop.json`: the calibrated mockup and the conventional print,
+//! each compared with the skin photo they were printed from.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::maps::MockupComparison;
+use crate::format::{FileFormat, FormatError};
+
+/// The format name of `closed-loop.json`.
+pub const CLOSED_LOOP_FORMAT: &str = "skincal.closed-loop";
+/// Version of the `closed-loop.json` schema.
+pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.0.0";
+/// `closed-loop.json`'s format, for [`crate::format`]'s check.
+pub const CLOSED_LOOP: FileFormat = FileFormat {
+    name: CLOSED_LOOP_FORMAT,
+    version: CLOSED_LOOP_SCHEMA_VERSION,
+    file: "closed-loop.json",
+    written_by: "`skincal demo`",
+};
+
+fn schema_1() -> String {
+    // Files written before the field existed are of schema 1.0.0.
+    CLOSED_LOOP_SCHEMA_VERSION.to_string()
+}
+
+/// `closed-loop.json`: the calibrated mockup and the conventional
+/// single-layer print, each compared with the original skin photo.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClosedLoopFile {
+    /// [`CLOSED_LOOP_FORMAT`].
+    pub format: String,
+    /// [`CLOSED_LOOP_SCHEMA_VERSION`].
+    #[serde(default = "schema_1")]
+    pub schema_version: String,
+    /// The calibration the mockup was rendered with.
+    pub calibration: String,
+    /// Printed width of both mockups, mm.
+    pub mockup_width_mm: f64,
+    /// The two-layer mockup rendered with the calibration.
+    pub comparison: MockupComparison,
+    /// The skin photo's sRGB through the ICC profile into one CMYK layer.
+    pub conventional: MockupComparison,
+}
+
+impl ClosedLoopFile {
+    /// Reads and checks a `closed-loop.json` (one of the first release,
+    /// without a `schema_version`, reads as 1.0.0).
+    pub fn read(path: &Path) -> Result<Self, FormatError> {
+        let text = crate::format::read_to_string(path)?;
+        CLOSED_LOOP.parse_json_or_legacy(path, &text, CLOSED_LOOP_SCHEMA_VERSION)
+    }
+}

@@ -1,0 +1,176 @@
+//! A photographed print against the skin photo it was rendered from: the
+//! photo is averaged over about the scale the eye integrates a halftone
+//! over, separated with the original's basis, resampled into the original's
+//! geometry and compared (pigment maps and CIEDE2000).
+
+use crate::capture::image_file::encode_srgb_preview_png;
+use crate::capture::radiometry::{box_filter, densities};
+use crate::capture::{CaptureError, Radiometry, RgbImage};
+use crate::pigment::{Decomposer, DensitySource, PigmentBasis, PigmentMaps};
+
+use super::maps::{MockupComparison, compare_appearance, compare_maps};
+
+/// Box-filter radius on the original photo before separating, pixels
+/// (7 px ≈ 0.5 mm at the demo print's scale).
+pub const ORIGINAL_SMOOTH_PX: usize = 3;
+/// Box-filter radius on the photographed print, pixels (13 px ≈ 0.5 mm at
+/// the demo's 1600 × 1200 mockup photo).
+pub const PRINT_SMOOTH_PX: usize = 6;
+
+/// The skin photo as the closed loop compares it.
+pub struct Original {
+    /// Its pigment maps.
+    pub maps: PigmentMaps,
+    /// Linear RGB relative to white per pixel (0..~1), NaN where masked.
+    pub reflectance: Vec<[f32; 3]>,
+}
+
+impl Original {
+    /// The original of a skin photo: averaged over [`ORIGINAL_SMOOTH_PX`]
+    /// and separated with `basis`.
+    pub fn from_photo(
+        image: &RgbImage,
+        radiometry: &Radiometry,
+        basis: &PigmentBasis,
+    ) -> Result<Self, CaptureError> {
+        let smoothed = box_filter(image, ORIGINAL_SMOOTH_PX);
+        Ok(Original {
+            maps: separate(&smoothed, radiometry, basis)?,
+            reflectance: reflectance(&smoothed, radiometry)?,
+        })
+    }
+}
+
+/// Linear RGB relative to white of every pixel (NaN where masked).
+pub fn reflectance(
+    image: &RgbImage,
+    radiometry: &Radiometry,
+) -> Result<Vec<[f32; 3]>, CaptureError> {
+    let dens = densities(image, radiometry)?;
+    Ok((0..image.pixel_count())
+        .map(|i| dens.density(i).map(|v| (-v).exp()))
+        .collect())
+}
+
+/// Every pixel of `image` decomposed with `basis`.
+pub fn separate(
+    image: &RgbImage,
+    radiometry: &Radiometry,
+    basis: &PigmentBasis,
+) -> Result<PigmentMaps, CaptureError> {
+    let dens = densities(image, radiometry)?;
+    Ok(dens.decompose(&Decomposer::new(basis), image.width, image.height))
+}
+
+/// A photographed print compared with its original.
+pub struct ComparedPrint {
+    /// The photo's pigment maps, in the photo's geometry.
+    pub maps: PigmentMaps,
+    /// The figures.
+    pub comparison: MockupComparison,
+    /// The photographed print in the original's geometry (linear RGB, NaN outside).
+    pub warped: Vec<[f32; 3]>,
+    /// CIEDE2000 per original pixel (NaN where either is masked).
+    pub delta_e00: Vec<f32>,
+}
+
+/// Why a print could not be compared.
+#[derive(Debug, thiserror::Error)]
+pub enum ClosedLoopError {
+    /// The photo could not be flat-fielded.
+    #[error(transparent)]
+    Capture(#[from] CaptureError),
+    /// The print does not appear where the mapping puts it.
+    #[error(
+        "the photo of the print does not overlap the original: is it the photo of this print job?"
+    )]
+    NoOverlap,
+    /// An image could not be encoded.
+    #[error("cannot encode a closed-loop image: {0}")]
+    Encode(String),
+}
+
+impl ClosedLoopError {
+    /// True when the user can fix it (a wrong or unreadable photo).
+    pub fn is_user_error(&self) -> bool {
+        match self {
+            ClosedLoopError::Capture(e) => e.is_user_error(),
+            ClosedLoopError::NoOverlap => true,
+            ClosedLoopError::Encode(_) => false,
+        }
+    }
+}
+
+/// Compares a photo of a print with its original.
+///
+/// `print_mm` is the printed image's size (width, height) in millimetres;
+/// `mm_to_photo(x_mm, y_mm)` maps a point of the print to photo pixel
+/// coordinates whose pixel centres are at `i + 0.5` (the registration of
+/// the photo). Original pixel `(x, y)` is printed at
+/// `((x + 0.5) / w · width_mm, (y + 0.5) / h · height_mm)`.
+pub fn compare_print(
+    original: &Original,
+    photo: &RgbImage,
+    radiometry: &Radiometry,
+    basis: &PigmentBasis,
+    print_mm: [f64; 2],
+    mm_to_photo: impl Fn(f64, f64) -> [f64; 2],
+) -> Result<ComparedPrint, ClosedLoopError> {
+    // The camera resolves the print's halftone dots: average the light over
+    // ~0.5 mm, as the eye does, before separating (the original was
+    // averaged the same way).
+    let image = box_filter(photo, PRINT_SMOOTH_PX);
+    let maps = separate(&image, radiometry, basis)?;
+    let (w, h) = (original.maps.width, original.maps.height);
+    let to_photo = |x: f64, y: f64| {
+        let x_mm = (x + 0.5) / w as f64 * print_mm[0];
+        let y_mm = (y + 0.5) / h as f64 * print_mm[1];
+        let [u, v] = mm_to_photo(x_mm, y_mm);
+        [u - 0.5, v - 0.5]
+    };
+    let map_figures =
+        compare_maps(&original.maps, &maps, to_photo).ok_or(ClosedLoopError::NoOverlap)?;
+    let photo_rgb = reflectance(&image, radiometry)?;
+    let (warped, delta_e00, appearance) = compare_appearance(
+        &original.reflectance,
+        w,
+        h,
+        &photo_rgb,
+        image.width,
+        image.height,
+        to_photo,
+    );
+    Ok(ComparedPrint {
+        maps,
+        comparison: MockupComparison {
+            maps: map_figures,
+            appearance,
+        },
+        warped,
+        delta_e00,
+    })
+}
+
+/// Side-by-side images for people, as `(file name, PNG)`: `original.png`,
+/// `{name}.png` (the photographed print in the original's geometry) and
+/// `{name}-delta-e00.png` (CIEDE2000, black 0, white ≥ 10).
+pub fn side_by_side_pngs(
+    original: &Original,
+    compared: &ComparedPrint,
+    name: &str,
+) -> Result<Vec<(String, Vec<u8>)>, ClosedLoopError> {
+    let (w, h) = (original.maps.width, original.maps.height);
+    let png = |rgb: &[[f32; 3]]| {
+        encode_srgb_preview_png(w, h, rgb).map_err(|e| ClosedLoopError::Encode(e.to_string()))
+    };
+    let delta_grey: Vec<[f32; 3]> = compared
+        .delta_e00
+        .iter()
+        .map(|d| [(d / 10.0).min(1.0); 3])
+        .collect();
+    Ok(vec![
+        ("original.png".to_string(), png(&original.reflectance)?),
+        (format!("{name}.png"), png(&compared.warped)?),
+        (format!("{name}-delta-e00.png"), png(&delta_grey)?),
+    ])
+}
