@@ -108,11 +108,15 @@ fn study_writes_a_job_per_sample_and_the_rating_sheet() {
     }
     let sheet = std::fs::read_to_string(studied().join("study/ratings-template.csv")).unwrap();
     let lines: Vec<&str> = sheet.lines().collect();
-    assert_eq!(lines.len(), 1 + ids.len());
+    assert_eq!(lines.len(), 1 + 9 * ids.len(), "nine subjects by default");
     let header: Vec<&str> = lines[0].split(',').collect();
     assert_eq!(&header[..2], ["subject", "sample"]);
-    assert_eq!(header.len(), 2 + 13, "13 adjective pairs");
-    assert!(header.contains(&"not_skin_like_skin_like"));
+    assert_eq!(header.len(), 2 + 13, "the 13 adjective pairs of Table 2");
+    assert_eq!(header[2], "rough_smooth: Rough – Smooth");
+    assert_eq!(
+        header[14],
+        "artificial_natural: Artificial – Natural (orients skin-ness)"
+    );
 }
 
 #[test]
@@ -140,23 +144,40 @@ fn the_virtual_lab_measures_every_sample() {
     assert!(objective[5]["edge_spread"].is_null(), "no hemoglobin layer");
 }
 
-/// The template filled in by `subjects` subjects: the skin-related pairs
-/// follow a latent skin-ness per sample (`latent`), the rest a second latent,
-/// with a deterministic jitter.
+/// The template filled in by `subjects` subjects: eight of Table 2's pairs
+/// follow a latent skin-ness per sample (`latent`; the most variance, so the
+/// first factor), the other five a second latent, with a deterministic jitter.
 fn filled_sheet(subjects: usize, latent: &[f64]) -> String {
     let template = std::fs::read_to_string(studied().join("study/ratings-template.csv")).unwrap();
+    fill(&template, subjects, latent, &SKIN_PAIRS)
+}
+
+/// Table 2's pairs that [`filled_sheet`] drives with the skin-ness latent.
+const SKIN_PAIRS: [&str; 8] = [
+    "artificial_natural",
+    "not_transparent_transparent",
+    "nonelastic_elastic",
+    "dry_wet",
+    "hard_soft",
+    "rough_smooth",
+    "mat_glossy",
+    "heavy_light",
+];
+
+/// A template's header with rows for `subjects` subjects: pairs whose id is
+/// in `skin` follow `latent`, the others a second latent.
+fn fill(template: &str, subjects: usize, latent: &[f64], skin: &[&str]) -> String {
     let mut lines = template.lines();
     let header = lines.next().unwrap();
-    let pairs: Vec<&str> = header.split(',').skip(2).collect();
+    let pairs: Vec<&str> = header
+        .split(',')
+        .skip(2)
+        .map(|h| h.split(':').next().unwrap())
+        .collect();
     let samples: Vec<String> = lines
+        .filter(|l| l.starts_with("S1,"))
         .map(|l| l.split(',').nth(1).unwrap().to_string())
         .collect();
-    let skin = [
-        "not_skin_like_skin_like",
-        "artificial_natural",
-        "opaque_translucent",
-        "flat_deep",
-    ];
     let mut out = format!("{header}\n");
     let mut state = 12345u64;
     let mut jitter = || {
@@ -270,7 +291,7 @@ fn sheets_with_mistakes_are_refused_with_their_lines() {
     check(
         "off-scale",
         format!("{header}\n{}\n", off.join("\n")),
-        "line 3 (`not_skin_like_skin_like` = \"7\")",
+        "line 3 (`rough_smooth: Rough – Smooth` = \"7\")",
     );
     // An unknown sample.
     let mut unknown = rows.clone();
@@ -321,4 +342,157 @@ fn study_refuses_bad_input_without_output() {
         &out,
     );
     assert_user_error(&study("lab", &missing, &[]), "none.tiff", &out);
+}
+
+#[test]
+fn a_labs_own_pairs_go_through_the_sheet_to_the_evaluation_without_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let standin = repo.join("patches/pairs-standin.toml");
+    let out = d.join("study");
+    let o = skincal(&[
+        "study",
+        "clear",
+        "--calibration",
+        "lab",
+        "--registry",
+        path(&studied().join("reg")),
+        "--image",
+        path(&studied().join("skin/skin.tiff")),
+        "--n2",
+        "2,6",
+        "--n3",
+        "2,6",
+        "--width-mm",
+        "10",
+        "--pairs",
+        path(&standin),
+        "--subjects",
+        "4",
+        "-o",
+        path(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds no other stack"),
+        "{}",
+        stderr(&o)
+    );
+    let template = std::fs::read_to_string(out.join("ratings-template.csv")).unwrap();
+    assert_eq!(template.lines().count(), 1 + 4 * 6);
+    assert!(template.starts_with(
+        "subject,sample,not_skin_like_skin_like: not skin-like – skin-like (orients skin-ness),"
+    ));
+    let skin = [
+        "not_skin_like_skin_like",
+        "artificial_natural",
+        "opaque_translucent",
+        "flat_deep",
+        "unhealthy_healthy",
+        "dry_moist",
+        "hard_soft",
+        "rough_smooth",
+    ];
+    let sheet = d.join("ratings.csv");
+    let latent = [1.0, 2.0, 3.0, 4.0, -1.0, -3.0];
+    std::fs::write(&sheet, fill(&template, 8, &latent, &skin)).unwrap();
+    // No --pairs, no --study: the sheet says which pairs it has.
+    let eval = d.join("eval");
+    let o = skincal(&["evaluate", path(&sheet), "-o", path(&eval)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e: Value =
+        serde_json::from_str(&std::fs::read_to_string(eval.join("evaluation.json")).unwrap())
+            .unwrap();
+    let pairs: Vec<&str> = e["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(pairs.len(), 13);
+    assert_eq!(pairs[0], "not_skin_like_skin_like");
+    assert_eq!(e["skin_ness_factor"], 0);
+    let first = e["factor_solution"]["loadings"][0][0].as_f64().unwrap();
+    assert!(first > 0.5, "the orienting pair loads positively: {first}");
+    // Table 3 in the paper's layout, from the sample ids.
+    let table3 = std::fs::read_to_string(eval.join("table3.csv")).unwrap();
+    let rows: Vec<&str> = table3.lines().collect();
+    assert_eq!(rows.len(), 1 + 4, "{table3}");
+    assert!(rows[0].starts_with(
+        "Sample No.,Number of 2nd Clear Layers,Number of 3rd Clear Layers,Evaluation Value"
+    ));
+    assert!(
+        rows[1].starts_with("1,2,2,") && rows[4].starts_with("4,6,6,"),
+        "{table3}"
+    );
+    // The paper's Table 3 value of n2 = 2, n3 = 2 beside ours.
+    assert!(rows[1].ends_with(",0.9428"), "{table3}");
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(printed.contains("the paper: -2.37 vs +0.06"), "{printed}");
+    assert!(
+        printed.contains("sample means, eigenvalues of the correlation matrix"),
+        "{printed}"
+    );
+}
+
+#[test]
+fn bad_pairs_files_and_sheets_are_refused_naming_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let pair = |id: &str, orient: bool| {
+        format!(
+            "[[pair]]\nid = \"{id}\"\nleft = \"a\"\nright = \"b\"\n{}",
+            if orient { "skin_ness = true\n" } else { "" }
+        )
+    };
+    let duplicate = d.join("duplicate.toml");
+    std::fs::write(&duplicate, pair("x_y", true) + &pair("x_y", false)).unwrap();
+    let unoriented = d.join("unoriented.toml");
+    std::fs::write(&unoriented, pair("x_y", false) + &pair("u_v", false)).unwrap();
+    let sheet = d.join("ratings.csv");
+    std::fs::write(&sheet, filled_sheet(3, &[1.0, 2.0, 0.5, 1.5, 0.0, -1.0])).unwrap();
+    let out = d.join("eval");
+    let evaluate = |extra: &[&str]| {
+        let mut args = vec!["evaluate", path(&sheet), "-o", path(&out)];
+        args.extend_from_slice(extra);
+        skincal(&args)
+    };
+    assert_user_error(
+        &evaluate(&["--pairs", path(&duplicate)]),
+        "[[pair]] 2 repeats the id \"x_y\" of [[pair]] 1",
+        &out,
+    );
+    assert_user_error(
+        &evaluate(&["--pairs", path(&unoriented)]),
+        "set `skin_ness = true` on one pair",
+        &out,
+    );
+    // A long-form sheet naming a pair the sheet does not have.
+    let long = d.join("long.csv");
+    std::fs::write(
+        &long,
+        "subject,sample,pair,score\nS1,a,rough_smooth,1\nS1,a,no_such_pair,2\n",
+    )
+    .unwrap();
+    let o = skincal(&["evaluate", path(&long), "-o", path(&out)]);
+    assert_user_error(&o, "line 3", &out);
+    assert_user_error(&o, "no_such_pair", &out);
+    // study clear refuses the same pairs file before writing anything.
+    let study_out = d.join("study");
+    let o = skincal(&[
+        "study",
+        "clear",
+        "--calibration",
+        "lab",
+        "--registry",
+        path(&studied().join("reg")),
+        "--image",
+        path(&studied().join("skin/skin.tiff")),
+        "--pairs",
+        path(&unoriented),
+        "-o",
+        path(&study_out),
+    ]);
+    assert_user_error(&o, "skin_ness", &study_out);
 }

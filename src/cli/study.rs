@@ -15,7 +15,8 @@ use skincal::sim::lab;
 use skincal::study::clear::{
     ObjectiveMeasures, STUDY_FORMAT, STUDY_SCHEMA_VERSION, SampleKind, StudyFile, StudySample, plan,
 };
-use skincal::study::ratings::{DEFAULT_PAIRS, template_csv};
+use skincal::study::pairs::{paper_pairs, read_pairs_file};
+use skincal::study::ratings::template_csv;
 
 use super::Failure;
 use super::args::RadiometryArgs;
@@ -76,6 +77,13 @@ pub struct ClearArgs {
     /// Print and photograph every sample with the virtual lab and measure it.
     #[arg(long)]
     pub virtual_lab: bool,
+    /// The rating sheet's adjective pairs (TOML, see patches/pairs-table2.toml)
+    /// [default: the paper's Table 2].
+    #[arg(long, value_name = "PAIRS.toml")]
+    pub pairs: Option<PathBuf>,
+    /// Subjects in the rating sheet template (the paper: nine).
+    #[arg(long, value_name = "N", default_value_t = 9, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub subjects: u32,
     /// Seed of the virtual lab's photos.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -107,10 +115,33 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
             "--n2 and --n3 each need at least one clear-layer count"
         )));
     }
+    let pairs = match &args.pairs {
+        Some(file) => read_pairs_file(file).map_err(Failure::user)?,
+        None => paper_pairs(),
+    };
     let (calibration, id) = load_calibration(&args.calibration, args.registry.as_ref())?;
     let (image, radiometry, _) = args.radiometry.load(&args.image, ui)?;
     let maps = separate(&image, &radiometry, &calibration.basis, ui)?;
     let samples = plan(&args.n2, &args.n3, calibration.device.stack);
+    // A calibration holds the models of one clear stack: samples with other
+    // stacks print with them (their colour differs from the prediction).
+    let fitted = calibration.device.stack;
+    let other: Vec<String> = samples
+        .iter()
+        .filter(|s| {
+            s.kind == SampleKind::TwoLayer && (s.stack.n2, s.stack.n3) != (fitted.n2, fitted.n3)
+        })
+        .map(|s| s.id.clone())
+        .collect();
+    if !other.is_empty() {
+        ui.warn(&format!(
+            "{id} was fitted at n2 = {}, n3 = {} and holds no other stack: {} of the samples ({}) print with those models",
+            fitted.n2,
+            fitted.n3,
+            other.len(),
+            other.join(", ")
+        ));
+    }
     let converter = conventional_converter(&calibration, ui);
     let settings = |stack, what: &str| RenderSettings {
         width_mm: args.width_mm,
@@ -163,13 +194,13 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
         calibration: id,
         width_mm: args.width_mm,
         samples,
-        pairs: DEFAULT_PAIRS.iter().map(|p| p.id.to_string()).collect(),
+        pairs: pairs.iter().map(|p| p.id.clone()).collect(),
         objective: Vec::new(),
     };
     let ids: Vec<String> = study.samples.iter().map(|s| s.id.clone()).collect();
     files.push((
         args.output.join("ratings-template.csv"),
-        template_csv(&ids, &DEFAULT_PAIRS).into_bytes(),
+        template_csv(&ids, &pairs, args.subjects as usize).into_bytes(),
     ));
     files.push((args.output.join("study.json"), study_json(&study)?));
     write_all_atomic(&files)?;
@@ -180,7 +211,7 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
         args.width_mm,
         args.output.display(),
         args.output.display(),
-        DEFAULT_PAIRS.len()
+        pairs.len()
     ));
     if args.virtual_lab {
         let original = Original::from_photo(&image, &radiometry, &calibration.basis)?;

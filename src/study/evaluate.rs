@@ -2,15 +2,17 @@
 //!
 //! Nagasawa et al. (2022), J. Imaging 8(3):73, section 7: the ratings of all
 //! subjects are factor-analysed (observations = subject × sample, variables =
-//! adjective pairs), the factor on which the "skin-like" pair loads is read
-//! as *skin-ness*, and each sample's evaluation value is the loading-weighted
+//! adjective pairs), the first factor (largest explained variance after
+//! rotation) is *skin-ness*, oriented so that the sheet's orienting pair
+//! (Artificial–Natural in Table 2) loads positively, and each sample's
+//! evaluation value is the loading-weighted
 //! average of its mean scores on that factor's pairs. Samples are ranked by
 //! value and compared pairwise with paired t-tests across subjects.
 //!
 //! # RatingEvaluation value
 //!
-//! With `a_j` the loading of pair `j` on the skin-ness factor (factor 1 when
-//! no skin-ness factor is found) and `x̄_sj` the mean score of sample `s` on
+//! With `a_j` the loading of pair `j` on the skin-ness factor and `x̄_sj` the
+//! mean score of sample `s` on
 //! pair `j` over subjects,
 //!
 //! ```text
@@ -27,16 +29,18 @@ use serde::{Deserialize, Serialize};
 
 use crate::stats::factor::{
     FactorAnalysis, FactorCount, FactorError, FactorOptions, FactorSolution, Rotation,
-    correlation_matrix, eigen_contributions, factor_analysis, factors_for_cumulative,
+    factor_analysis,
 };
 use crate::stats::{TTestError, holm, paired};
-use crate::study::ratings::{AdjectivePair, Ratings, SKIN_LIKE_PAIR_ID, csv_field};
+use crate::study::factor_count::{CountBasis, CumulativeCurve, cumulative_curve};
+use crate::study::ratings::{AdjectivePair, Ratings, csv_field};
 
 /// `format` of a serialised [`RatingEvaluation`].
 pub const FORMAT: &str = "skincal.evaluation";
 /// `schema_version` of a serialised [`RatingEvaluation`].
 pub const SCHEMA_VERSION: &str = "1.0.0";
-/// Smallest |loading| of the skin-like pair for its factor to be named skin-ness.
+/// Below this |loading| of the orienting pair on the first factor, a warning
+/// says that the first factor may not be skin-ness.
 pub const SKIN_NESS_MIN_LOADING: f64 = 0.5;
 /// Name given to the skin-ness factor.
 pub const SKIN_NESS: &str = "skin-ness";
@@ -46,15 +50,23 @@ pub const SKIN_NESS: &str = "skin-ness";
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EvaluateOptions {
     pub factors: FactorCount,
+    /// What `FactorCount::Cumulative` accumulates (the paper's by default).
+    #[serde(default = "paper_basis")]
+    pub count_basis: CountBasis,
     pub rotation: Rotation,
     /// Significance level of the Holm-adjusted paired comparisons, in (0, 1).
     pub alpha: f64,
+}
+
+fn paper_basis() -> CountBasis {
+    CountBasis::PAPER
 }
 
 impl Default for EvaluateOptions {
     fn default() -> Self {
         Self {
             factors: FactorCount::Cumulative(0.9),
+            count_basis: CountBasis::PAPER,
             rotation: Rotation::Varimax,
             alpha: 0.05,
         }
@@ -159,16 +171,21 @@ pub struct RatingEvaluation {
     pub analysed_pairs: Vec<String>,
     /// Rows of the factor analysis: subjects × samples.
     pub observations: usize,
-    /// The factor solution. The skin-ness factor, if any, is oriented so that
-    /// the skin-like pair loads positively, which may break the factor
+    /// The cumulative contribution on every basis of the factor-count rule
+    /// (the one used first), at the requested threshold (0.9 with `--factors`).
+    #[serde(default)]
+    pub factor_count_rule: Vec<CumulativeCurve>,
+    /// The factor solution. The skin-ness factor (the first) is oriented so
+    /// that the orienting pair loads positively, which may break the factor
     /// module's positive-sum sign convention for that one factor.
     pub factor_solution: FactorSolution,
     /// Per factor: "skin-ness" or "factor k" (1-based).
     pub factor_names: Vec<String>,
-    /// 0-based index of the skin-ness factor.
+    /// 0-based index of the skin-ness factor: the first (always `Some(0)`;
+    /// kept optional for files of earlier skincal versions).
     pub skin_ness_factor: Option<usize>,
     /// 0-based index of the factor whose loadings weight the evaluation value
-    /// (the skin-ness factor, else 0).
+    /// (the skin-ness factor).
     pub value_factor: usize,
     /// Pairs left out of the factor analysis because every rating was equal.
     pub dropped_pairs: Vec<String>,
@@ -201,15 +218,6 @@ pub fn evaluation_value(loadings: &[f64], scores: &[f64]) -> f64 {
         return 0.0;
     }
     loadings.iter().zip(scores).map(|(a, x)| a * x).sum::<f64>() / weight
-}
-
-impl RatingEvaluation {
-    /// The samples' results, best evaluation value first.
-    pub fn ranked(&self) -> Vec<&SampleResult> {
-        let mut v: Vec<_> = self.sample_results.iter().collect();
-        v.sort_by_key(|r| r.rank);
-        v
-    }
 }
 
 /// Factor-analyses the ratings, names the skin-ness factor, computes each
@@ -254,7 +262,26 @@ pub fn evaluate_ratings(
     }
     let x = DMatrix::from_fn(x_all.nrows(), kept.len(), |i, k| x_all[(i, kept[k])]);
 
-    let factors = factor_count(&x, opts.factors, &mut warnings);
+    let means_all = ratings.sample_means();
+    let means = DMatrix::from_fn(means_all.nrows(), kept.len(), |i, k| {
+        means_all[(i, kept[k])]
+    });
+    let threshold = match opts.factors {
+        FactorCount::Cumulative(t) => t,
+        FactorCount::Fixed(_) => 0.9,
+    };
+    let mut bases = vec![opts.count_basis];
+    bases.extend(CountBasis::ALL.iter().filter(|b| **b != opts.count_basis));
+    let factor_count_rule: Vec<CumulativeCurve> = bases
+        .iter()
+        .map(|b| cumulative_curve(&x, &means, *b, threshold))
+        .collect();
+    let factors = factor_count(
+        &factor_count_rule[0],
+        opts.factors,
+        kept.len(),
+        &mut warnings,
+    );
     let FactorAnalysis {
         solution: mut factor_solution,
         mut scores,
@@ -269,35 +296,31 @@ pub fn evaluate_ratings(
     )?;
     let k = factor_solution.factors();
 
-    let skin_row = analysed_pairs.iter().position(|p| p == SKIN_LIKE_PAIR_ID);
-    let skin_ness_factor = skin_row.and_then(|row| {
-        let loadings = &factor_solution.loadings[row];
-        let best = (0..k).max_by(|&a, &b| loadings[a].abs().total_cmp(&loadings[b].abs()))?;
-        (loadings[best].abs() >= SKIN_NESS_MIN_LOADING).then_some(best)
-    });
-    match (skin_row, skin_ness_factor) {
-        (None, _) => warnings.push(format!(
-            "the pair {SKIN_LIKE_PAIR_ID} was not analysed, so no factor is named {SKIN_NESS}; \
-             the evaluation value uses factor 1"
+    // The paper (§7.2) defines the first factor as skin-ness. "First" is
+    // the order of the rotated solution: by explained variance (sum of
+    // squared loadings), largest first. It is oriented so that the sheet's
+    // orienting pair (Table 2: Artificial–Natural) loads positively.
+    let skin_ness_factor = Some(0);
+    let orienting = pairs.iter().find(|p| p.skin_ness).map(|p| p.id.as_str());
+    match orienting.and_then(|id| analysed_pairs.iter().position(|p| p == id)) {
+        None => warnings.push(format!(
+            "the orienting pair {} was not analysed, so the sign of the {SKIN_NESS} factor \
+             follows the factor module's convention (positive loading sum)",
+            orienting.unwrap_or("(none)")
         )),
-        (Some(row), None) => warnings.push(format!(
-            "{SKIN_LIKE_PAIR_ID} loads at most {:.2} on any factor (below \
-             {SKIN_NESS_MIN_LOADING}), so no factor is named {SKIN_NESS}; the evaluation value \
-             uses factor 1",
-            factor_solution.loadings[row]
-                .iter()
-                .fold(0.0_f64, |m, v| m.max(v.abs()))
-        )),
-        (Some(row), Some(f)) => {
-            if f != 0 {
-                warnings.push(format!(
-                    "{SKIN_LIKE_PAIR_ID} loads most on factor {}, which is named {SKIN_NESS} \
-                     and weights the evaluation value",
-                    f + 1
-                ));
+        Some(row) => {
+            let loading = factor_solution.loadings[row][0];
+            if loading < 0.0 {
+                flip_factor(&mut factor_solution, &mut scores, 0);
             }
-            if factor_solution.loadings[row][f] < 0.0 {
-                flip_factor(&mut factor_solution, &mut scores, f);
+            if loading.abs() < SKIN_NESS_MIN_LOADING {
+                warnings.push(format!(
+                    "the orienting pair {} loads only {:.2} on the first factor (below \
+                     {SKIN_NESS_MIN_LOADING}): the first factor may not be what the sheet \
+                     calls {SKIN_NESS}",
+                    orienting.unwrap_or(""),
+                    loading.abs()
+                ));
             }
         }
     }
@@ -387,6 +410,7 @@ pub fn evaluate_ratings(
         pairs: pair_info,
         analysed_pairs,
         observations: x.nrows(),
+        factor_count_rule,
         factor_solution,
         factor_names,
         skin_ness_factor,
@@ -409,7 +433,7 @@ fn describe_pairs(
         .map(|id| {
             pairs
                 .iter()
-                .find(|p| p.id == id)
+                .find(|p| &p.id == id)
                 .map(|p| PairInfo {
                     id: p.id.to_string(),
                     left: p.left.to_string(),
@@ -429,9 +453,13 @@ fn varies(mut values: impl Iterator<Item = f64>) -> bool {
 
 /// The factor count to request: a cumulative threshold that would need all
 /// `p` factors (which principal axis cannot extract) becomes `p - 1`.
+/// The factor count: fixed, or the fewest factors whose cumulative
+/// contribution on the chosen basis (`curve`) reaches the threshold, at most
+/// `p − 1` (the most principal-axis factoring allows).
 fn factor_count(
-    x: &DMatrix<f64>,
+    curve: &CumulativeCurve,
     requested: FactorCount,
+    p: usize,
     warnings: &mut Vec<String>,
 ) -> FactorCount {
     let FactorCount::Cumulative(threshold) = requested else {
@@ -440,21 +468,19 @@ fn factor_count(
     if !(threshold > 0.0 && threshold <= 1.0) {
         return requested; // factor_analysis reports the invalid threshold
     }
-    let Ok(r) = correlation_matrix(x) else {
-        return requested; // factor_analysis reports the problem
-    };
-    let p = r.nrows();
-    let k = factors_for_cumulative(&eigen_contributions(&r), threshold);
-    if k >= p && p >= 2 {
-        warnings.push(format!(
-            "explaining {:.0} % of the variance would need all {p} factors; {} were extracted \
-             (the most principal-axis factoring allows)",
-            threshold * 100.0,
-            p - 1
-        ));
-        return FactorCount::Fixed(p - 1);
+    let most = p.saturating_sub(1).max(1);
+    match curve.factors {
+        Some(k) if k <= most => FactorCount::Fixed(k),
+        _ => {
+            warnings.push(format!(
+                "explaining {:.0} % on the basis {} would need more than {most} factors; \
+                 {most} were extracted (the most principal-axis factoring allows)",
+                threshold * 100.0,
+                curve.basis.label()
+            ));
+            FactorCount::Fixed(most)
+        }
     }
-    requested
 }
 
 /// Negates factor `f` in the loadings, the rotation matrix and the scores.
@@ -565,7 +591,13 @@ pub fn samples_csv(e: &RatingEvaluation) -> String {
 mod tests {
     use super::*;
     use crate::stats::test_normals::Normals;
-    use crate::study::ratings::DEFAULT_PAIRS;
+    use crate::study::pairs::{AdjectivePair, parse_pairs};
+
+    /// skincal's stand-in sheet (`patches/pairs-standin.toml`): its first
+    /// pair, not skin-like – skin-like, orients the skin-ness factor.
+    fn standin() -> Vec<AdjectivePair> {
+        parse_pairs(include_str!("../../patches/pairs-standin.toml")).unwrap()
+    }
 
     fn numbered(prefix: &str, n: usize) -> Vec<String> {
         (1..=n).map(|i| format!("{prefix}{i}")).collect()
@@ -575,7 +607,7 @@ mod tests {
         pairs.iter().map(|p| p.id.to_string()).collect()
     }
 
-    /// Which latent each DEFAULT_PAIRS entry follows: 0 = skin-ness (the
+    /// Which latent each stand-in pair follows: 0 = skin-ness (the
     /// first five: skin-like, natural, translucent, deep, healthy), 1 =
     /// surface (glossy, moist, soft, smooth), 2 = colour (vivid, ruddy, warm,
     /// light).
@@ -611,7 +643,7 @@ mod tests {
         Ratings::from_fn(
             numbered("S", subjects),
             numbered("sample", 9),
-            ids(&DEFAULT_PAIRS),
+            ids(&standin()),
             |u, s, j| cube[u][s][j],
         )
     }
@@ -698,12 +730,11 @@ mod tests {
                 factors: FactorCount::Fixed(3),
                 ..EvaluateOptions::default()
             };
-            let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &fixed).unwrap();
+            let e = evaluate_ratings(&ratings, &standin(), &fixed).unwrap();
             assert_eq!(e.factor_solution.factors(), 3);
             assert_eq!(e.observations, 270);
             check_latent_model(&e);
-            let e =
-                evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+            let e = evaluate_ratings(&ratings, &standin(), &EvaluateOptions::default()).unwrap();
             check_latent_model(&e);
             // Extreme samples differ significantly after Holm.
             let c = e
@@ -721,53 +752,45 @@ mod tests {
     }
 
     #[test]
-    fn skin_ness_is_found_on_a_later_factor_and_oriented() {
-        // Only three pairs follow skin-ness, so it is the smallest of the
-        // three varimax factors, and the skin-like pair is reversed, so under
-        // the positive-sum convention it loads negatively until the factor is
-        // oriented.
+    fn skin_ness_is_the_first_factor_oriented_by_its_pair_and_a_weak_one_is_flagged() {
+        // Only three pairs follow the skin latent, so it is the smallest of
+        // the three varimax factors; the first factor (by explained
+        // variance) is what the paper calls skin-ness, and the orienting
+        // pair barely loads on it: a warning says so.
         let latent_of_pair = [0, 0, 0, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2];
-        let mut sign = [1.0; 13];
-        sign[0] = -1.0;
         for seed in [5, 6] {
-            let ratings = model_ratings(12, seed, &latent_of_pair, &sign);
+            let ratings = model_ratings(12, seed, &latent_of_pair, &[1.0; 13]);
             let e = evaluate_ratings(
                 &ratings,
-                &DEFAULT_PAIRS,
+                &standin(),
                 &EvaluateOptions {
                     factors: FactorCount::Fixed(3),
                     ..EvaluateOptions::default()
                 },
             )
             .unwrap();
-            assert_eq!(
-                e.skin_ness_factor,
-                Some(2),
-                "{:?}",
-                e.factor_solution.loadings
-            );
-            assert_eq!(e.factor_names, ["factor 1", "factor 2", SKIN_NESS]);
-            assert_eq!(e.value_factor, 2);
-            let loadings: Vec<f64> = e.factor_solution.loadings.iter().map(|r| r[2]).collect();
-            assert!(loadings[0] > 0.5, "{loadings:?}");
-            assert!(loadings[1] < -0.5 && loadings[2] < -0.5, "{loadings:?}");
+            assert_eq!(e.skin_ness_factor, Some(0));
+            assert_eq!(e.value_factor, 0);
+            assert_eq!(e.factor_names, [SKIN_NESS, "factor 2", "factor 3"]);
+            let ss = &e.factor_solution.ss_loadings;
+            assert!(ss[0] >= ss[1] && ss[1] >= ss[2], "{ss:?}");
             assert!(
+                e.warnings.iter().any(|w| w.contains("loads only")),
+                "{:?}",
                 e.warnings
-                    .iter()
-                    .any(|w| w.contains("loads most on factor 3"))
             );
-            // Oriented by the skin-like pair: the reversed pair says the
-            // latent's low end is skin-like, so values follow -SKIN.
-            let values: Vec<f64> = e.sample_results.iter().map(|r| r.value).collect();
-            let reversed: Vec<f64> = SKIN.iter().map(|v| -v).collect();
-            assert!(spearman(&values, &reversed) >= 0.9, "{values:?}");
-            let scores: Vec<f64> = e
-                .sample_results
-                .iter()
-                .map(|r| r.factor_scores[2])
-                .collect();
-            assert!(spearman(&scores, &reversed) >= 0.9, "{scores:?}");
         }
+        // Reversing the orienting pair flips the first factor, not its pairs.
+        let mut sign = [1.0; 13];
+        sign[0] = -1.0;
+        let ratings = model_ratings(30, 1, &LATENT_OF_PAIR, &sign);
+        let e = evaluate_ratings(&ratings, &standin(), &EvaluateOptions::default()).unwrap();
+        let loadings: Vec<f64> = e.factor_solution.loadings.iter().map(|r| r[0]).collect();
+        assert!(loadings[0] > 0.5, "{loadings:?}");
+        assert!(loadings[1] < -0.5 && loadings[2] < -0.5, "{loadings:?}");
+        let values: Vec<f64> = e.sample_results.iter().map(|r| r.value).collect();
+        let reversed: Vec<f64> = SKIN.iter().map(|v| -v).collect();
+        assert!(spearman(&values, &reversed) >= 0.9, "{values:?}");
     }
 
     #[test]
@@ -782,7 +805,7 @@ mod tests {
         // In evaluate: each value is the formula on the sample means with
         // the value factor's loadings, and the mean of the per-subject values.
         let ratings = latent_ratings(4, 9);
-        let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+        let e = evaluate_ratings(&ratings, &standin(), &EvaluateOptions::default()).unwrap();
         let f = e.value_factor;
         let a: Vec<f64> = e
             .factor_solution
@@ -814,7 +837,8 @@ mod tests {
             // subject 2
             [[2.0, 2.0, -2.0], [4.0, 4.0, -4.0], [-1.0, -1.0, 1.0]],
         ];
-        let pairs = [DEFAULT_PAIRS[0], DEFAULT_PAIRS[1], DEFAULT_PAIRS[5]];
+        let all = standin();
+        let pairs = [all[0].clone(), all[1].clone(), all[5].clone()];
         let ratings = Ratings::from_fn(
             numbered("S", 2),
             vec!["A".into(), "B".into(), "C".into()],
@@ -846,7 +870,7 @@ mod tests {
     #[test]
     fn one_subject_gives_no_comparisons_and_a_note() {
         let ratings = latent_ratings(1, 4);
-        let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+        let e = evaluate_ratings(&ratings, &standin(), &EvaluateOptions::default()).unwrap();
         assert!(e.comparisons.is_empty());
         assert!(
             e.warnings.iter().any(|w| w.contains("only one subject")),
@@ -866,7 +890,7 @@ mod tests {
             base.pairs.clone(),
             |u, s, j| if j == 7 { 2.0 } else { base.score(u, s, j) },
         );
-        let e = evaluate_ratings(&ratings, &DEFAULT_PAIRS, &EvaluateOptions::default()).unwrap();
+        let e = evaluate_ratings(&ratings, &standin(), &EvaluateOptions::default()).unwrap();
         assert_eq!(e.dropped_pairs, ["hard_soft"]);
         assert_eq!(e.analysed_pairs.len(), 12);
         assert!(!e.analysed_pairs.contains(&"hard_soft".to_string()));
@@ -882,7 +906,8 @@ mod tests {
         assert!(e.skin_ness_factor.is_some());
 
         // Fewer than two varying pairs is an error naming the constant ones.
-        let pairs = &DEFAULT_PAIRS[..3];
+        let all = standin();
+        let pairs = &all[..3];
         let flat = Ratings::from_fn(
             base.subjects.clone(),
             base.samples.clone(),
@@ -908,11 +933,11 @@ mod tests {
             ..EvaluateOptions::default()
         };
         assert_eq!(
-            evaluate_ratings(&ratings, &DEFAULT_PAIRS, &bad).unwrap_err(),
+            evaluate_ratings(&ratings, &standin(), &bad).unwrap_err(),
             EvaluateError::InvalidAlpha(1.0)
         );
         assert!(matches!(
-            evaluate_ratings(&ratings, &DEFAULT_PAIRS[..12], &EvaluateOptions::default()).unwrap_err(),
+            evaluate_ratings(&ratings, &standin()[..12], &EvaluateOptions::default()).unwrap_err(),
             EvaluateError::PairNotDescribed(id) if id == "dark_light"
         ));
         let threshold = EvaluateOptions {
@@ -920,7 +945,7 @@ mod tests {
             ..EvaluateOptions::default()
         };
         assert!(matches!(
-            evaluate_ratings(&ratings, &DEFAULT_PAIRS, &threshold).unwrap_err(),
+            evaluate_ratings(&ratings, &standin(), &threshold).unwrap_err(),
             EvaluateError::Factor(FactorError::InvalidThreshold(_))
         ));
     }
@@ -929,7 +954,7 @@ mod tests {
     fn json_round_trip_and_samples_csv() {
         let e = evaluate_ratings(
             &latent_ratings(5, 3),
-            &DEFAULT_PAIRS,
+            &standin(),
             &EvaluateOptions::default(),
         )
         .unwrap();
@@ -950,5 +975,61 @@ mod tests {
         assert_eq!(first.len(), header.len());
         assert_eq!(first[0], "sample1");
         assert_eq!(first[1].parse::<f64>().unwrap(), e.sample_results[0].value);
+    }
+}
+
+#[cfg(test)]
+mod paper_shaped_tests {
+    use super::*;
+    use crate::study::factor_count::tests::{LATENT_OF_TABLE_2, paper_shaped};
+    use crate::study::pairs::paper_pairs;
+
+    /// Tucker's congruence coefficient of two loading vectors.
+    fn congruence(a: &[f64], b: &[f64]) -> f64 {
+        let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        dot / (norm(a) * norm(b))
+    }
+
+    #[test]
+    fn a_sheet_shaped_like_the_papers_gives_three_factors_and_the_planted_skin_ness() {
+        let pairs = paper_pairs();
+        for seed in 1..=5 {
+            let (x, _) = paper_shaped(9, 0.8, 1.2, seed);
+            let ratings = Ratings::from_fn(
+                (1..=9).map(|u| format!("S{u}")).collect(),
+                (1..=11).map(|s| format!("sample{s}")).collect(),
+                pairs.iter().map(|p| p.id.clone()).collect(),
+                |u, s, j| x[(u * 11 + s, j)],
+            );
+            let e = evaluate_ratings(&ratings, &pairs, &EvaluateOptions::default()).unwrap();
+            assert_eq!(
+                e.factor_solution.factors(),
+                3,
+                "seed {seed}: {:?}",
+                e.warnings
+            );
+            assert_eq!(e.factor_count_rule[0].basis, CountBasis::PAPER);
+            // The planted skin-ness latent (five pairs, the most variance)
+            // is the first factor, oriented by Artificial–Natural.
+            let first: Vec<f64> = e.factor_solution.loadings.iter().map(|r| r[0]).collect();
+            let planted: Vec<f64> = LATENT_OF_TABLE_2
+                .iter()
+                .map(|&l| if l == 0 { 1.0 } else { 0.0 })
+                .collect();
+            let phi = congruence(&first, &planted);
+            assert!(phi >= 0.95, "seed {seed}: congruence {phi}, {first:?}");
+            assert!(
+                first[12] > 0.5,
+                "Artificial–Natural loads positively: {first:?}"
+            );
+            // Each value is Σ a_j x̄_j / Σ |a_j| of the sample's mean scores.
+            let means = ratings.sample_means();
+            for (s, r) in e.sample_results.iter().enumerate() {
+                let weight: f64 = first.iter().map(|a| a.abs()).sum();
+                let want: f64 = (0..13).map(|j| first[j] * means[(s, j)]).sum::<f64>() / weight;
+                assert!((r.value - want).abs() < 1e-12, "{} vs {want}", r.value);
+            }
+        }
     }
 }

@@ -79,9 +79,39 @@ pub fn evaluation_html(
         ],
         &rows,
     );
+    // The factor-count rule on every basis (the first is the one used).
+    let most = e
+        .factor_count_rule
+        .iter()
+        .map(|c| c.cumulative.len())
+        .max()
+        .unwrap_or(0)
+        .min(6);
+    let rows: Vec<Vec<Cell>> = e
+        .factor_count_rule
+        .iter()
+        .enumerate()
+        .map(|(b, c)| {
+            let mut row = vec![Cell::text(c.basis.label())];
+            row.extend((0..most).map(|k| match c.cumulative.get(k) {
+                Some(v) => Cell::number(format!("rule/{b}/{}", k + 1), *v, 3),
+                None => Cell::text(""),
+            }));
+            row.push(Cell::text(
+                c.factors.map_or("never".to_string(), |f| f.to_string()),
+            ));
+            row
+        })
+        .collect();
+    let mut header = vec!["basis (the first is used)".to_string()];
+    header.extend((1..=most).map(|k| format!("{k} factor(s)")));
+    header.push("factors at the threshold".to_string());
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    page.heading("How many factors: cumulative contribution on each basis");
+    page.table("factor-count-table", &header, &rows);
     let stack = |id: &str| study.and_then(|st| st.samples.iter().find(|x| x.id == id));
     let rows: Vec<Vec<Cell>> = e
-        .ranked()
+        .ranking()
         .into_iter()
         .map(|r| {
             let (n2, n3) = stack(&r.sample).map_or((String::new(), String::new()), |x| {

@@ -6,5 +6,8 @@
 pub mod clear;
 
 pub mod evaluate;
+pub mod factor_count;
 pub mod html;
+pub mod pairs;
 pub mod ratings;
+pub mod table3;

@@ -3,7 +3,7 @@
 //! Nagasawa et al. (2022), J. Imaging 8(3):73, section 7: every subject rates
 //! every sample on a list of adjective pairs with an integer score from -5
 //! (the left adjective fits) to +5 (the right adjective fits). This module
-//! defines a stand-in list of adjective pairs, reads a rating sheet from a
+//! reads a rating sheet (its pairs: [`super::pairs`]) from a
 //! generic table (the CSV reader converts the file into a [`RawTable`]),
 //! validates it and holds the scores as a dense subject × sample × pair array.
 //!
@@ -17,8 +17,10 @@
 //!   (`artificial_natural`) or its text (`artificial-natural`,
 //!   `artificial–natural`).
 //! * **wide**: columns `subject`, `sample`, then one column per adjective pair
-//!   (headed by the id or the `left-right` text), one row per subject ×
-//!   sample. Any other column is an error.
+//!   (headed by the id, the `left-right` text, or — as `skincal study clear`
+//!   writes it — the self-describing `id: Left – Right` that records the pair
+//!   itself, see [`AdjectivePair::header`]), one row per subject × sample.
+//!   Any other column is an error.
 //!
 //! Line numbers in error messages are CSV line numbers: the header is line 1,
 //! the first data row line 2.
@@ -28,60 +30,13 @@ use std::fmt::Write as _;
 
 use nalgebra::DMatrix;
 
-/// One bipolar adjective pair of the SD scale: -5 means `left`, +5 `right`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct AdjectivePair {
-    /// `left_right` in snake_case, e.g. `artificial_natural`; the column name
-    /// of the wide form and the `pair` value of the long form.
-    pub id: &'static str,
-    pub left: &'static str,
-    pub right: &'static str,
-}
-
-impl AdjectivePair {
-    /// `left-right`, the pair's text form.
-    pub fn label(&self) -> String {
-        format!("{}-{}", self.left, self.right)
-    }
-}
-
-/// The id of the pair whose right pole is "skin-like"; it identifies the
-/// skin-ness factor in [`crate::study::evaluate`].
-pub const SKIN_LIKE_PAIR_ID: &str = "not_skin_like_skin_like";
+pub use super::pairs::AdjectivePair;
 
 /// The SD scale: integer scores from -5 (left adjective) to +5 (right adjective).
 pub const SCALE: (i32, i32) = (-5, 5);
 
 /// Most offending lines or cells named in one error message.
 const MAX_LISTED: usize = 20;
-
-const fn pair(id: &'static str, left: &'static str, right: &'static str) -> AdjectivePair {
-    AdjectivePair { id, left, right }
-}
-
-/// A stand-in set of 13 adjective pairs for judging printed skin.
-///
-/// This is **not the paper's Table 2, which we could not consult**: it is our
-/// own choice of 13 bipolar pairs covering naturalness, translucency, gloss,
-/// texture, depth and colour, with the "skin-like" pole on the right of
-/// [`SKIN_LIKE_PAIR_ID`] so that a positive score means more skin-like.
-/// Replace it with the original list when it is available; everything else
-/// works with any list of pairs.
-pub const DEFAULT_PAIRS: [AdjectivePair; 13] = [
-    pair(SKIN_LIKE_PAIR_ID, "not skin-like", "skin-like"),
-    pair("artificial_natural", "artificial", "natural"),
-    pair("opaque_translucent", "opaque", "translucent"),
-    pair("flat_deep", "flat", "deep"),
-    pair("unhealthy_healthy", "unhealthy", "healthy"),
-    pair("matte_glossy", "matte", "glossy"),
-    pair("dry_moist", "dry", "moist"),
-    pair("hard_soft", "hard", "soft"),
-    pair("rough_smooth", "rough", "smooth"),
-    pair("dull_vivid", "dull", "vivid"),
-    pair("pale_ruddy", "pale", "ruddy"),
-    pair("cold_warm", "cold", "warm"),
-    pair("dark_light", "dark", "light"),
-];
 
 /// A table of strings as read from a CSV file: a header and data rows
 /// (`None` = empty cell). Row `i` of `rows` is CSV line `i + 2`.
@@ -322,10 +277,25 @@ fn normalise(text: &str) -> String {
 
 /// The index in `pairs` of the pair named `name` (id or `left-right` text).
 fn find_pair(pairs: &[AdjectivePair], name: &str) -> Option<usize> {
+    if let Some(recorded) = AdjectivePair::from_header(name) {
+        return pairs.iter().position(|p| p.id == recorded.id);
+    }
     let name = normalise(name);
     pairs
         .iter()
-        .position(|p| normalise(p.id) == name || normalise(&p.label()) == name)
+        .position(|p| normalise(&p.id) == name || normalise(&p.label()) == name)
+}
+
+/// The pairs a wide sheet records in its header (every column but `subject`
+/// and `sample` of the form [`AdjectivePair::header`]), in column order;
+/// `None` when it does not record them (a long sheet, or bare ids).
+pub fn pairs_in_header(header: &[String]) -> Option<Vec<AdjectivePair>> {
+    let pairs: Vec<AdjectivePair> = header
+        .iter()
+        .filter(|h| !matches!(normalise(h).as_str(), "subject" | "sample"))
+        .map(|h| AdjectivePair::from_header(h))
+        .collect::<Option<_>>()?;
+    (!pairs.is_empty()).then_some(pairs)
 }
 
 /// Reads and validates a rating sheet in long or wide form (see the module
@@ -522,7 +492,7 @@ impl<'a> Sheet<'a> {
                 self.pair_order.push(j);
             }
             if let (Some((u, s)), Some(j), Some(score)) = (ids, pair, score) {
-                self.record((u, s, j), score, row + 2, pairs[j].id);
+                self.record((u, s, j), score, row + 2, &pairs[j].id);
             }
         }
     }
@@ -569,7 +539,7 @@ impl<'a> Sheet<'a> {
                     self.score(row, column)
                 };
                 if let (Some((u, s)), Some(score)) = (ids, score) {
-                    self.record((u, s, j), score, row + 2, pairs[j].id);
+                    self.record((u, s, j), score, row + 2, &pairs[j].id);
                 }
             }
         }
@@ -687,26 +657,26 @@ pub(crate) fn csv_field(text: &str) -> String {
     }
 }
 
-/// A blank wide-form rating sheet: header `subject,sample,<pair ids...>`, then
-/// one row per sample for subject `S1` with empty score cells.
-///
-/// A complete sheet has one row per subject × sample: copy the block of rows
-/// for each further subject (`S2`, `S3`, ...) and fill every score cell with
-/// a whole number from -5 (left adjective) to +5 (right adjective). The
-/// output is a plain CSV without comment lines, so spreadsheet programs and
-/// pandas read it as it is.
-pub fn template_csv(samples: &[String], pairs: &[AdjectivePair]) -> String {
+/// A blank wide-form rating sheet: header `subject,sample`, then one column
+/// per pair headed `id: Left – Right` (the orienting pair marked), so that
+/// the sheet records its own pairs; then one row per subject (`S1` …
+/// `S{subjects}`) × sample with empty score cells, to be filled with whole
+/// numbers from -5 (left adjective) to +5 (right adjective). A plain CSV
+/// without comment lines: spreadsheet programs and pandas read it as it is.
+pub fn template_csv(samples: &[String], pairs: &[AdjectivePair], subjects: usize) -> String {
     let mut csv = String::from("subject,sample");
     for pair in pairs {
         csv.push(',');
-        csv.push_str(&csv_field(pair.id));
+        csv.push_str(&csv_field(&pair.header()));
     }
     csv.push('\n');
-    for sample in samples {
-        csv.push_str("S1,");
-        csv.push_str(&csv_field(sample));
-        csv.push_str(&",".repeat(pairs.len()));
-        csv.push('\n');
+    for subject in 1..=subjects.max(1) {
+        for sample in samples {
+            csv.push_str(&format!("S{subject},"));
+            csv.push_str(&csv_field(sample));
+            csv.push_str(&",".repeat(pairs.len()));
+            csv.push('\n');
+        }
     }
     csv
 }
@@ -714,6 +684,7 @@ pub fn template_csv(samples: &[String], pairs: &[AdjectivePair]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::study::pairs::paper_pairs;
 
     /// Splits a CSV without quoted fields into a table.
     fn table(csv: &str) -> RawTable {
@@ -738,11 +709,17 @@ mod tests {
         list.iter().map(|s| s.to_string()).collect()
     }
 
-    const PAIRS: [AdjectivePair; 3] = [
-        pair(SKIN_LIKE_PAIR_ID, "not skin-like", "skin-like"),
-        pair("matte_glossy", "matte", "glossy"),
-        pair("dry_moist", "dry", "moist"),
-    ];
+    fn pairs() -> Vec<AdjectivePair> {
+        let mut pairs = vec![
+            AdjectivePair::new(SKIN_LIKE, "not skin-like", "skin-like"),
+            AdjectivePair::new("matte_glossy", "matte", "glossy"),
+            AdjectivePair::new("dry_moist", "dry", "moist"),
+        ];
+        pairs[0].skin_ness = true;
+        pairs
+    }
+
+    const SKIN_LIKE: &str = "not_skin_like_skin_like";
 
     const WIDE: &str = "subject,sample,not_skin_like_skin_like,matte-glossy,Dry – Moist\n\
                         A,n2,3,-1,0\n\
@@ -768,35 +745,19 @@ mod tests {
     }
 
     fn error(csv: &str, known: Option<&[String]>) -> String {
-        parse_ratings(&table(csv), &PAIRS, known)
+        parse_ratings(&table(csv), &pairs(), known)
             .unwrap_err()
             .to_string()
     }
 
     #[test]
-    fn default_pairs_are_thirteen_distinct_snake_case_ids() {
-        let mut ids: Vec<&str> = DEFAULT_PAIRS.iter().map(|p| p.id).collect();
-        assert!(ids.contains(&SKIN_LIKE_PAIR_ID));
-        for p in &DEFAULT_PAIRS {
-            let expected = format!("{}_{}", p.left, p.right).replace([' ', '-'], "_");
-            assert_eq!(p.id, expected);
-        }
-        ids.sort_unstable();
-        ids.dedup();
-        assert_eq!(ids.len(), 13);
-    }
-
-    #[test]
     fn long_and_wide_forms_give_identical_ratings() {
-        let wide = parse_ratings(&table(WIDE), &PAIRS, None).unwrap();
-        let long = parse_ratings(&table(&long()), &PAIRS, None).unwrap();
+        let wide = parse_ratings(&table(WIDE), &pairs(), None).unwrap();
+        let long = parse_ratings(&table(&long()), &pairs(), None).unwrap();
         assert_eq!(wide, long);
         assert_eq!(wide.subjects, names(&["A", "B"]));
         assert_eq!(wide.samples, names(&["n2", "n4"]));
-        assert_eq!(
-            wide.pairs,
-            names(&[SKIN_LIKE_PAIR_ID, "matte_glossy", "dry_moist"])
-        );
+        assert_eq!(wide.pairs, names(&[SKIN_LIKE, "matte_glossy", "dry_moist"]));
         assert_eq!(wide.score(1, 0, 1), 4.0);
         assert_eq!(wide.score(0, 1, 2), -5.0);
         let x = wide.observation_matrix();
@@ -831,7 +792,7 @@ mod tests {
         let message = error(&WIDE.replace(",-3,", ",abc,"), None);
         assert!(message.contains("not a number: line 5"), "{message}");
         // "3.0" is a whole number.
-        assert!(parse_ratings(&table(&WIDE.replace(",3,", ",3.0,")), &PAIRS, None).is_ok());
+        assert!(parse_ratings(&table(&WIDE.replace(",3,", ",3.0,")), &pairs(), None).is_ok());
     }
 
     #[test]
@@ -847,7 +808,7 @@ mod tests {
         );
         assert!(!message.contains("line 22 "), "{message}");
         assert!(message.contains("and 5 more"), "{message}");
-        match parse_ratings(&table(&csv), &PAIRS, None).unwrap_err() {
+        match parse_ratings(&table(&csv), &pairs(), None).unwrap_err() {
             RatingsError::OffScale { cells } => assert_eq!(cells.len(), 25),
             other => panic!("{other:?}"),
         }
@@ -863,7 +824,7 @@ mod tests {
             "{message}"
         );
         assert!(message.contains("Known samples: n2, n4, n6"), "{message}");
-        assert!(parse_ratings(&table(WIDE), &PAIRS, Some(&known)).is_ok());
+        assert!(parse_ratings(&table(WIDE), &pairs(), Some(&known)).is_ok());
     }
 
     #[test]
@@ -901,7 +862,7 @@ mod tests {
             message.contains("line 6 repeats line 2 (A / n2 / "),
             "{message}"
         );
-        match parse_ratings(&table(&csv), &PAIRS, None).unwrap_err() {
+        match parse_ratings(&table(&csv), &pairs(), None).unwrap_err() {
             RatingsError::Duplicate { duplicates } => assert_eq!(duplicates.len(), 3),
             other => panic!("{other:?}"),
         }
@@ -937,7 +898,7 @@ mod tests {
         let both = WIDE
             .replace("A,n4,5", "A,n4,8")
             .replace("B,n2,-2", ",n2,-2");
-        match parse_ratings(&table(&both), &PAIRS, None).unwrap_err() {
+        match parse_ratings(&table(&both), &pairs(), None).unwrap_err() {
             RatingsError::Several(errors) => assert_eq!(errors.len(), 2),
             other => panic!("{other:?}"),
         }
@@ -946,12 +907,23 @@ mod tests {
     #[test]
     fn filled_template_parses_back_in_wide_form() {
         let samples = names(&["n2=2 n3=2", "n2=4 n3=2", "n2=6 n3=6"]);
-        let template = template_csv(&samples, &DEFAULT_PAIRS);
+        let paper = paper_pairs();
+        let template = template_csv(&samples, &paper, 1);
         let first = template.lines().next().unwrap();
-        assert!(first.starts_with("subject,sample,not_skin_like_skin_like,artificial_natural"));
+        assert!(
+            first.starts_with(
+                "subject,sample,rough_smooth: Rough – Smooth,rough_slippery: Rough – Slippery"
+            ),
+            "{first}"
+        );
+        assert!(first.ends_with("artificial_natural: Artificial – Natural (orients skin-ness)"));
         assert_eq!(template.lines().count(), 4);
+        assert_eq!(template_csv(&samples, &paper, 9).lines().count(), 1 + 27);
+        // The sheet records its pairs.
+        let header: Vec<String> = first.split(',').map(String::from).collect();
+        assert_eq!(pairs_in_header(&header), Some(paper.clone()));
         // Unfilled: every cell is reported empty.
-        let message = parse_ratings(&table(&template), &DEFAULT_PAIRS, None)
+        let message = parse_ratings(&table(&template), &paper, None)
             .unwrap_err()
             .to_string();
         assert!(message.contains("and 19 more"), "{message}");
@@ -968,7 +940,7 @@ mod tests {
             }
             filled.push('\n');
         }
-        let ratings = parse_ratings(&table(&filled), &DEFAULT_PAIRS, Some(&samples)).unwrap();
+        let ratings = parse_ratings(&table(&filled), &paper, Some(&samples)).unwrap();
         assert_eq!(ratings.samples, samples);
         assert_eq!(ratings.subjects, names(&["S1"]));
         assert_eq!(ratings.pairs.len(), 13);
