@@ -351,28 +351,21 @@ fn a_labs_own_pairs_go_through_the_sheet_to_the_evaluation_without_flags() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
     let standin = repo.join("patches/pairs-standin.toml");
     let out = d.join("study");
-    let o = skincal(&[
-        "study",
-        "clear",
-        "--calibration",
-        "lab",
-        "--registry",
-        path(&studied().join("reg")),
-        "--image",
-        path(&studied().join("skin/skin.tiff")),
-        "--n2",
-        "2,6",
-        "--n3",
-        "2,6",
-        "--width-mm",
-        "10",
-        "--pairs",
-        path(&standin),
-        "--subjects",
-        "4",
-        "-o",
-        path(&out),
-    ]);
+    let o = study_clear(
+        &out,
+        &[
+            "--n2",
+            "2,6",
+            "--n3",
+            "2,6",
+            "--width-mm",
+            "10",
+            "--pairs",
+            path(&standin),
+            "--subjects",
+            "4",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("holds no other stack"),
@@ -480,19 +473,25 @@ fn bad_pairs_files_and_sheets_are_refused_naming_the_problem() {
     assert_user_error(&o, "no_such_pair", &out);
     // study clear refuses the same pairs file before writing anything.
     let study_out = d.join("study");
-    let o = skincal(&[
+    let o = study_clear(&study_out, &["--pairs", path(&unoriented)]);
+    assert_user_error(&o, "skin_ness", &study_out);
+}
+
+/// `skincal study clear` of the shared calibration and skin into `out`.
+fn study_clear(out: &Path, extra: &[&str]) -> std::process::Output {
+    let (reg, skin) = (studied().join("reg"), studied().join("skin/skin.tiff"));
+    let mut args = vec![
         "study",
         "clear",
         "--calibration",
         "lab",
         "--registry",
-        path(&studied().join("reg")),
+        path(&reg),
         "--image",
-        path(&studied().join("skin/skin.tiff")),
-        "--pairs",
-        path(&unoriented),
+        path(&skin),
         "-o",
-        path(&study_out),
-    ]);
-    assert_user_error(&o, "skin_ness", &study_out);
+        path(out),
+    ];
+    args.extend_from_slice(extra);
+    skincal(&args)
 }

@@ -1,17 +1,16 @@
 //! `skincal fit`: fit and compare the models from measured pigments to CMYK.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use skincal::fit::summary::{FitSummary, InputFile, SummaryContext, model_path};
-use skincal::fit::tables::{curves_frame, loo_frame};
+use skincal::fit::summary::{FitSummary, InputFile, SummaryContext};
+use skincal::fit::tables::fit_files;
 use skincal::fit::{FitPlan, Layer, MethodEvaluation, MethodName, Scheme, evaluate_methods};
 use skincal::ingest::IngestRecord;
-use skincal::io::{OutputFile, write_all_atomic};
+use skincal::io::write_all_atomic;
 use skincal::stats::TTestKind;
-use skincal::table::{to_csv, to_parquet};
 
 use super::Failure;
 use super::progress::Ui;
@@ -132,7 +131,7 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
             seconds_total: started.elapsed().as_secs_f64(),
         },
     );
-    let files = output_files(&args.output, &evaluation, &data, &summary)?;
+    let files = fit_files(&args.output, &evaluation, &data, &summary)?;
     write_all_atomic(&files)?;
     ui.clear();
     print_table(ui, &summary, &evaluation);
@@ -142,41 +141,6 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     ));
     Ok(())
-}
-
-fn output_files(
-    dir: &Path,
-    evaluation: &MethodEvaluation,
-    data: &skincal::fit::FitData,
-    summary: &FitSummary,
-) -> Result<Vec<OutputFile>, Failure> {
-    let mut loo = loo_frame(evaluation, data).map_err(Failure::internal)?;
-    let mut curves = curves_frame(evaluation).map_err(Failure::internal)?;
-    let mut files: Vec<OutputFile> = vec![
-        (
-            dir.join("summary.json"),
-            serde_json::to_vec_pretty(summary).map_err(Failure::internal)?,
-        ),
-        (
-            dir.join("loo.parquet"),
-            to_parquet(&mut loo).map_err(Failure::internal)?,
-        ),
-        (
-            dir.join("loo.csv"),
-            to_csv(&mut loo).map_err(Failure::internal)?,
-        ),
-        (
-            dir.join("curves.csv"),
-            to_csv(&mut curves).map_err(Failure::internal)?,
-        ),
-    ];
-    for r in &evaluation.results {
-        files.push((
-            dir.join(model_path(r.method, r.layer)),
-            serde_json::to_vec(&r.model).map_err(Failure::internal)?,
-        ));
-    }
-    Ok(files)
 }
 
 fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &MethodEvaluation) {

@@ -2,13 +2,47 @@
 //! method × layer: held-out prediction, target, errors) and `curves.csv`
 //! (the network's RMSE per epoch). Columns: `docs/fit-outputs.md`.
 
+use std::path::Path;
+
 use polars::prelude::*;
 
 use super::evaluate::per_patch_errors;
+use super::summary::{FitSummary, model_path};
 use super::{FitData, MethodEvaluation};
-use crate::table::TableError;
+use crate::io::OutputFile;
+use crate::table::{TableError, to_csv, to_parquet};
 
 const INKS: [&str; 4] = ["c", "m", "y", "k"];
+
+/// Everything `skincal fit` writes into `dir`: `summary.json`,
+/// `loo.parquet`, `loo.csv`, `curves.csv` and `models/{method}-{layer}.json`.
+pub fn fit_files(
+    dir: &Path,
+    evaluation: &MethodEvaluation,
+    data: &FitData,
+    summary: &FitSummary,
+) -> Result<Vec<OutputFile>, TableError> {
+    let json =
+        |v: Result<Vec<u8>, serde_json::Error>| v.map_err(|e| TableError::Encode(e.to_string()));
+    let mut loo = loo_frame(evaluation, data)?;
+    let mut curves = curves_frame(evaluation)?;
+    let mut files: Vec<OutputFile> = vec![
+        (
+            dir.join("summary.json"),
+            json(serde_json::to_vec_pretty(summary))?,
+        ),
+        (dir.join("loo.parquet"), to_parquet(&mut loo)?),
+        (dir.join("loo.csv"), to_csv(&mut loo)?),
+        (dir.join("curves.csv"), to_csv(&mut curves)?),
+    ];
+    for r in &evaluation.results {
+        files.push((
+            dir.join(model_path(r.method, r.layer)),
+            json(serde_json::to_vec(&r.model))?,
+        ));
+    }
+    Ok(files)
+}
 
 fn encode(e: PolarsError) -> TableError {
     TableError::Encode(e.to_string())

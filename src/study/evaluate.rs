@@ -300,7 +300,7 @@ pub fn evaluate_ratings(
     // the order of the rotated solution: by explained variance (sum of
     // squared loadings), largest first. It is oriented so that the sheet's
     // orienting pair (Table 2: Artificial–Natural) loads positively.
-    let skin_ness_factor = Some(0);
+    const FIRST: usize = 0;
     let orienting = pairs.iter().find(|p| p.skin_ness).map(|p| p.id.as_str());
     match orienting.and_then(|id| analysed_pairs.iter().position(|p| p == id)) {
         None => warnings.push(format!(
@@ -309,9 +309,9 @@ pub fn evaluate_ratings(
             orienting.unwrap_or("(none)")
         )),
         Some(row) => {
-            let loading = factor_solution.loadings[row][0];
+            let loading = factor_solution.loadings[row][FIRST];
             if loading < 0.0 {
-                flip_factor(&mut factor_solution, &mut scores, 0);
+                flip_factor(&mut factor_solution, &mut scores, FIRST);
             }
             if loading.abs() < SKIN_NESS_MIN_LOADING {
                 warnings.push(format!(
@@ -324,10 +324,10 @@ pub fn evaluate_ratings(
             }
         }
     }
-    let value_factor = skin_ness_factor.unwrap_or(0);
+    let (skin_ness_factor, value_factor) = (Some(FIRST), FIRST);
     let factor_names = (0..k)
         .map(|f| {
-            if Some(f) == skin_ness_factor {
+            if f == FIRST {
                 SKIN_NESS.to_string()
             } else {
                 format!("factor {}", f + 1)
