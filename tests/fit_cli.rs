@@ -226,3 +226,50 @@ fn bad_tables_and_arguments_are_user_errors() {
     let o = skincal(&["fit", path(&p), "--epochs", "2", "-o", path(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// A corrupted measurement table (bytes overwritten at seeded places) is
+/// either read, refused as the user's (exit 2) or — where the Parquet
+/// decoder itself panics — ends as an internal failure (exit 1) with one
+/// short message: never a Rust panic report, never a half-written fit.
+#[test]
+fn corrupted_parquet_never_ends_in_a_panic_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let meas = measured_chart(dir.path());
+    let bytes = std::fs::read(meas.join("measurements.parquet")).unwrap();
+    let mut state = 2026u64;
+    let mut next = |n: usize| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 33) as usize) % n
+    };
+    let mut codes = std::collections::BTreeMap::new();
+    for case in 0..40 {
+        let mut b = bytes.clone();
+        for _ in 0..1 + next(8) {
+            let i = next(b.len());
+            b[i] = next(256) as u8;
+        }
+        let table = dir.path().join(format!("m{case}.parquet"));
+        std::fs::write(&table, &b).unwrap();
+        let out = dir.path().join(format!("fit{case}"));
+        let o = skincal(&["fit", path(&table), "--methods", "lut", "-o", path(&out)]);
+        let err = stderr(&o);
+        let code = o.status.code().unwrap_or(-1);
+        *codes.entry(code).or_insert(0) += 1;
+        assert!(
+            !err.contains("panicked at") && !err.contains("RUST_BACKTRACE"),
+            "{err}"
+        );
+        match code {
+            0 => assert!(out.join("summary.json").is_file()),
+            1 => {
+                assert!(err.contains("internal failure"), "{err}");
+                assert!(!out.exists(), "case {case} left {}", out.display());
+            }
+            2 => assert!(!out.exists(), "case {case} left {}", out.display()),
+            other => panic!("case {case}: exit {other}: {err}"),
+        }
+    }
+    assert!(codes.get(&2).copied().unwrap_or(0) > 0, "{codes:?}");
+}

@@ -258,3 +258,77 @@ fn more_clear_layers_blur_the_lower_layer_with_a_small_optical_dot_gain() {
         100.0 * largest_relative_shift
     );
 }
+
+/// A change made to a manifest's JSON.
+type Corruption = dyn Fn(&mut serde_json::Value);
+
+/// Manifests edited by hand or corrupted (the hardening issue's
+/// reproducers): a negative or huge chart size used to panic print-photo,
+/// a huge clear-layer count made it run forever, and out-of-range inks and
+/// level indices were accepted. Each is refused (exit 2, the field named,
+/// nothing written) by `simulate print-photo` and by `ingest`.
+#[test]
+fn corrupted_manifests_are_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let chart = make_target(dir.path(), "36,60");
+    let text = std::fs::read_to_string(chart.join("manifest.json")).unwrap();
+    let good: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let out = dir.path().join("photo");
+    let cases: [(&str, &Corruption, &str); 5] = [
+        (
+            "negative",
+            &|m| m["chart"]["width_mm"] = (-55.0).into(),
+            "chart.width_mm",
+        ),
+        (
+            "huge",
+            &|m| m["chart"]["height_mm"] = 1e308.into(),
+            "chart.height_mm",
+        ),
+        (
+            "deep",
+            &|m| m["spec"]["stack"]["n2"] = 4_000_000_000u64.into(),
+            "spec.stack",
+        ),
+        (
+            "ink",
+            &|m| m["patches"][0]["melanin"]["cmyk"][0] = 3.0.into(),
+            "CMYK",
+        ),
+        (
+            "index",
+            &|m| m["patches"][0]["hemoglobin_index"] = 65536.into(),
+            "level indices",
+        ),
+    ];
+    for (name, corrupt, hint) in cases {
+        let mut m = good.clone();
+        corrupt(&mut m);
+        let manifest = chart.join(format!("{name}.json"));
+        std::fs::write(&manifest, serde_json::to_string(&m).unwrap()).unwrap();
+        let o = skincal(&[
+            "simulate",
+            "print-photo",
+            "--target",
+            path(&manifest),
+            "--camera-size",
+            "400x300",
+            "-o",
+            path(&out),
+        ]);
+        assert_user_error(&o, hint, &out);
+        let meas = dir.path().join("meas");
+        let o = skincal(&[
+            "ingest",
+            "--target",
+            path(&manifest),
+            "--basis",
+            path(&dir.path().join("basis.json")),
+            "--photo",
+            path(&manifest),
+            "-o",
+            path(&meas),
+        ]);
+        assert_user_error(&o, hint, &meas);
+    }
+}

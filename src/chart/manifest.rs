@@ -157,15 +157,18 @@ impl Manifest {
         serde_json::to_string_pretty(self).expect("manifest serialises") + "\n"
     }
 
-    /// Reads and checks a `manifest.json` (its format tag and major version).
+    /// Reads and checks a `manifest.json`: its format tag and major version,
+    /// then its contents ([`super::manifest_check`]).
     pub fn read(path: &std::path::Path) -> Result<Self, super::ChartError> {
         let err = |reason: String| super::ChartError::Manifest {
             path: path.to_path_buf(),
             reason,
         };
         let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        MANIFEST
+        let manifest: Manifest = MANIFEST
             .parse_json_text(&text)
-            .map_err(|e| err(e.to_string()))
+            .map_err(|e| err(e.to_string()))?;
+        super::manifest_check::check_manifest(&manifest).map_err(err)?;
+        Ok(manifest)
     }
 }

@@ -8,6 +8,7 @@ pub mod inks;
 pub mod layout;
 pub mod levels;
 pub mod manifest;
+pub mod manifest_check;
 pub mod preview;
 pub mod raster;
 pub mod spec;

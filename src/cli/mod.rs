@@ -100,13 +100,37 @@ pub(crate) fn run_line(args: &[String]) -> Result<(), Failure> {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let ui = progress::Ui::new(cli.quiet);
-    let result = dispatch(cli.command, &ui);
+    // A panic anywhere (a bug here or in a dependency, also in a worker
+    // thread) ends the command with exit code 1 and one short message
+    // instead of a backtrace; outputs are written atomically at the end of
+    // each command, so nothing is left half-written.
+    std::panic::set_hook(Box::new(|info| {
+        let what = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_string());
+        let what: String = what.chars().take(200).collect();
+        let place = info
+            .location()
+            .map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
+        eprintln!(
+            "error: internal failure ({what}{place}); nothing was written. This is a bug: please report it with the command line"
+        );
+    }));
+    let result =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli.command, &ui)));
     match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(failure) => {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(failure)) => {
             ui.clear();
             eprintln!("error: {:#}", failure.error);
             ExitCode::from(failure.code)
+        }
+        Err(_) => {
+            ui.clear();
+            ExitCode::from(failure::INTERNAL_ERROR)
         }
     }
 }

@@ -1,0 +1,169 @@
+//! What a manifest must satisfy before anything prints, photographs or
+//! reads a chart from it: sizes and resolutions that a printer bed can
+//! hold, clear-layer counts in the range `render --clear` accepts, inks in
+//! 0..1, level indices that exist, unique patch ids, patches on the chart.
+//! A hand-edited or corrupted manifest is refused here, with the field
+//! named, instead of panicking or running forever later.
+
+use super::manifest::Manifest;
+use super::spec::{MAX_CLEAR_LAYERS, StackSpec};
+
+/// Largest chart side accepted, mm (any printer bed is smaller).
+pub const MAX_SIDE_MM: f64 = 10_000.0;
+/// Largest resolution accepted per axis, dpi.
+pub const MAX_DPI: u32 = 4800;
+/// Largest plate accepted, dots (the render's cap).
+pub const MAX_DOTS: usize = 400_000_000;
+
+/// The first problem of `m`, naming the field.
+pub fn check_manifest(m: &Manifest) -> Result<(), String> {
+    let c = &m.chart;
+    for (name, v) in [
+        ("chart.width_mm", c.width_mm),
+        ("chart.height_mm", c.height_mm),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v <= MAX_SIDE_MM) {
+            return Err(format!(
+                "{name} is {v}: it must be a length in (0, {MAX_SIDE_MM}] mm"
+            ));
+        }
+    }
+    if c.dpi.iter().any(|&d| d == 0 || d > MAX_DPI) {
+        return Err(format!(
+            "chart.dpi is {:?}: each resolution must be 1..={MAX_DPI} dpi",
+            c.dpi
+        ));
+    }
+    if c.width_px == 0 || c.height_px == 0 || c.width_px.saturating_mul(c.height_px) > MAX_DOTS {
+        return Err(format!(
+            "chart.width_px x height_px is {} x {}: the plates must have 1..={MAX_DOTS} dots",
+            c.width_px, c.height_px
+        ));
+    }
+    check_stack("spec.stack", &m.spec.stack)?;
+    check_stack("stack.spec", &m.stack.spec)?;
+    m.basis.validate().map_err(|e| format!("basis: {e}"))?;
+    for (name, levels) in [
+        ("melanin_levels", &m.melanin_levels),
+        ("hemoglobin_levels", &m.hemoglobin_levels),
+    ] {
+        if levels.iter().any(|v| !v.is_finite()) {
+            return Err(format!("{name} holds a value that is not a finite number"));
+        }
+    }
+    let on_chart = |x: f64, y: f64, size: f64| {
+        [x, y, size].iter().all(|v| v.is_finite())
+            && size > 0.0
+            && x >= 0.0
+            && y >= 0.0
+            && x + size <= c.width_mm + 1e-6
+            && y + size <= c.height_mm + 1e-6
+    };
+    for f in &m.fiducials {
+        if !on_chart(f.x_mm, f.y_mm, f.size_mm) {
+            return Err(format!(
+                "fiducial {:?} lies outside the chart",
+                clip(&f.name)
+            ));
+        }
+    }
+    let mut ids = std::collections::HashSet::new();
+    for p in &m.patches {
+        if !ids.insert(p.id) {
+            return Err(format!("patch id {} appears more than once", p.id));
+        }
+        if p.melanin_index >= m.melanin_levels.len()
+            || p.hemoglobin_index >= m.hemoglobin_levels.len()
+        {
+            return Err(format!(
+                "patch {}: level indices ({}, {}) but the manifest has {} melanin and {} hemoglobin levels",
+                p.id,
+                p.melanin_index,
+                p.hemoglobin_index,
+                m.melanin_levels.len(),
+                m.hemoglobin_levels.len()
+            ));
+        }
+        for (layer, ink) in [("melanin", &p.melanin), ("hemoglobin", &p.hemoglobin)] {
+            if ink
+                .cmyk
+                .iter()
+                .any(|v| !(v.is_finite() && (0.0..=1.0).contains(v)))
+            {
+                return Err(format!(
+                    "patch {}: {layer} CMYK {:?} must be coverages in 0..1",
+                    p.id, ink.cmyk
+                ));
+            }
+        }
+        if !on_chart(p.x_mm, p.y_mm, p.size_mm) {
+            return Err(format!("patch {} lies outside the chart", p.id));
+        }
+    }
+    Ok(())
+}
+
+fn check_stack(name: &str, s: &StackSpec) -> Result<(), String> {
+    if [s.n1, s.n2, s.n3].iter().any(|&n| n > MAX_CLEAR_LAYERS) {
+        return Err(format!(
+            "{name}: clear layers n1 = {}, n2 = {}, n3 = {}; each must be 0..={MAX_CLEAR_LAYERS}",
+            s.n1, s.n2, s.n3
+        ));
+    }
+    Ok(())
+}
+
+fn clip(s: &str) -> String {
+    s.chars().take(60).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chart::{ChartLevels, ChartSpec, build_chart};
+    use crate::color::CmykConverter;
+    use crate::pigment::PigmentBasis;
+
+    fn manifest() -> Manifest {
+        let mut spec = ChartSpec::default_spec();
+        spec.layout.dpi = [36, 60];
+        let basis = PigmentBasis::new([0.3, 0.5, 0.8], [0.3, 0.9, 0.5], [0.1, 0.2, 0.3]).unwrap();
+        build_chart(
+            &spec,
+            &ChartLevels::from_spec(&spec),
+            &basis,
+            &CmykConverter::fallback(),
+            &[],
+        )
+        .unwrap()
+        .manifest
+    }
+
+    #[test]
+    fn a_built_chart_passes_and_each_corruption_is_named() {
+        let good = manifest();
+        assert_eq!(check_manifest(&good), Ok(()));
+        let fails = |f: &dyn Fn(&mut Manifest), hint: &str| {
+            let mut m = good.clone();
+            f(&mut m);
+            let e = check_manifest(&m).unwrap_err();
+            assert!(e.contains(hint), "expected {hint:?} in {e:?}");
+        };
+        fails(&|m| m.chart.width_mm = -55.0, "chart.width_mm");
+        fails(&|m| m.chart.height_mm = 1e308, "chart.height_mm");
+        fails(&|m| m.chart.dpi = [0, 1200], "chart.dpi");
+        fails(&|m| m.spec.stack.n2 = 4_000_000_000, "spec.stack");
+        fails(&|m| m.stack.spec.n3 = 51, "stack.spec");
+        fails(
+            &|m| m.patches[3].melanin.cmyk[0] = 3.0,
+            "patch 4: melanin CMYK",
+        );
+        fails(&|m| m.patches[0].hemoglobin_index = 65536, "level indices");
+        fails(
+            &|m| m.patches[1].id = m.patches[0].id,
+            "appears more than once",
+        );
+        fails(&|m| m.patches[2].x_mm = 1e6, "outside the chart");
+        fails(&|m| m.fiducials[0].size_mm = f64::NAN, "fiducial");
+    }
+}
