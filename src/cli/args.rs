@@ -36,7 +36,7 @@ pub struct RadiometryArgs {
     pub white_reflectance: f32,
 
     /// Radius in pixels of the box filter that removes the white reference photo's noise (0 = off).
-    #[arg(long, value_name = "PX", default_value_t = 3)]
+    #[arg(long, value_name = "PX", default_value_t = skincal::capture::photo_set::WHITE_SMOOTH_PX)]
     pub white_smooth: usize,
 
     /// Code values at or above this fraction of full scale are saturated and masked.

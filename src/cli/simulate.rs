@@ -8,7 +8,7 @@ use skincal::io::write_all_atomic;
 use skincal::sim::photo_files::{print_and_photograph_job, print_photo_files, skin_photo_files};
 use skincal::sim::printer::PrinterDefects;
 use skincal::sim::skin_model::simulate_skin;
-use skincal::sim::{PrintPhotoOptions, VirtualPrinter};
+use skincal::sim::{Placement, PrintPhotoOptions, VirtualPrinter};
 
 use super::Failure;
 use super::progress::Ui;
@@ -76,12 +76,12 @@ struct PrintPhotoArgs {
     camera_size: Option<(usize, usize)>,
 
     /// Chart rotation in the frame, degrees (any angle, negative allowed).
-    #[arg(long, default_value_t = 7.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = Placement::default().rotation_deg, allow_negative_numbers = true)]
     rotation: f64,
 
     /// The chart's longer side as a fraction of the frame's shorter side (0.3..1).
     /// A rotated chart needs less than 1 / (cos a + sin a) to stay in the frame.
-    #[arg(long, default_value_t = 0.85, value_parser = parse_fill)]
+    #[arg(long, default_value_t = Placement::default().fill, value_parser = parse_fill)]
     fill: f64,
 
     /// Offset of the chart centre from the frame centre, X,Y as fractions of the frame's shorter side.

@@ -19,5 +19,5 @@ pub use maps::{
 };
 pub use photo::{
     ClosedLoopError, ComparedPrint, ORIGINAL_SMOOTH_PX, Original, PRINT_SMOOTH_PX, compare_print,
-    reflectance, separate, side_by_side_pngs,
+    reflectance, side_by_side_pngs,
 };

@@ -33,11 +33,9 @@ impl Original {
         radiometry: &Radiometry,
         basis: &PigmentBasis,
     ) -> Result<Self, CaptureError> {
-        let smoothed = box_filter(image, ORIGINAL_SMOOTH_PX);
-        Ok(Original {
-            maps: separate(&smoothed, radiometry, basis)?,
-            reflectance: reflectance(&smoothed, radiometry)?,
-        })
+        let (maps, reflectance) =
+            maps_and_reflectance(&box_filter(image, ORIGINAL_SMOOTH_PX), radiometry, basis)?;
+        Ok(Original { maps, reflectance })
     }
 }
 
@@ -52,14 +50,19 @@ pub fn reflectance(
         .collect())
 }
 
-/// Every pixel of `image` decomposed with `basis`.
-pub fn separate(
+/// Every pixel of `image` decomposed with `basis`, and its [`reflectance`],
+/// from one flat-fielding.
+fn maps_and_reflectance(
     image: &RgbImage,
     radiometry: &Radiometry,
     basis: &PigmentBasis,
-) -> Result<PigmentMaps, CaptureError> {
+) -> Result<(PigmentMaps, Vec<[f32; 3]>), CaptureError> {
     let dens = densities(image, radiometry)?;
-    Ok(dens.decompose(&Decomposer::new(basis), image.width, image.height))
+    let maps = dens.decompose(&Decomposer::new(basis), image.width, image.height);
+    let rgb = (0..image.pixel_count())
+        .map(|i| dens.density(i).map(|v| (-v).exp()))
+        .collect();
+    Ok((maps, rgb))
 }
 
 /// A photographed print compared with its original.
@@ -120,7 +123,7 @@ pub fn compare_print(
     // ~0.5 mm, as the eye does, before separating (the original was
     // averaged the same way).
     let image = box_filter(photo, PRINT_SMOOTH_PX);
-    let maps = separate(&image, radiometry, basis)?;
+    let (maps, photo_rgb) = maps_and_reflectance(&image, radiometry, basis)?;
     let (w, h) = (original.maps.width, original.maps.height);
     let to_photo = |x: f64, y: f64| {
         let x_mm = (x + 0.5) / w as f64 * print_mm[0];
@@ -130,7 +133,6 @@ pub fn compare_print(
     };
     let map_figures =
         compare_maps(&original.maps, &maps, to_photo).ok_or(ClosedLoopError::NoOverlap)?;
-    let photo_rgb = reflectance(&image, radiometry)?;
     let (warped, delta_e00, appearance) = compare_appearance(
         &original.reflectance,
         w,

@@ -58,7 +58,7 @@ pub fn mockup_photo_options(seed: u64) -> PrintPhotoOptions {
 /// printer's defects (`--camera-size 1600x1200 --fill 0.9 --no-defects`).
 pub fn edge_photo_options(seed: u64) -> PrintPhotoOptions {
     let mut options = mockup_photo_options(seed);
-    options.placement.rotation_deg = 7.0;
+    options.placement.rotation_deg = super::camera::Placement::default().rotation_deg;
     options.printer.defects = PrinterDefects::none();
     options
 }
