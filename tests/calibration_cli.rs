@@ -259,11 +259,290 @@ fn two_publishes_at_once_get_two_versions() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+fn spawn_publish(reg: &Path, name: &str) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+        .args([
+            "publish",
+            path(&fitted().join("fit")),
+            "--registry",
+            path(reg),
+            "--name",
+            name,
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// The versions a registry name's index lists, and its version files.
+fn listed_and_present(dir: &Path) -> (Vec<u64>, Vec<String>) {
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("index.json")).unwrap()).unwrap();
+    let listed = index["versions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v["version"].as_u64().unwrap())
+        .collect();
+    let mut files: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('v') && n.ends_with(".json"))
+        .collect();
+    files.sort();
+    (listed, files)
+}
+
+#[test]
+fn sixteen_publishes_at_once_get_distinct_versions_round_after_round() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    for round in 1..=3u64 {
+        let children: Vec<_> = (0..16).map(|_| spawn_publish(&reg, "crowd")).collect();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            assert!(o.status.success(), "round {round}: {}", stderr(&o));
+        }
+        let (listed, files) = listed_and_present(&reg.join("crowd"));
+        let mut sorted = listed.clone();
+        sorted.sort_unstable();
+        assert_eq!(
+            sorted,
+            (1..=16 * round).collect::<Vec<_>>(),
+            "round {round}"
+        );
+        assert_eq!(files.len() as u64, 16 * round);
+        let o = skincal(&["verify", path(&reg)]);
+        assert!(o.status.success(), "round {round}: {}", stderr(&o));
+    }
+}
+
+/// Publishes killed (SIGKILL) at seeded random moments: the next publish is
+/// never blocked, no published version is lost or overwritten, and one
+/// `verify --repair` (or the next publish) leaves a registry that verifies.
+#[test]
+fn killed_publishes_never_leave_the_registry_unverifiable() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    // How long one publish takes here (the shared fit made first), to
+    // spread the kills over it.
+    fitted();
+    let started = std::time::Instant::now();
+    assert!(publish(&reg, "killed", &[]).status.success());
+    let span_ms = started.elapsed().as_millis().max(20) as u64;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(40);
+    let mut published: std::collections::BTreeMap<u64, String> = Default::default();
+    let checksum_of = |v: u64| {
+        Calibration::load(&reg.join(format!("killed/v{v:04}.json")))
+            .unwrap()
+            .checksum
+    };
+    published.insert(1, checksum_of(1));
+    let mut killed = 0;
+    for round in 0..30 {
+        let mut child = spawn_publish(&reg, "killed");
+        std::thread::sleep(std::time::Duration::from_millis(
+            rng.gen_range(0..span_ms * 6 / 5),
+        ));
+        let _ = child.kill();
+        let o = child.wait_with_output().unwrap();
+        killed += usize::from(!o.status.success());
+        if o.status.success() {
+            let out = String::from_utf8_lossy(&o.stdout).into_owned();
+            let v: u64 = out
+                .split("killed@")
+                .nth(1)
+                .and_then(|r| r.split(' ').next())
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("round {round}: {out}"));
+            published.insert(v, checksum_of(v));
+        }
+        if round % 3 == 2 {
+            // The next publish after kills is not blocked, and repairs.
+            let t = std::time::Instant::now();
+            let o = publish(&reg, "killed", &[]);
+            assert!(o.status.success(), "round {round}: {}", stderr(&o));
+            assert!(t.elapsed().as_secs() < 20, "blocked by a dead lock");
+            let out = String::from_utf8_lossy(&o.stdout).into_owned();
+            let v: u64 = out
+                .split("killed@")
+                .nth(1)
+                .unwrap()
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            published.insert(v, checksum_of(v));
+            let o = skincal(&["verify", path(&reg)]);
+            assert!(
+                o.status.success(),
+                "after a publish, round {round}: {}",
+                stderr(&o)
+            );
+        }
+    }
+    eprintln!("{killed} of 30 publishes killed before they finished (one takes {span_ms} ms here)");
+    assert!(
+        killed >= 10,
+        "too few publishes were interrupted to test anything"
+    );
+    let o = skincal(&["verify", "--repair", path(&reg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+    let (listed, files) = listed_and_present(&reg.join("killed"));
+    assert_eq!(listed.len(), files.len());
+    for (v, sum) in &published {
+        assert_eq!(&checksum_of(*v), sum, "v{v} was overwritten");
+        assert!(listed.contains(v), "v{v} was lost");
+    }
+    let left: Vec<String> = std::fs::read_dir(reg.join("killed"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    crash_states_are_repaired(&reg.join("killed"));
+}
+
+/// The states a kill can leave, made exactly (a random kill rarely lands in
+/// the microseconds between a version's link and its index): a version the
+/// index does not list, stray temporary files and a lock file nobody holds.
+fn crash_states_are_repaired(dir: &Path) {
+    let reg = dir.parent().unwrap();
+    let index_path = dir.join("index.json");
+    let mut index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&index_path).unwrap()).unwrap();
+    let dropped = index["versions"].as_array_mut().unwrap().pop().unwrap();
+    std::fs::write(&index_path, serde_json::to_vec_pretty(&index).unwrap()).unwrap();
+    std::fs::write(dir.join(".v0999.json.tmp-4242-1"), b"{\"partial").unwrap();
+    std::fs::write(dir.join(".index.json.tmp-4242-2"), b"").unwrap();
+    std::fs::write(dir.join(".lock"), b"pid 4242\nhost gone\n").unwrap();
+    let o = skincal(&["verify", path(reg)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("not listed in index.json"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("stray temporary"), "{}", stderr(&o));
+    // `verify --repair` mends it...
+    let o = skincal(&["verify", "--repair", path(reg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout_of(&o).contains("listed (its file was not in the index)"),
+        "{}",
+        stdout_of(&o)
+    );
+    let (listed, _) = listed_and_present(dir);
+    assert!(listed.contains(&dropped["version"].as_u64().unwrap()));
+    // ... and so does the next publish, through a lock file nobody holds.
+    let mut index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&index_path).unwrap()).unwrap();
+    index["versions"].as_array_mut().unwrap().pop();
+    std::fs::write(&index_path, serde_json::to_vec_pretty(&index).unwrap()).unwrap();
+    std::fs::write(dir.join(".lock"), b"pid 4242\nhost gone\n").unwrap();
+    std::fs::write(dir.join(".v0998.json.tmp-4242-1"), b"{").unwrap();
+    let t = std::time::Instant::now();
+    let o = publish(reg, "killed", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        t.elapsed().as_secs() < 10,
+        "an abandoned lock file blocked the publish"
+    );
+    assert!(stderr(&o).contains("repaired:"), "{}", stderr(&o));
+    let o = skincal(&["verify", path(reg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// Links planted in a shared registry (a version file, the index, the lock,
+/// a name directory) never make a publish write outside the registry.
+#[cfg(unix)]
+#[test]
+fn planted_symlinks_never_redirect_a_publish() {
+    use std::os::unix::fs::symlink;
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    let outside = dir.path().join("outside");
+    std::fs::create_dir(&outside).unwrap();
+    let victim = outside.join("victim.json");
+    std::fs::write(&victim, b"untouched").unwrap();
+    assert!(publish(&reg, "cal", &[]).status.success());
+    let cal = reg.join("cal");
+    let outside_is_intact = || {
+        let names: Vec<String> = std::fs::read_dir(&outside)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, vec!["victim.json".to_string()], "written outside");
+        assert_eq!(std::fs::read(&victim).unwrap(), b"untouched");
+    };
+    // The next version's file, planted as a link: skipped, never followed.
+    symlink(outside.join("v2.json"), cal.join("v0002.json")).unwrap();
+    let o = publish(&reg, "cal", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout_of(&o).contains("cal@3"), "{}", stdout_of(&o));
+    outside_is_intact();
+    let o = skincal(&["verify", path(&reg)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
+    std::fs::remove_file(cal.join("v0002.json")).unwrap();
+    // The index, as a link to a file outside: replaced, not written through.
+    std::fs::remove_file(cal.join("index.json")).unwrap();
+    symlink(&victim, cal.join("index.json")).unwrap();
+    let o = publish(&reg, "cal", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    outside_is_intact();
+    assert!(
+        !std::fs::symlink_metadata(cal.join("index.json"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    // The lock, as a link: refused.
+    symlink(outside.join("lock"), cal.join(".lock")).unwrap();
+    let o = publish(&reg, "cal", &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
+    outside_is_intact();
+    std::fs::remove_file(cal.join(".lock")).unwrap();
+    // A name directory that is a link to outside: refused.
+    symlink(&outside, reg.join("evil")).unwrap();
+    let o = publish(&reg, "evil", &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not a plain directory"),
+        "{}",
+        stderr(&o)
+    );
+    outside_is_intact();
+    std::fs::remove_file(reg.join("evil")).unwrap();
+    let o = skincal(&["verify", "--repair", path(&reg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+fn stdout_of(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 #[test]
 fn bad_names_and_unwritable_registries_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let reg = dir.path().join("reg");
-    for name in ["../x", "a/b", "", ".hidden", "a..b", "x y"] {
+    for name in [
+        "../x",
+        "a/b",
+        "",
+        ".hidden",
+        "a..b",
+        "x y",
+        "NUL",
+        "x.",
+        "index.json",
+        "v0001.json",
+    ] {
         let o = publish(&reg, name, &[]);
         assert_user_error(&o, "not a valid calibration name", &reg);
     }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
 use skincal::calibration::build::{BuildOptions, from_fit_dir};
-use skincal::calibration::registry::{self, publish, read_index, resolve, verify};
+use skincal::calibration::registry::{self, publish, read_index, repair, resolve, verify};
 use skincal::calibration::{Calibration, CalibrationRef};
 use skincal::fit::MethodName;
 
@@ -30,7 +30,9 @@ pub struct PublishArgs {
     /// The registry directory (created if absent).
     #[arg(long, value_name = "DIR")]
     pub registry: PathBuf,
-    /// Calibration name: letters, digits, '.', '_', '-'.
+    /// Calibration name: 1-64 letters, digits, '.', '_', '-', starting with
+    /// a letter or digit; no trailing '.', no Windows device name (NUL,
+    /// COM1, ...), not index.json or vNNNN.json.
     #[arg(long)]
     pub name: String,
     /// Select this method instead of the best by LOO RMSE.
@@ -77,14 +79,18 @@ pub fn run_publish(args: PublishArgs, ui: &Ui) -> Result<(), Failure> {
         },
     )?;
     ui.step("publishing");
-    let (file, published) = publish(&args.registry, &args.name, calibration)?;
+    let published = publish(&args.registry, &args.name, calibration)?;
     ui.clear();
+    for repair in &published.repairs {
+        eprintln!("repaired: {repair}");
+    }
+    let c = &published.calibration;
     ui.say(&format!(
         "published {} ({}, method {}) -> {}",
-        published.id(),
-        &published.checksum[..12],
-        published.selected_method,
-        file.display()
+        c.id(),
+        &c.checksum[..12],
+        c.selected_method,
+        published.file.display()
     ));
     Ok(())
 }
@@ -92,20 +98,34 @@ pub fn run_publish(args: PublishArgs, ui: &Ui) -> Result<(), Failure> {
 /// Check calibration files, a calibration's versions, or a whole registry.
 ///
 /// Verifies every file's checksum, schema version, shapes and ranges, that
-/// versions run 1..N, and that index.json matches the files. Reports every
+/// no version file is a link, and that index.json matches the files. Reports every
 /// problem found; exit code 2 if there is any.
+///
+/// With --repair, first mends what an interrupted publish can leave behind:
+/// removes stray temporary files and rebuilds index.json from the version
+/// files (a version a killed publish wrote but did not list is listed).
+/// Version files are never changed or deleted.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal verify /shared/calibrations\n  skincal verify /shared/calibrations/ujf-skin/v0003.json"
+    after_help = "Examples:\n  skincal verify /shared/calibrations\n  skincal verify /shared/calibrations/ujf-skin/v0003.json\n  skincal verify --repair /shared/calibrations"
 )]
 pub struct VerifyArgs {
     /// A calibration file, a REGISTRY/NAME directory or a registry.
     #[arg(value_name = "FILE|DIR")]
     pub path: PathBuf,
+    /// Rebuild index.json from the version files and remove stray
+    /// temporary files before verifying.
+    #[arg(long)]
+    pub repair: bool,
 }
 
 /// Runs `skincal verify`.
 pub fn run_verify(args: VerifyArgs, ui: &Ui) -> Result<(), Failure> {
+    if args.repair && args.path.is_dir() {
+        for done in repair(&args.path)? {
+            ui.say(&format!("repaired: {done}"));
+        }
+    }
     let problems = verify(&args.path);
     if problems.is_empty() {
         ui.say(&format!("{}: ok", args.path.display()));
