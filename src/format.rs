@@ -70,6 +70,9 @@ pub enum FormatErrorKind {
         file: &'static str,
         written_by: &'static str,
     },
+    /// It parses, but its values contradict the schema or each other
+    /// (a negative RMSE, counts that disagree); `reason` names the field.
+    Invalid { file: &'static str, reason: String },
     /// Its major schema version is not the one this skincal reads.
     Version {
         found: String,
@@ -100,6 +103,9 @@ impl std::fmt::Display for FormatError {
                 f,
                 "its \"format\" is {found:?}, expected {expected:?}: not a {file} written by {written_by}"
             ),
+            FormatErrorKind::Invalid { file, reason } => {
+                write!(f, "not a usable {file}: {}", clip(reason))
+            }
             FormatErrorKind::Version {
                 found,
                 major,
@@ -134,7 +140,33 @@ struct Header {
 /// At most this many characters of a parser's message are quoted back.
 const MAX_QUOTED: usize = 200;
 
+/// A file's checks against itself, run by every reader after parsing:
+/// ranges, finiteness, counts and shapes that must agree. The message names
+/// the field (`comparison.maps.melanin.correlation is 1e30, expected -1..1`).
+pub trait SelfCheck {
+    fn self_check(&self) -> Result<(), String>;
+}
+
 impl FileFormat {
+    /// An [`FormatErrorKind::Invalid`] error of this format naming `path`.
+    pub fn invalid(&self, path: &Path, reason: String) -> FormatError {
+        FormatError {
+            path: Some(path.to_path_buf()),
+            kind: FormatErrorKind::Invalid {
+                file: self.file,
+                reason,
+            },
+        }
+    }
+
+    /// Runs `value`'s [`SelfCheck`], as an error naming `path`.
+    pub fn self_check<T: SelfCheck>(&self, path: &Path, value: T) -> Result<T, FormatError> {
+        value
+            .self_check()
+            .map_err(|reason| self.invalid(path, reason))?;
+        Ok(value)
+    }
+
     /// The major version this skincal reads (the first field of [`Self::version`]).
     pub fn major(&self) -> &'static str {
         self.version.split('.').next().unwrap_or(self.version)
@@ -246,8 +278,10 @@ pub fn read_to_string(path: &Path) -> Result<String, FormatError> {
     })
 }
 
-/// `s` cut to [`MAX_QUOTED`] characters (an input is never echoed whole).
-fn clip(s: &str) -> String {
+/// `s` cut to [`MAX_QUOTED`] characters, an ellipsis marking the cut (an
+/// input is never echoed whole): every message that quotes input or a
+/// parser's report passes through it.
+pub fn clip(s: &str) -> String {
     match s.char_indices().nth(MAX_QUOTED) {
         Some((i, _)) => format!("{}…", &s[..i]),
         None => s.to_string(),

@@ -121,6 +121,72 @@ pub fn available_memory_bytes() -> Option<u64> {
     Some(kib * 1024)
 }
 
+/// Sections now running under [`contain_panic`].
+static CONTAINED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Runs a dependency's decoder on untrusted bytes, turning a panic inside
+/// it (also on its worker threads, which propagate to the caller) into an
+/// error message. Some decoders assert on malformed input (polars' Parquet
+/// reader does, on a damaged bitmap): for skincal that is a damaged file, to
+/// be refused like any other.
+pub fn contain_panic<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    use std::sync::atomic::Ordering;
+    CONTAINED.fetch_add(1, Ordering::SeqCst);
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    CONTAINED.fetch_sub(1, Ordering::SeqCst);
+    result.map_err(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".into());
+        crate::format::clip(&what)
+    })
+}
+
+/// Whether a [`contain_panic`] section is running (a panic hook stays
+/// silent then: the panic becomes an ordinary error).
+pub fn panic_is_contained() -> bool {
+    CONTAINED.load(std::sync::atomic::Ordering::SeqCst) > 0
+}
+
+/// Environment variable that caps the memory skincal plans to use, MiB
+/// (for shared machines and CI; the available memory caps it anyway).
+pub const MEMORY_LIMIT_VAR: &str = "SKINCAL_MEMORY_LIMIT_MB";
+
+/// The memory a command may plan to use now, bytes: what the system can
+/// give (Linux `MemAvailable`), lowered by [`MEMORY_LIMIT_VAR`] when set;
+/// `None` when neither is known.
+pub fn memory_budget_bytes() -> Option<u64> {
+    let limit = std::env::var(MEMORY_LIMIT_VAR)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .map(|mb| mb << 20);
+    match (available_memory_bytes(), limit) {
+        (Some(a), Some(l)) => Some(a.min(l)),
+        (a, l) => a.or(l),
+    }
+}
+
+/// Refuses work whose estimated peak memory (`needed`, bytes) exceeds the
+/// [`memory_budget_bytes`]: the message states both, in MiB, and `advice`
+/// (what to change). Passes where no budget is known.
+pub fn check_memory(what: &str, needed: u64, advice: &str) -> Result<(), String> {
+    match memory_budget_bytes() {
+        Some(budget) if needed > budget => Err(format!(
+            "{what} would need about {} MiB of memory, {} MiB is available{}: {advice}",
+            needed >> 20,
+            budget >> 20,
+            if std::env::var_os(MEMORY_LIMIT_VAR).is_some() {
+                format!(" (with {MEMORY_LIMIT_VAR} set)")
+            } else {
+                String::new()
+            }
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The current time in UTC as ISO 8601 (`2026-12-12T21:30:05Z`).
 pub fn utc_timestamp() -> String {
     let secs = std::time::SystemTime::now()

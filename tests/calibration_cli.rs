@@ -523,6 +523,57 @@ fn planted_symlinks_never_redirect_a_publish() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// A render that would not fit the memory budget is refused before any
+/// allocation, with the estimate; one that fits runs.
+#[test]
+fn a_render_too_large_for_memory_is_refused_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    assert!(publish(&reg, "mem", &[]).status.success());
+    let skin = dir.path().join("skin");
+    let o = skincal(&[
+        "simulate",
+        "skin",
+        "--size",
+        "160x120",
+        "-o",
+        path(&skin),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let render = |width: &str, limit_mb: &str, out: &Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+            .env("SKINCAL_MEMORY_LIMIT_MB", limit_mb)
+            .args([
+                "render",
+                path(&skin.join("skin.tiff")),
+                "--white",
+                path(&skin.join("white.tiff")),
+                "--calibration",
+                "mem",
+                "--registry",
+                path(&reg),
+                "--width-mm",
+                width,
+                "-o",
+                path(out),
+            ])
+            .output()
+            .unwrap()
+    };
+    let big = dir.path().join("big");
+    let o = render("2000", "2000", &big);
+    assert_user_error(&o, "would need about", &big);
+    assert!(
+        stderr(&o).contains("SKINCAL_MEMORY_LIMIT_MB"),
+        "{}",
+        stderr(&o)
+    );
+    let small = dir.path().join("small");
+    let o = render("40", "2000", &small);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 fn stdout_of(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }

@@ -332,3 +332,27 @@ fn corrupted_manifests_are_refused_naming_the_field() {
         assert_user_error(&o, hint, &meas);
     }
 }
+
+/// A photo that would not fit the memory budget is refused before any
+/// allocation, naming what to change.
+#[test]
+fn a_print_photo_too_large_for_memory_is_refused_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let chart = common::make_target(dir.path(), "90,150");
+    let out = dir.path().join("photo");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+        .env("SKINCAL_MEMORY_LIMIT_MB", "500")
+        .args([
+            "simulate",
+            "print-photo",
+            "--target",
+            common::path(&chart.join("manifest.json")),
+            "--camera-size",
+            "8000x6000",
+            "-o",
+            common::path(&out),
+        ])
+        .output()
+        .unwrap();
+    common::assert_user_error(&o, "smaller --camera-size", &out);
+}

@@ -199,8 +199,12 @@ impl Calibration {
                 "checksum mismatch: the file says {stated:.16}…, its content hashes to {actual:.16}… — it was changed after publishing"
             )));
         }
-        let cal: Calibration = serde_json::from_value(value)
-            .map_err(|e| invalid(format!("does not match schema {SCHEMA_VERSION}: {e}")))?;
+        let cal: Calibration = serde_json::from_value(value).map_err(|e| {
+            invalid(format!(
+                "does not match schema {SCHEMA_VERSION}: {}",
+                crate::format::clip(&e.to_string())
+            ))
+        })?;
         cal.validate()?;
         Ok(cal)
     }
@@ -231,15 +235,43 @@ impl Calibration {
                 }
             }
         }
+        for (m, models) in &self.models {
+            for l in Layer::BOTH {
+                models
+                    .layer(l)
+                    .validate()
+                    .map_err(|p| invalid(format!("models.{m}.{}: {p}", l.name())))?;
+            }
+        }
         self.baked.validate().map_err(invalid)?;
-        let b = &self.basis;
-        if b.melanin
+        self.basis
+            .validate()
+            .map_err(|e| invalid(format!("basis: {e}")))?;
+        self.device
+            .stack
+            .check()
+            .map_err(|m| invalid(format!("device.stack: {m}")))?;
+        let dpi = self.device.dpi;
+        if dpi
             .iter()
-            .chain(&b.hemoglobin)
-            .chain(&b.origin)
-            .any(|v| !v.is_finite())
+            .any(|&d| d == 0 || d > crate::chart::spec::MAX_DPI)
         {
-            return Err(invalid("the basis has non-finite values"));
+            return Err(invalid(format!(
+                "device.dpi {dpi:?}: each must be 1..={}",
+                crate::chart::spec::MAX_DPI
+            )));
+        }
+        for f in &self.validation.methods {
+            let scores = [&f.melanin.scores, &f.hemoglobin.scores, &f.both];
+            if scores
+                .iter()
+                .any(|s| !(s.rmse.is_finite() && s.rmse >= 0.0))
+            {
+                return Err(invalid(format!(
+                    "validation.methods.{}: an RMSE is negative or not finite",
+                    f.method
+                )));
+            }
         }
         Ok(())
     }
@@ -334,7 +366,8 @@ impl CalibrationRef {
             Some((n, v)) => {
                 let v = v.trim_start_matches('v').parse::<u32>().map_err(|_| {
                     invalid(format!(
-                        "'{s}': the version after @ must be a number, e.g. {n}@3"
+                        "'{}': the version after @ must be a number, e.g. NAME@3",
+                        crate::format::clip(s)
                     ))
                 })?;
                 (n, Some(v))

@@ -123,16 +123,19 @@ fn decode(path: &Path, what: &'static str) -> Result<DynamicImage, CaptureError>
         path: path.to_path_buf(),
         reason: e.to_string(),
     };
-    ImageReader::open(path)
-        .map_err(open_error)?
+    let decode_error = |reason: String| CaptureError::Decode {
+        what,
+        path: path.to_path_buf(),
+        reason: crate::format::clip(&reason),
+    };
+    let bytes = std::fs::read(path).map_err(open_error)?;
+    super::complete::check_complete(&bytes).map_err(decode_error)?;
+    let reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(open_error)?
-        .decode()
-        .map_err(|e| CaptureError::Decode {
-            what,
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })
+        .map_err(open_error)?;
+    crate::io::contain_panic(|| reader.decode())
+        .map_err(|what| decode_error(format!("the decoder failed: {what}")))?
+        .map_err(|e| decode_error(e.to_string()))
 }
 
 /// Encodes a single-channel 32-bit float TIFF (NaN kept as NaN).

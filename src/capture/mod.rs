@@ -4,6 +4,7 @@
 //!
 //! Fits nothing.
 
+pub mod complete;
 pub mod edge;
 pub mod homography;
 pub mod image_file;

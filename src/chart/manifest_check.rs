@@ -6,12 +6,11 @@
 //! named, instead of panicking or running forever later.
 
 use super::manifest::Manifest;
-use super::spec::{MAX_CLEAR_LAYERS, StackSpec};
+use super::spec::StackSpec;
 
 /// Largest chart side accepted, mm (any printer bed is smaller).
 pub const MAX_SIDE_MM: f64 = 10_000.0;
-/// Largest resolution accepted per axis, dpi.
-pub const MAX_DPI: u32 = 4800;
+pub use super::spec::MAX_DPI;
 /// Largest plate accepted, dots (the render's cap).
 pub const MAX_DOTS: usize = 400_000_000;
 
@@ -42,6 +41,10 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
     }
     check_stack("spec.stack", &m.spec.stack)?;
     check_stack("stack.spec", &m.stack.spec)?;
+    check_print_order(m)?;
+    for (key, file) in &m.files {
+        check_file_name(&format!("files.{}", clip(key)), file)?;
+    }
     m.basis.validate().map_err(|e| format!("basis: {e}"))?;
     for (name, levels) in [
         ("melanin_levels", &m.melanin_levels),
@@ -66,6 +69,14 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
                 clip(&f.name)
             ));
         }
+    }
+    // A chart is read patch by patch; a render job (`render` set) has none.
+    if m.render.is_none() && (m.patches.is_empty() || m.fiducials.is_empty()) {
+        return Err(format!(
+            "a chart manifest needs patches and fiducials, this one has {} and {}",
+            m.patches.len(),
+            m.fiducials.len()
+        ));
     }
     let mut ids = std::collections::HashSet::new();
     for p in &m.patches {
@@ -104,10 +115,53 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
 }
 
 fn check_stack(name: &str, s: &StackSpec) -> Result<(), String> {
-    if [s.n1, s.n2, s.n3].iter().any(|&n| n > MAX_CLEAR_LAYERS) {
+    s.check().map_err(|m| format!("{name}: {m}"))
+}
+
+/// Every step a known layer printed 1..=MAX_CLEAR_LAYERS times, its plates
+/// inside the chart's directory, and a white step when the stack has white.
+fn check_print_order(m: &Manifest) -> Result<(), String> {
+    const LAYERS: [&str; 4] = ["white", "clear", "hemoglobin", "melanin"];
+    let max = super::spec::MAX_CLEAR_LAYERS;
+    for (i, step) in m.stack.print_order.iter().enumerate() {
+        let at = format!("stack.print_order[{i}]");
+        if !LAYERS.contains(&step.layer.as_str()) {
+            return Err(format!(
+                "{at}.layer is '{}', expected one of {}",
+                clip(&step.layer),
+                LAYERS.join(", ")
+            ));
+        }
+        if !(1..=max).contains(&step.passes) {
+            return Err(format!(
+                "{at}.passes is {}, expected 1..={max}",
+                step.passes
+            ));
+        }
+        for plate in step.plates.iter().chain(&step.contone) {
+            check_file_name(&format!("{at}.plates"), plate)?;
+        }
+    }
+    let has_white = m.stack.print_order.iter().any(|s| s.layer == "white");
+    if m.stack.spec.white && !has_white {
+        return Err("stack.print_order has no white layer, but stack.spec.white is true".into());
+    }
+    Ok(())
+}
+
+/// A file named by a manifest must lie inside the manifest's directory: a
+/// relative path without `..`, a root or a drive.
+fn check_file_name(field: &str, name: &str) -> Result<(), String> {
+    use std::path::Component;
+    let path = std::path::Path::new(name);
+    let inside = !name.is_empty()
+        && path
+            .components()
+            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
+    if !inside {
         return Err(format!(
-            "{name}: clear layers n1 = {}, n2 = {}, n3 = {}; each must be 0..={MAX_CLEAR_LAYERS}",
-            s.n1, s.n2, s.n3
+            "{field}: '{}' is not a file inside the chart's directory (absolute paths and '..' are refused)",
+            clip(name)
         ));
     }
     Ok(())

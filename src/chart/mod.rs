@@ -130,7 +130,7 @@ pub fn build_chart(
     let layout = Layout::new(&spec.layout, levels.melanin.len(), levels.hemoglobin.len())?;
     let dpi = spec.layout.dpi;
     let needed = planned_bytes(&layout, dpi, spec.stack.white);
-    if let Some(available) = crate::io::available_memory_bytes() {
+    if let Some(available) = crate::io::memory_budget_bytes() {
         // The plates are held once in memory and once more while hashing and
         // writing is not streamed: ask for twice their size.
         if 2 * needed > available {

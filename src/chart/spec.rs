@@ -158,6 +158,23 @@ pub struct StackSpec {
     pub white: bool,
 }
 
+impl StackSpec {
+    /// Each clear count within `0..=MAX_CLEAR_LAYERS` (the one bound every
+    /// reader of a stack applies: `render --clear`, manifests, calibrations).
+    pub fn check(&self) -> Result<(), String> {
+        if [self.n1, self.n2, self.n3]
+            .iter()
+            .any(|&n| n > MAX_CLEAR_LAYERS)
+        {
+            return Err(format!(
+                "clear layers n1 = {}, n2 = {}, n3 = {}; each must be 0..={MAX_CLEAR_LAYERS}",
+                self.n1, self.n2, self.n3
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Colour conversion.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -244,11 +261,7 @@ impl ChartSpec {
                 l.dpi
             ));
         }
-        let s = &self.stack;
-        if [s.n1, s.n2, s.n3].iter().any(|&n| n > MAX_CLEAR_LAYERS) {
-            return bad(format!("stack clear counts must be 0..={MAX_CLEAR_LAYERS}"));
-        }
-        Ok(())
+        self.stack.check().or_else(bad)
     }
 }
 

@@ -104,7 +104,12 @@ pub fn main() -> ExitCode {
     // thread) ends the command with exit code 1 and one short message
     // instead of a backtrace; outputs are written atomically at the end of
     // each command, so nothing is left half-written.
+    static PANICKED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
     std::panic::set_hook(Box::new(|info| {
+        if skincal::io::panic_is_contained() {
+            return;
+        }
+        PANICKED.store(true, std::sync::atomic::Ordering::SeqCst);
         let what = info
             .payload()
             .downcast_ref::<&str>()
@@ -121,7 +126,10 @@ pub fn main() -> ExitCode {
     }));
     let result =
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli.command, &ui)));
+    // A panic on a thread that nobody joined still fails the command.
+    let panicked = PANICKED.load(std::sync::atomic::Ordering::SeqCst);
     match result {
+        Ok(Ok(())) if panicked => ExitCode::from(failure::INTERNAL_ERROR),
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(failure)) => {
             ui.clear();

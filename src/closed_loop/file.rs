@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::maps::MockupComparison;
-use crate::format::{FileFormat, FormatError};
+use crate::format::{FileFormat, FormatError, SelfCheck};
 
 /// The format name of `closed-loop.json`.
 pub const CLOSED_LOOP_FORMAT: &str = "skincal.closed-loop";
@@ -49,6 +49,25 @@ impl ClosedLoopFile {
     /// without a `schema_version`, reads as 1.0.0).
     pub fn read(path: &Path) -> Result<Self, FormatError> {
         let text = crate::format::read_to_string(path)?;
-        CLOSED_LOOP.parse_json_or_legacy(path, &text, CLOSED_LOOP_SCHEMA_VERSION)
+        let file: Self =
+            CLOSED_LOOP.parse_json_or_legacy(path, &text, CLOSED_LOOP_SCHEMA_VERSION)?;
+        CLOSED_LOOP.self_check(path, file)
+    }
+}
+
+impl SelfCheck for ClosedLoopFile {
+    fn self_check(&self) -> Result<(), String> {
+        if !(self.mockup_width_mm.is_finite() && self.mockup_width_mm > 0.0) {
+            return Err(format!(
+                "mockup_width_mm is {}, expected a positive width",
+                self.mockup_width_mm
+            ));
+        }
+        self.comparison
+            .check()
+            .map_err(|m| format!("comparison.{m}"))?;
+        self.conventional
+            .check()
+            .map_err(|m| format!("conventional.{m}"))
     }
 }

@@ -45,6 +45,48 @@ pub struct MockupComparison {
     pub appearance: Option<AppearanceDifference>,
 }
 
+impl MapAgreement {
+    /// RMSE non-negative, mean finite, correlation in -1..1.
+    fn check(&self) -> Result<(), String> {
+        let r = self.rmse_percent_of_range;
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(format!("rmse_percent_of_range is {r}, expected >= 0"));
+        }
+        if !self.mean_difference.is_finite() {
+            return Err("mean_difference is not finite".into());
+        }
+        let c = self.correlation;
+        if !(-1.0..=1.0).contains(&c) {
+            return Err(format!("correlation is {c}, expected -1..1"));
+        }
+        Ok(())
+    }
+}
+
+impl MockupComparison {
+    /// The figures' ranges (see [`MapAgreement`]; ΔE00 `0 <= mean, p95 <= max`).
+    pub fn check(&self) -> Result<(), String> {
+        self.maps
+            .melanin
+            .check()
+            .map_err(|m| format!("maps.melanin.{m}"))?;
+        self.maps
+            .hemoglobin
+            .check()
+            .map_err(|m| format!("maps.hemoglobin.{m}"))?;
+        if let Some(a) = &self.appearance {
+            let ordered = a.mean >= 0.0 && a.p95 >= 0.0 && a.mean <= a.max && a.p95 <= a.max;
+            if !(a.max.is_finite() && ordered) {
+                return Err(format!(
+                    "appearance ΔE00 mean {}, p95 {}, max {}: expected 0 <= mean, p95 <= max",
+                    a.mean, a.p95, a.max
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Per original pixel: the mockup's colour there (linear RGB relative to
 /// white, NaN where it has none) and the CIEDE2000 against the original
 /// (NaN where either is masked). Colours are read as linear sRGB under D65

@@ -18,6 +18,7 @@ pub mod folds;
 pub mod lut;
 pub mod method;
 pub mod mlp;
+pub mod model_check;
 pub mod regression;
 pub mod summary;
 pub mod tables;

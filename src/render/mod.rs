@@ -24,6 +24,23 @@ use crate::pigment::PigmentMaps;
 /// Most printer dots a render accepts per plane (about a 300 × 300 mm print at 720 × 1200 dpi).
 pub const MAX_DOTS: usize = 400_000_000;
 
+/// Peak memory of a render per printed dot, bytes: the eight 16-bit
+/// coverage planes and the ink mask (17), the 8-bit planes being
+/// error-diffused, the two uncompressed contone CMYK files (8) and the
+/// packed plates, partly overlapping in time. Measured peak RSS: 23.6 B per
+/// dot (+70 MB) from 4 to 63 million dots (docs/benchmarks.md, "Memory").
+pub const RENDER_BYTES_PER_DOT: u64 = 25;
+
+/// Refuses a print of `dots` that would not fit in memory now.
+fn check_render_memory(dots: usize) -> Result<(), RenderError> {
+    crate::io::check_memory(
+        &format!("a print of {dots} dots"),
+        dots as u64 * RENDER_BYTES_PER_DOT + (80 << 20),
+        "print narrower (--width-mm) or free memory",
+    )
+    .map_err(RenderError::Invalid)
+}
+
 /// Why a print job cannot be made.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -125,6 +142,8 @@ pub fn render_conventional(
             settings.width_mm
         )));
     }
+    // The conventional print holds each dot's sRGB and CMYK besides.
+    check_render_memory(wx * hy * 2)?;
     let (sx, sy) = (w as f64 / wx as f64, h as f64 / hy as f64);
     let srgb = crate::color::Transfer::Srgb;
     let colours: Vec<Option<[u16; 3]>> = (0..wx * hy)
@@ -224,6 +243,7 @@ pub fn render(
             settings.width_mm, dpi[0], dpi[1]
         )));
     }
+    check_render_memory(wx * hy)?;
     let baked = &calibration.baked;
     let (rm, rh) = (calibration.range.c_m, calibration.range.c_h);
     let sx = maps.width as f64 / wx as f64;

@@ -29,9 +29,34 @@ pub fn print_and_photograph_job(
 ) -> Result<(Manifest, PrintPhoto), SimError> {
     let manifest = read_manifest(manifest_path)?;
     let dir = manifest_path.parent().unwrap_or(Path::new(""));
+    check_memory(&manifest, options).map_err(|reason| SimError::Manifest {
+        path: manifest_path.to_path_buf(),
+        reason,
+    })?;
     let planes = read_planes(&manifest, dir)?;
     let photo = print_and_photograph(&manifest, &planes, options);
     Ok((manifest, photo))
+}
+
+/// Refuses a print and photo that would not fit in memory now. Measured
+/// peak RSS (docs/benchmarks.md, "Memory"): about 16 B per plate dot (eight
+/// 1-bit plates unpacked to a byte, and decoded once more), 78 B per camera
+/// pixel (three 16-bit frames, their encodings, the print grid at 1.5 cells
+/// per pixel) and 150 MB besides.
+fn check_memory(manifest: &Manifest, options: &PrintPhotoOptions) -> Result<(), String> {
+    let dots = (manifest.chart.width_px as u64) * (manifest.chart.height_px as u64);
+    let pixels = (options.camera.width as u64) * (options.camera.height as u64);
+    crate::io::check_memory(
+        &format!(
+            "printing {} x {} dots and photographing them at {} x {} px",
+            manifest.chart.width_px,
+            manifest.chart.height_px,
+            options.camera.width,
+            options.camera.height
+        ),
+        16 * dots + 80 * pixels + (150 << 20),
+        "photograph with a smaller --camera-size, or print a smaller chart",
+    )
 }
 
 /// `chart.tiff`, `white.tiff`, `dark.tiff`, `truth.json` and `preview.png`

@@ -126,13 +126,19 @@ pub fn read_pairs_file(path: &Path) -> Result<Vec<AdjectivePair>, PairsError> {
         path: path.display().to_string(),
         reason: e.to_string(),
     })?;
-    parse_pairs(&text).map_err(|e| PairsError::Invalid(format!("{}: {e}", path.display())))
+    parse_pairs(&text).map_err(|e| {
+        PairsError::Invalid(format!(
+            "{}: {}",
+            path.display(),
+            crate::format::clip(&e.to_string())
+        ))
+    })
 }
 
 /// Parses and checks a pairs file's text.
 pub fn parse_pairs(text: &str) -> Result<Vec<AdjectivePair>, PairsError> {
     let file: PairsFile = toml::from_str(text).map_err(|e| {
-        let mut message = e.message().to_string();
+        let mut message = crate::format::clip(e.message());
         if let Some(span) = e.span() {
             let line = text[..span.start.min(text.len())].lines().count().max(1);
             message = format!("line {line}: {message}");

@@ -36,7 +36,7 @@ pub use super::pairs::AdjectivePair;
 pub const SCALE: (i32, i32) = (-5, 5);
 
 /// Most offending lines or cells named in one error message.
-const MAX_LISTED: usize = 20;
+const MAX_LISTED: usize = 8;
 
 /// A table of strings as read from a CSV file: a header and data rows
 /// (`None` = empty cell). Row `i` of `rows` is CSV line `i + 2`.
@@ -235,21 +235,30 @@ pub enum RatingsError {
     Several(Vec<RatingsError>),
 }
 
+/// Names in backquotes, each cut to 40 characters, at most [`MAX_LISTED`].
 fn quoted(names: &[String]) -> String {
     if names.is_empty() {
         return "none".to_string();
     }
-    names
-        .iter()
-        .map(|n| format!("`{n}`"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    list(names.iter().map(|n| format!("`{}`", cut(n))))
 }
 
+/// `s` cut to 40 characters, an ellipsis marking the cut.
+fn cut(s: &str) -> String {
+    match s.char_indices().nth(40) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
+/// A cell as `line N (`column` = "value")`, column and value cut to 40
+/// characters (a message never echoes a sheet).
 fn cell_text(cell: &SheetCell) -> String {
     format!(
         "line {} (`{}` = \"{}\")",
-        cell.line, cell.column, cell.value
+        cell.line,
+        cut(&cell.column),
+        cut(&cell.value)
     )
 }
 
@@ -259,7 +268,7 @@ fn list(items: impl Iterator<Item = String>) -> String {
     let mut text = items
         .iter()
         .take(MAX_LISTED)
-        .cloned()
+        .map(|item| crate::format::clip(item))
         .collect::<Vec<_>>()
         .join(", ");
     if items.len() > MAX_LISTED {
@@ -803,11 +812,11 @@ mod tests {
         }
         let message = error(&csv, None);
         assert!(
-            message.contains("line 2 ") && message.contains("line 21 "),
+            message.contains("line 2 ") && message.contains("line 9 "),
             "{message}"
         );
-        assert!(!message.contains("line 22 "), "{message}");
-        assert!(message.contains("and 5 more"), "{message}");
+        assert!(!message.contains("line 10 "), "{message}");
+        assert!(message.contains("and 17 more"), "{message}");
         match parse_ratings(&table(&csv), &pairs(), None).unwrap_err() {
             RatingsError::OffScale { cells } => assert_eq!(cells.len(), 25),
             other => panic!("{other:?}"),
@@ -926,7 +935,7 @@ mod tests {
         let message = parse_ratings(&table(&template), &paper, None)
             .unwrap_err()
             .to_string();
-        assert!(message.contains("and 19 more"), "{message}");
+        assert!(message.contains("and 31 more"), "{message}");
         let mut filled = String::new();
         for (i, line) in template.lines().enumerate() {
             if i == 0 {

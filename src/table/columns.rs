@@ -44,12 +44,19 @@ pub type TextTable = (Vec<String>, Vec<Vec<Option<String>>>);
 /// cell (`None` where empty). For tables people fill in by hand, whose cells
 /// are validated one by one afterwards.
 pub fn read_text_csv(path: &std::path::Path) -> Result<TextTable, String> {
+    super::check_csv_file(path)?;
     let df = CsvReadOptions::default()
         .with_has_header(true)
         .with_infer_schema_length(Some(0))
         .try_into_reader_with_file_path(Some(path.to_path_buf()))
         .and_then(|r| r.finish())
-        .map_err(|e| format!("cannot read '{}' as CSV: {e}", path.display()))?;
+        .map_err(|e| {
+            format!(
+                "cannot read '{}' as CSV: {}",
+                path.display(),
+                crate::format::clip(&e.to_string())
+            )
+        })?;
     let header: Vec<String> = df
         .get_column_names()
         .iter()

@@ -7,6 +7,7 @@
 //! tables (`loo.parquet`, `curves.csv`) are `fit::tables`.
 
 pub mod columns;
+pub mod csv_shape;
 pub mod schema;
 
 use polars::prelude::*;
@@ -40,14 +41,16 @@ impl TableError {
 pub fn read_measurements(path: &std::path::Path) -> Result<DataFrame, TableError> {
     let bad = |e: PolarsError| {
         TableError::Read(format!(
-            "cannot read '{}' as a measurement table: {e}",
-            path.display()
+            "cannot read '{}' as a measurement table: {}",
+            path.display(),
+            crate::format::clip(&e.to_string())
         ))
     };
     let is_csv = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv {
+        check_csv_file(path).map_err(TableError::Read)?;
         CsvReadOptions::default()
             .with_has_header(true)
             .try_into_reader_with_file_path(Some(path.to_path_buf()))
@@ -56,8 +59,22 @@ pub fn read_measurements(path: &std::path::Path) -> Result<DataFrame, TableError
     } else {
         let file = std::fs::File::open(path)
             .map_err(|e| TableError::Read(format!("cannot read '{}': {e}", path.display())))?;
-        ParquetReader::new(file).finish().map_err(bad)
+        crate::io::contain_panic(|| ParquetReader::new(file).finish())
+            .map_err(|what| {
+                TableError::Read(format!(
+                    "'{}' is a damaged Parquet file (the reader failed: {what})",
+                    path.display()
+                ))
+            })?
+            .map_err(bad)
     }
+}
+
+/// Reads `path` and checks its CSV shape ([`csv_shape::check`]); the
+/// message names the file and the line.
+pub fn check_csv_file(path: &std::path::Path) -> Result<(), String> {
+    let text = crate::format::read_to_string(path).map_err(|e| e.to_string())?;
+    csv_shape::check(&text).map_err(|m| format!("'{}': {m}", path.display()))
 }
 
 use schema::{CHANNELS, FLAGS, INKS};

@@ -1,0 +1,65 @@
+//! Every file loader under seeded mutation (`support/fuzz.rs`): a few
+//! thousand mutated manifests, calibrations (resealed with a valid checksum
+//! and not), basis, closed-loop, ingest, summary and index files,
+//! measurement tables (CSV and Parquet), adjective pairs, rating sheets and
+//! PNG/JPEG/TIFF images. None may panic or hang, no refusal may echo more
+//! than 1000 characters, and each known-bad edit (the hardening issue's
+//! reproducers) must be refused. The longer run is `cargo bench --bench fuzz`.
+
+#[path = "support/fuzz.rs"]
+mod fuzz;
+
+use std::sync::OnceLock;
+
+fn seeds() -> &'static (tempfile::TempDir, fuzz::SeedFiles) {
+    static SEEDS: OnceLock<(tempfile::TempDir, fuzz::SeedFiles)> = OnceLock::new();
+    SEEDS.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let files = fuzz::seed_files(dir.path());
+        (dir, files)
+    })
+}
+
+fn report(name: &str, t: &fuzz::Tally) {
+    eprintln!(
+        "{name}: {} cases, {} accepted, {} refused, {} panics, {} hangs, {} wrongly accepted, {} over-long messages",
+        t.cases, t.accepted, t.refused, t.panics, t.hangs, t.wrongly_accepted, t.long_messages
+    );
+    for e in &t.examples {
+        eprintln!("  {e}");
+    }
+}
+
+#[test]
+fn known_bad_files_are_refused() {
+    let (_, files) = seeds();
+    let loaders = fuzz::loaders(files);
+    let work = tempfile::tempdir().unwrap();
+    fuzz::check_seeds(&loaders, work.path());
+    let cases = fuzz::bad_cases();
+    let tally = fuzz::run_bad(&loaders, &cases, work.path());
+    report("known-bad", &tally);
+    assert_eq!(tally.cases, cases.len());
+    assert!(tally.clean(), "see the cases above");
+    assert_eq!(tally.refused, cases.len());
+}
+
+#[test]
+fn mutated_files_never_panic_hang_or_echo() {
+    let (_, files) = seeds();
+    let loaders = fuzz::loaders(files);
+    let work = tempfile::tempdir().unwrap();
+    // Quiet: the panics being counted would otherwise print their messages.
+    std::panic::set_hook(Box::new(|_| {}));
+    let tally = fuzz::run_random(&loaders, 200, 20261217, work.path());
+    let _ = std::panic::take_hook();
+    report("random", &tally);
+    assert_eq!(tally.cases, 200 * loaders.len());
+    assert!(tally.clean(), "see the cases above");
+    // The harness must reach past the first check: some mutations of every
+    // kind are accepted (harmless edits), most are refused.
+    assert!(
+        tally.accepted > 0 && tally.refused > tally.cases / 4,
+        "{tally:?}"
+    );
+}
