@@ -55,7 +55,7 @@ fn main() {
         let dens = densities(&image, &radiometry).expect("radiometry");
         let flat = t.elapsed().as_secs_f64();
         let reg = register(
-            &luminance(&dens),
+            &luminance(&dens, image.width),
             image.width,
             image.height,
             &manifest.fiducials,

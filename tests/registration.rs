@@ -29,7 +29,7 @@ fn finds_the_chart_at_any_rotation_within_a_pixel() {
             ],
         );
         let (image, r) = load_photo(&photos);
-        let lum = luminance(&densities(&image, &r).unwrap());
+        let lum = luminance(&densities(&image, &r).unwrap(), image.width);
         let reg = register(&lum, image.width, image.height, &manifest.fiducials)
             .unwrap_or_else(|e| panic!("rotation {rotation}: {e}"));
         let truth = truth(&photos);
@@ -76,6 +76,72 @@ fn finds_the_chart_at_any_rotation_within_a_pixel() {
     }
 }
 
+/// A chart pushed into a corner of the frame at 40 % fill (the case that
+/// once halved a fiducial: its darkest pixels fall at the density floor, are
+/// masked, and used to count as bright), and one at 30 % fill.
+#[test]
+fn a_chart_in_a_corner_of_the_frame_registers() {
+    let dir = tempfile::tempdir().unwrap();
+    let chart = make_target(dir.path(), "90,150");
+    let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
+    for (name, offset, fill) in [
+        ("corner", "-0.42,-0.27", "0.4"),
+        ("far-corner", "0.4,0.3", "0.3"),
+    ] {
+        let photos = dir.path().join(name);
+        print_photo(
+            &chart,
+            &photos,
+            &[
+                "--camera-size",
+                "1600x1200",
+                "--rotation",
+                "8",
+                "--fill",
+                fill,
+                "--offset",
+                offset,
+            ],
+        );
+        let (image, r) = load_photo(&photos);
+        let lum = luminance(&densities(&image, &r).unwrap(), image.width);
+        let reg = register(&lum, image.width, image.height, &manifest.fiducials)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let worst = reg.residuals_px.iter().copied().fold(0.0, f64::max);
+        assert!(worst < 1.0, "{name}: fiducial residual {worst}");
+    }
+}
+
+#[test]
+fn masked_holes_take_their_neighbours_value() {
+    use skincal::capture::registration::fill_masked;
+    // A dark 5 x 5 blob with a masked 3 x 3 core, in a bright frame with a
+    // masked (saturated) corner.
+    let (w, h) = (9, 9);
+    let mut v = vec![0.9f32; w * h];
+    for y in 2..7 {
+        for x in 2..7 {
+            v[y * w + x] = if (3..6).contains(&x) && (3..6).contains(&y) {
+                f32::NAN
+            } else {
+                0.05
+            };
+        }
+    }
+    v[0] = f32::NAN;
+    v[1] = f32::NAN;
+    fill_masked(&mut v, w);
+    assert!(
+        v[4 * w + 4] < 0.2,
+        "the blob's core became {}",
+        v[4 * w + 4]
+    );
+    assert!(v[0] > 0.8 && v[1] > 0.8, "the highlight became dark");
+    let mut all = vec![f32::NAN; 4];
+    fill_masked(&mut all, 2);
+    assert_eq!(all, vec![1.0; 4]);
+}
+
 #[test]
 fn a_photo_without_a_chart_is_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -118,7 +184,7 @@ fn photograph_and_read(
     tamper(&mut image, &truth);
     let dens = densities(&image, &r).unwrap();
     let reg = register(
-        &luminance(&dens),
+        &luminance(&dens, image.width),
         image.width,
         image.height,
         &manifest.fiducials,
@@ -174,14 +240,35 @@ fn patch_means_match_the_lab_truth_and_clean_patches_are_not_flagged() {
 #[test]
 fn dust_over_a_few_patches_flags_those_patches() {
     let dir = tempfile::tempdir().unwrap();
-    // A dark dust speck over the centre of patches 100, 450 and 800.
-    let dusty = [100usize, 450, 800];
+    // A dark dust speck over the centre of the three darkest patches and of
+    // three mid-tones (chosen from the lab's truth by mean linear RGB).
+    let dusty: Vec<usize> = {
+        let probe = tempfile::tempdir().unwrap();
+        let (_, truth) = photograph_and_read(probe.path(), |_, _| {});
+        let mut by_level: Vec<(f64, usize)> = truth["patches"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let rgb = &t["linear_rgb"];
+                let mean = (0..3).map(|k| rgb[k].as_f64().unwrap()).sum::<f64>() / 3.0;
+                (mean, i + 1)
+            })
+            .collect();
+        by_level.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mid = by_level.len() / 2;
+        [0, 1, 2, mid - 1, mid, mid + 1]
+            .iter()
+            .map(|&k| by_level[k].1)
+            .collect()
+    };
     let (readings, _) = photograph_and_read(dir.path(), |image, truth| {
         let w = image.width;
         let skincal::capture::Samples::U16 { data, .. } = &mut image.samples else {
             unreachable!()
         };
-        for id in dusty {
+        for &id in &dusty {
             let c = &truth["patches"][id - 1]["placed"]["centre_px"];
             let (cx, cy) = (
                 c[0].as_f64().unwrap() as isize,
@@ -196,9 +283,9 @@ fn dust_over_a_few_patches_flags_those_patches() {
             }
         }
     });
-    for id in dusty {
+    for &id in &dusty {
         assert!(
-            readings[id - 1].flags.any(),
+            readings[id - 1].flags.nonuniform,
             "dusty patch {id} not flagged: {:?}",
             readings[id - 1].flags
         );

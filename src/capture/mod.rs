@@ -5,6 +5,7 @@
 //! Fits nothing.
 
 pub mod complete;
+pub mod dust;
 pub mod edge;
 pub mod homography;
 pub mod image_file;

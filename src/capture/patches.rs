@@ -108,7 +108,9 @@ fn median_sorted(v: &[f64]) -> f64 {
 /// Quality flags of a patch.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PatchFlags {
-    /// The window's spread is above the threshold (dust, scratch, streak).
+    /// Dust, a scratch or a streak: a compact region darker than the
+    /// patch's own texture ([`super::dust`]), or a spread well above the
+    /// typical patch's.
     pub nonuniform: bool,
     /// Too many saturated or masked pixels.
     pub clipped: bool,
@@ -232,6 +234,8 @@ fn read_one<S: DensitySource + ?Sized>(
         .all(|c| c[0] >= 0.0 && c[1] >= 0.0 && c[0] < width as f64 && c[1] < height as f64);
     let (mut rgb, mut conc): ([Vec<f64>; 3], [Vec<f64>; 3]) = Default::default();
     let mut masked = 0usize;
+    // The window's bounding box of luminance (NaN outside it), for the dust test.
+    let mut window_lum: (Vec<f64>, usize, usize) = (Vec::new(), 0, 0);
     if inside_frame {
         let (bx0, bx1) = (
             corners.iter().map(|c| c[0]).fold(f64::MAX, f64::min),
@@ -241,8 +245,13 @@ fn read_one<S: DensitySource + ?Sized>(
             corners.iter().map(|c| c[1]).fold(f64::MAX, f64::min),
             corners.iter().map(|c| c[1]).fold(0.0, f64::max),
         );
-        for y in by0.floor() as usize..(by1.ceil() as usize).min(height) {
-            for x in bx0.floor() as usize..(bx1.ceil() as usize).min(width) {
+        let (xs, ys) = (
+            bx0.floor() as usize..(bx1.ceil() as usize).min(width),
+            by0.floor() as usize..(by1.ceil() as usize).min(height),
+        );
+        window_lum = (vec![f64::NAN; xs.len() * ys.len()], xs.len(), ys.len());
+        for y in ys.clone() {
+            for x in xs.clone() {
                 if !inside_convex(&corners, [x as f64 + 0.5, y as f64 + 0.5]) {
                     continue;
                 }
@@ -251,6 +260,8 @@ fn read_one<S: DensitySource + ?Sized>(
                     masked += 1;
                     continue;
                 }
+                window_lum.0[(y - ys.start) * xs.len() + (x - xs.start)] =
+                    d.iter().map(|v| (-v as f64).exp()).sum::<f64>() / 3.0;
                 let c = decomposer.concentrations(d);
                 for k in 0..3 {
                     rgb[k].push((-d[k] as f64).exp());
@@ -287,8 +298,8 @@ fn read_one<S: DensitySource + ?Sized>(
         missing: !inside_frame || stats[0].count == 0,
         clipped: clipped_share > options.clipped_share,
         dark: stats.iter().all(|s| s.median < options.dark_level),
-        // Set by `flag_wide_spread`, against all patches.
-        nonuniform: false,
+        // Also set by `flag_wide_spread`, against all patches.
+        nonuniform: super::dust::has_dust(&window_lum.0, window_lum.1, window_lum.2),
         outlier: false,
     };
     PatchReading {

@@ -61,20 +61,70 @@ pub struct Registration {
     pub residuals_px: Vec<f64>,
 }
 
-/// Mean linear value relative to white (`exp(-d)` averaged over R, G, B)
-/// of every pixel; masked pixels count as bright (saturation is far more
-/// common than a pixel at or below the density floor), so they can never
-/// look like a fiducial.
-pub fn luminance<S: crate::pigment::DensitySource + ?Sized>(densities: &S) -> Vec<f32> {
+/// Mean linear value relative to white (`exp(-d)` averaged over the
+/// unmasked channels of R, G, B) of every pixel of a `width`-wide image.
+/// A pixel masked in every channel takes the mean of its unmasked
+/// neighbours ([`fill_masked`]): a hole at the density floor inside a dark
+/// fiducial stays dark, a saturated highlight stays bright.
+pub fn luminance<S: crate::pigment::DensitySource + ?Sized>(
+    densities: &S,
+    width: usize,
+) -> Vec<f32> {
     use rayon::prelude::*;
-    (0..densities.len())
+    let mut v: Vec<f32> = (0..densities.len())
         .into_par_iter()
         .map(|i| {
-            let d = densities.density(i);
-            let v = d.iter().map(|x| (-x).exp()).sum::<f32>() / 3.0;
-            if v.is_finite() { v } else { 1.0 }
+            let (sum, n) = densities
+                .density(i)
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold((0.0f32, 0u32), |(s, n), x| (s + (-x).exp(), n + 1));
+            if n > 0 { sum / n as f32 } else { f32::NAN }
         })
-        .collect()
+        .collect();
+    fill_masked(&mut v, width);
+    v
+}
+
+/// Replaces each NaN of a row-major image by the mean of its finite
+/// 8-neighbours, growing inward pass by pass (a region masked whole takes
+/// the value of its rim); what no pass reaches (an image masked whole)
+/// becomes 1, bright, so it can never look like a fiducial.
+pub fn fill_masked(v: &mut [f32], width: usize) {
+    if width == 0 {
+        return;
+    }
+    let height = v.len() / width;
+    let mut holes: Vec<usize> = (0..v.len()).filter(|&i| v[i].is_nan()).collect();
+    while !holes.is_empty() {
+        let filled: Vec<(usize, f32)> = holes
+            .iter()
+            .filter_map(|&i| {
+                let (x, y) = (i % width, i / width);
+                let (mut sum, mut n) = (0.0f32, 0u32);
+                for ny in y.saturating_sub(1)..=(y + 1).min(height - 1) {
+                    for nx in x.saturating_sub(1)..=(x + 1).min(width - 1) {
+                        let u = v[ny * width + nx];
+                        if u.is_finite() {
+                            sum += u;
+                            n += 1;
+                        }
+                    }
+                }
+                (n > 0).then(|| (i, sum / n as f32))
+            })
+            .collect();
+        if filled.is_empty() {
+            break;
+        }
+        for &(i, value) in &filled {
+            v[i] = value;
+        }
+        holes.retain(|&i| v[i].is_nan());
+    }
+    for x in v.iter_mut().filter(|x| x.is_nan()) {
+        *x = 1.0;
+    }
 }
 
 /// Largest accepted fiducial residual before the layout is called a mismatch, pixels.
@@ -109,23 +159,46 @@ pub fn register(
         found: squares.len().min(3),
     })?;
     let corner_area = corners.iter().map(|b| b.area).sum::<usize>() as f64 / 4.0;
-    // The orientation mark: about a quarter of a corner's area, near a corner.
-    let mark = squares
-        .iter()
-        .filter(|b| (0.12..0.45).contains(&(b.area as f64 / corner_area)))
-        .filter(|b| !corners.iter().any(|c| c.cx == b.cx && c.cy == b.cy))
-        .map(|b| {
-            let (i, d) = corners
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (i, (c.cx - b.cx).hypot(c.cy - b.cy)))
-                .min_by(|x, y| x.1.total_cmp(&y.1))
-                .expect("four corners");
-            (b, i, d)
-        })
-        .filter(|(_, _, d)| *d < 3.0 * corner_area.sqrt())
-        .min_by(|x, y| x.2.total_cmp(&y.2))
-        .ok_or(RegistrationError::NoOrientationMark)?;
+    // The orientation mark: about a quarter of a corner's area, near a
+    // corner. Where the chart fills little of the frame the mark is a few
+    // pixels wide and the 3 x 3 smoothing washes it out; then the
+    // unsmoothed blobs are searched.
+    let corner_side = corner_area.sqrt();
+    let nearest_mark = |candidates: &[Blob], min_share: f64| {
+        candidates
+            .iter()
+            .filter(|b| (min_share..0.45).contains(&(b.area as f64 / corner_area)))
+            .filter(|b| {
+                !corners
+                    .iter()
+                    .any(|c| (c.cx - b.cx).hypot(c.cy - b.cy) < 0.5 * corner_side)
+            })
+            .map(|b| {
+                let (i, d) = corners
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| (i, (c.cx - b.cx).hypot(c.cy - b.cy)))
+                    .min_by(|x, y| x.1.total_cmp(&y.1))
+                    .expect("four corners");
+                (*b, i, d)
+            })
+            .filter(|(_, _, d)| *d < 3.0 * corner_side)
+            .min_by(|x, y| x.2.total_cmp(&y.2))
+    };
+    let mark = match nearest_mark(&squares, 0.12) {
+        Some(m) => m,
+        None => {
+            let raw: Vec<Blob> = dark_blobs(luminance, width, height, DARK_FRACTION * bright)
+                .into_iter()
+                .filter(|b| {
+                    let bw = b.bbox[1] - b.bbox[0];
+                    let bh = b.bbox[3] - b.bbox[2];
+                    b.area >= 3 && bw.max(bh) <= 3 * bw.min(bh).max(1)
+                })
+                .collect();
+            nearest_mark(&raw, 0.06).ok_or(RegistrationError::NoOrientationMark)?
+        }
+    };
     let (mark_blob, tl_index, _) = mark;
     let tl = corners[tl_index];
     let others: Vec<Blob> = corners
@@ -165,7 +238,7 @@ pub fn register(
             "top-right" => Some(tr),
             "bottom-left" => Some(bl),
             "bottom-right" => Some(br),
-            "orientation" => Some(*mark_blob),
+            "orientation" => Some(mark_blob),
             _ => None,
         }
     };

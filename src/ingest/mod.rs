@@ -130,7 +130,7 @@ pub fn ingest(
         let registration = match inputs.corners {
             Some(c) => manual_registration(manifest, c)?,
             None => register(
-                &luminance(&dens),
+                &luminance(&dens, image.width),
                 image.width,
                 image.height,
                 &manifest.fiducials,
