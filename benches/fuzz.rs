@@ -1,7 +1,7 @@
 //! The long fuzz run: `cargo bench --bench fuzz [-- CASES_PER_LOADER [SEED]]`
 //! (default 2000 per loader) mutates every loader's seed file and prints
 //! cases per second and the counts of panics, hangs, wrongly accepted
-//! inputs and over-long messages, per loader and in all. Exit code 1 when
+//! inputs and over-long or input-quoting messages, per loader and in all. Exit code 1 when
 //! any of those is not 0.
 
 #[path = "../tests/support/fuzz.rs"]
@@ -62,7 +62,7 @@ fn main() {
     all.add(&bad);
     let _ = std::panic::take_hook();
     println!(
-        "total: {} cases, {} panics, {} hangs, {} wrongly accepted, {} over-long messages",
+        "total: {} cases, {} panics, {} hangs, {} wrongly accepted, {} over-long or echoing messages",
         all.cases, all.panics, all.hangs, all.wrongly_accepted, all.long_messages
     );
     for e in &all.examples {

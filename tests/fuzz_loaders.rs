@@ -2,8 +2,8 @@
 //! thousand mutated manifests, calibrations (resealed with a valid checksum
 //! and not), basis, closed-loop, ingest, summary and index files,
 //! measurement tables (CSV and Parquet), adjective pairs, rating sheets and
-//! PNG/JPEG/TIFF images. None may panic or hang, no refusal may echo more
-//! than 1000 characters, and each known-bad edit (the hardening issue's
+//! PNG/JPEG/TIFF images. None may panic or hang, no refusal may quote a
+//! run of 300 characters of its input (or exceed 4000), and each known-bad edit (the hardening issue's
 //! reproducers) must be refused. The longer run is `cargo bench --bench fuzz`.
 
 #[path = "support/fuzz.rs"]
@@ -22,7 +22,7 @@ fn seeds() -> &'static (tempfile::TempDir, fuzz::SeedFiles) {
 
 fn report(name: &str, t: &fuzz::Tally) {
     eprintln!(
-        "{name}: {} cases, {} accepted, {} refused, {} panics, {} hangs, {} wrongly accepted, {} over-long messages",
+        "{name}: {} cases, {} accepted, {} refused, {} panics, {} hangs, {} wrongly accepted, {} over-long or echoing messages",
         t.cases, t.accepted, t.refused, t.panics, t.hangs, t.wrongly_accepted, t.long_messages
     );
     for e in &t.examples {

@@ -24,8 +24,24 @@ use serde_json::Value;
 
 /// A case slower than this counts as a hang.
 pub const HANG_LIMIT: Duration = Duration::from_secs(20);
-/// A refusal longer than this echoes too much input.
-pub const MAX_MESSAGE_CHARS: usize = 1000;
+/// A refusal may quote at most this many consecutive characters of its
+/// input (the house rule is ~200; a run is detected from 300 on, see
+/// [`echoes_input`]).
+pub const MAX_ECHO_CHARS: usize = 300;
+/// A refusal longer than this is too long to read, echo or not.
+pub const MAX_MESSAGE_CHARS: usize = 4000;
+
+/// Whether `message` quotes [`MAX_ECHO_CHARS`] or more consecutive
+/// characters of `input`: every such run contains one of the message's
+/// 200-character windows starting at a multiple of 100, so only those are
+/// searched for.
+pub fn echoes_input(message: &str, input: &[u8]) -> bool {
+    let input = String::from_utf8_lossy(input);
+    let chars: Vec<char> = message.chars().collect();
+    (0..chars.len().saturating_sub(199))
+        .step_by(100)
+        .any(|i| input.contains(&chars[i..i + 200].iter().collect::<String>()))
+}
 
 /// How a loader reads its file.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,6 +74,7 @@ pub struct Tally {
     pub panics: usize,
     pub hangs: usize,
     pub wrongly_accepted: usize,
+    /// Refusals over [`MAX_MESSAGE_CHARS`] or quoting a run of the input.
     pub long_messages: usize,
     /// The first few failures, for the report.
     pub examples: Vec<String>,
@@ -116,8 +133,15 @@ fn guarded(load: fn(&Path) -> Result<(), String>, path: &Path) -> Outcome {
     rx.recv_timeout(HANG_LIMIT).unwrap_or(Outcome::Hung)
 }
 
-/// Classifies one case into `tally`; `must_refuse` for known-bad mutations.
-fn record(tally: &mut Tally, loader: &Loader, what: &str, outcome: Outcome, must_refuse: bool) {
+/// Classifies one case (its `input` bytes) into `tally`; `must_refuse` for
+/// known-bad mutations.
+fn record(
+    tally: &mut Tally,
+    loader: &Loader,
+    (what, input): (&str, &[u8]),
+    outcome: Outcome,
+    must_refuse: bool,
+) {
     tally.cases += 1;
     match outcome {
         Outcome::Accepted => {
@@ -129,12 +153,14 @@ fn record(tally: &mut Tally, loader: &Loader, what: &str, outcome: Outcome, must
         }
         Outcome::Refused(m) => {
             tally.refused += 1;
-            if m.chars().count() > MAX_MESSAGE_CHARS {
+            let long = m.chars().count() > MAX_MESSAGE_CHARS;
+            if long || (m.len() >= 200 && echoes_input(&m, input)) {
                 tally.long_messages += 1;
                 tally.note(format!(
-                    "{}: {what}: a {}-character message",
+                    "{}: {what}: a {}-character message{}",
                     loader.name,
-                    m.chars().count()
+                    m.chars().count(),
+                    if long { "" } else { " quoting its input" }
                 ));
             }
         }
@@ -336,7 +362,7 @@ pub fn run_random(loaders: &[Loader], cases: usize, seed: u64, dir: &Path) -> Ta
             };
             std::fs::write(&path, &bytes).unwrap();
             let outcome = guarded(loader.load, &path);
-            record(&mut tally, loader, &what, outcome, false);
+            record(&mut tally, loader, (&what, &bytes), outcome, false);
         }
     }
     tally
@@ -374,7 +400,7 @@ pub fn run_bad(loaders: &[Loader], cases: &[BadCase], dir: &Path) -> Tally {
         let path = dir.join(loader.file);
         std::fs::write(&path, &bytes).unwrap();
         let outcome = guarded(loader.load, &path);
-        record(&mut tally, loader, case.what, outcome, true);
+        record(&mut tally, loader, (case.what, &bytes), outcome, true);
     }
     tally
 }
