@@ -182,6 +182,12 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
     let floats = |name: &str| columns::floats(df, name).map_err(FitError::Input);
     let bools = |name: &str| columns::bools(df, name).map_err(FitError::Input);
     let ids = ints("id")?;
+    let mut seen = std::collections::HashSet::new();
+    if let Some(dup) = ids.iter().find(|id| !seen.insert(**id)) {
+        return Err(FitError::Input(format!(
+            "patch id {dup} appears more than once in the measurement table: one row per patch, as `skincal ingest` writes it"
+        )));
+    }
     let mel_idx = ints("melanin_index")?;
     let hem_idx = ints("hemoglobin_index")?;
     let rgb = |pigment: &str| -> Result<Vec<[f64; 3]>, FitError> {

@@ -997,6 +997,17 @@ pub fn bad_cases() -> Vec<BadCase> {
         },
         BadCase {
             loader: "measurements-csv",
+            what: "a duplicated row",
+            edit: |b| {
+                let text = String::from_utf8(b.clone()).unwrap();
+                let mut lines: Vec<String> = text.lines().map(String::from).collect();
+                let row = lines[3].clone();
+                lines.push(row);
+                *b = (lines.join("\n") + "\n").into_bytes();
+            },
+        },
+        BadCase {
+            loader: "measurements-csv",
             what: "a duplicated column name",
             edit: |b| {
                 let text = String::from_utf8(b.clone()).unwrap();
