@@ -28,9 +28,7 @@ fn finds_the_chart_at_any_rotation_within_a_pixel() {
                 "0.7",
             ],
         );
-        let (image, r) = load_photo(&photos);
-        let lum = luminance(&densities(&image, &r).unwrap(), image.width);
-        let reg = register(&lum, image.width, image.height, &manifest.fiducials)
+        let reg = register_photo(&photos, &manifest)
             .unwrap_or_else(|e| panic!("rotation {rotation}: {e}"));
         let truth = truth(&photos);
         let worst_fiducial = reg.residuals_px.iter().copied().fold(0.0, f64::max);
@@ -103,10 +101,7 @@ fn a_chart_in_a_corner_of_the_frame_registers() {
                 offset,
             ],
         );
-        let (image, r) = load_photo(&photos);
-        let lum = luminance(&densities(&image, &r).unwrap(), image.width);
-        let reg = register(&lum, image.width, image.height, &manifest.fiducials)
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let reg = register_photo(&photos, &manifest).unwrap_or_else(|e| panic!("{name}: {e}"));
         let worst = reg.residuals_px.iter().copied().fold(0.0, f64::max);
         assert!(worst < 1.0, "{name}: fiducial residual {worst}");
     }
@@ -149,6 +144,16 @@ fn a_photo_without_a_chart_is_refused() {
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     let blank = vec![0.8f32; 400 * 300];
     assert!(register(&blank, 400, 300, &manifest.fiducials).is_err());
+}
+
+/// Registers the `chart.tiff` of a print-photo directory.
+fn register_photo(
+    photos: &Path,
+    manifest: &skincal::chart::Manifest,
+) -> Result<skincal::capture::registration::Registration, String> {
+    let (image, r) = load_photo(photos);
+    let lum = luminance(&densities(&image, &r).unwrap(), image.width);
+    register(&lum, image.width, image.height, &manifest.fiducials).map_err(|e| e.to_string())
 }
 
 fn truth(dir: &Path) -> serde_json::Value {

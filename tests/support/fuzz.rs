@@ -372,7 +372,15 @@ pub fn run_random(loaders: &[Loader], cases: usize, seed: u64, dir: &Path) -> Ta
 pub struct BadCase {
     pub loader: &'static str,
     pub what: &'static str,
-    pub edit: fn(&mut Vec<u8>),
+    pub edit: Edit,
+}
+
+/// How a [`BadCase`] changes its seed.
+pub enum Edit {
+    /// Sets the JSON value at a pointer.
+    Set(&'static str, Value),
+    /// Any change of the bytes.
+    Bytes(fn(&mut Vec<u8>)),
 }
 
 /// A JSON edit as a [`BadCase`] edit: parse, change, write back.
@@ -391,7 +399,10 @@ pub fn run_bad(loaders: &[Loader], cases: &[BadCase], dir: &Path) -> Tally {
             .find(|l| l.name == case.loader)
             .unwrap_or_else(|| panic!("no loader {}", case.loader));
         let mut bytes = loader.seed.clone();
-        (case.edit)(&mut bytes);
+        match &case.edit {
+            Edit::Set(pointer, value) => json_edit(&mut bytes, |v| set(v, pointer, value.clone())),
+            Edit::Bytes(edit) => edit(&mut bytes),
+        }
         if loader.reseal {
             let mut v: Value = serde_json::from_slice(&bytes).unwrap();
             reseal(&mut v);
@@ -788,286 +799,215 @@ fn cut(bytes: &mut Vec<u8>, n: usize) {
 /// be refused.
 pub fn bad_cases() -> Vec<BadCase> {
     use serde_json::json;
+    let set_at =
+        |loader: &'static str, what: &'static str, pointer: &'static str, value: Value| BadCase {
+            loader,
+            what,
+            edit: Edit::Set(pointer, value),
+        };
+    let custom = |loader: &'static str, what: &'static str, edit: fn(&mut Vec<u8>)| BadCase {
+        loader,
+        what,
+        edit: Edit::Bytes(edit),
+    };
     vec![
-        BadCase {
-            loader: "manifest",
-            what: "chart.width_mm = -55",
-            edit: |b| json_edit(b, |v| set(v, "/chart/width_mm", json!(-55.0))),
-        },
-        BadCase {
-            loader: "manifest",
-            what: "chart.width_mm = 1e308",
-            edit: |b| json_edit(b, |v| set(v, "/chart/width_mm", json!(1e308))),
-        },
-        BadCase {
-            loader: "manifest",
-            what: "stack n2 = 4000000000",
-            edit: |b| json_edit(b, |v| set(v, "/stack/spec/n2", json!(4_000_000_000u64))),
-        },
-        BadCase {
-            loader: "manifest",
-            what: "spec.stack.n2 = 4000000000",
-            edit: |b| json_edit(b, |v| set(v, "/spec/stack/n2", json!(4_000_000_000u64))),
-        },
-        BadCase {
-            loader: "manifest",
-            what: "a CMYK of 3.0",
-            edit: |b| json_edit(b, |v| set(v, "/patches/0/melanin/cmyk/0", json!(3.0))),
-        },
-        BadCase {
-            loader: "manifest",
-            what: "hemoglobin_index = 65536",
-            edit: |b| json_edit(b, |v| set(v, "/patches/0/hemoglobin_index", json!(65536))),
-        },
-        BadCase {
-            loader: "manifest",
-            what: "patches: []",
-            edit: |b| json_edit(b, |v| set(v, "/patches", json!([]))),
-        },
-        BadCase {
-            loader: "manifest",
-            what: "a duplicated patch",
-            edit: |b| {
+        set_at(
+            "manifest",
+            "chart.width_mm = -55",
+            "/chart/width_mm",
+            json!(-55.0),
+        ),
+        set_at(
+            "manifest",
+            "chart.width_mm = 1e308",
+            "/chart/width_mm",
+            json!(1e308),
+        ),
+        set_at(
+            "manifest",
+            "stack n2 = 4000000000",
+            "/stack/spec/n2",
+            json!(4_000_000_000u64),
+        ),
+        set_at(
+            "manifest",
+            "spec.stack.n2 = 4000000000",
+            "/spec/stack/n2",
+            json!(4_000_000_000u64),
+        ),
+        set_at(
+            "manifest",
+            "a CMYK of 3.0",
+            "/patches/0/melanin/cmyk/0",
+            json!(3.0),
+        ),
+        set_at(
+            "manifest",
+            "hemoglobin_index = 65536",
+            "/patches/0/hemoglobin_index",
+            json!(65536),
+        ),
+        set_at("manifest", "patches: []", "/patches", json!([])),
+        custom("manifest", "a duplicated patch", |b| {
+            json_edit(b, |v| {
+                let p = v["patches"][0].clone();
+                v["patches"].as_array_mut().unwrap().push(p);
+            })
+        }),
+        custom("manifest", "no white layer", |b| {
+            json_edit(b, |v| {
+                v["stack"]["print_order"]
+                    .as_array_mut()
+                    .unwrap()
+                    .retain(|s| s["layer"] != "white");
+            })
+        }),
+        set_at(
+            "manifest",
+            "a plate at ../../../../etc/passwd",
+            "/stack/print_order/0/plates/0",
+            json!("../../../../etc/passwd"),
+        ),
+        set_at(
+            "manifest",
+            "a plate at an absolute path",
+            "/stack/print_order/0/plates/0",
+            json!("/etc/passwd"),
+        ),
+        custom("calibration", "a network weight row deleted", |b| {
+            json_edit(b, |v| {
+                let layer = &mut v["models"]["mlp"]["melanin"]["net"]["layers"][1];
+                let w = layer["w"].as_array_mut().unwrap();
+                w.truncate(w.len() - 20);
+            })
+        }),
+        custom(
+            "calibration",
+            "a LUT with 899 targets for 900 inputs",
+            |b| {
                 json_edit(b, |v| {
-                    let p = v["patches"][0].clone();
-                    v["patches"].as_array_mut().unwrap().push(p);
+                    let targets = &mut v["models"]["lut"]["melanin"]["targets"];
+                    targets.as_array_mut().unwrap().pop();
                 })
             },
-        },
-        BadCase {
-            loader: "manifest",
-            what: "no white layer",
-            edit: |b| {
-                json_edit(b, |v| {
-                    v["stack"]["print_order"]
-                        .as_array_mut()
-                        .unwrap()
-                        .retain(|s| s["layer"] != "white");
-                })
-            },
-        },
-        BadCase {
-            loader: "manifest",
-            what: "a plate at ../../../../etc/passwd",
-            edit: |b| {
-                json_edit(b, |v| {
-                    set(
-                        v,
-                        "/stack/print_order/0/plates/0",
-                        json!("../../../../etc/passwd"),
-                    )
-                })
-            },
-        },
-        BadCase {
-            loader: "manifest",
-            what: "a plate at an absolute path",
-            edit: |b| {
-                json_edit(b, |v| {
-                    set(v, "/stack/print_order/0/plates/0", json!("/etc/passwd"))
-                })
-            },
-        },
-        BadCase {
-            loader: "calibration",
-            what: "a network weight row deleted",
-            edit: |b| {
-                json_edit(b, |v| {
-                    let w = v["models"]["mlp"]["melanin"]["net"]["layers"][1]["w"]
-                        .as_array_mut()
-                        .unwrap();
-                    w.truncate(w.len() - 20);
-                })
-            },
-        },
-        BadCase {
-            loader: "calibration",
-            what: "a LUT with 899 targets for 900 inputs",
-            edit: |b| {
-                json_edit(b, |v| {
-                    v["models"]["lut"]["melanin"]["targets"]
-                        .as_array_mut()
-                        .unwrap()
-                        .pop();
-                })
-            },
-        },
-        BadCase {
-            loader: "calibration",
-            what: "a LUT value of 4294967296",
-            edit: |b| {
-                json_edit(b, |v| {
-                    set(v, "/models/lut/melanin/targets/3/0", json!(4294967296.0))
-                })
-            },
-        },
-        BadCase {
-            loader: "calibration",
-            what: "a LUT value of -1",
-            edit: |b| {
-                json_edit(b, |v| {
-                    set(v, "/models/lut/hemoglobin/targets/3/2", json!(-1.0))
-                })
-            },
-        },
-        BadCase {
-            loader: "calibration",
-            what: "a non-unit basis",
-            edit: |b| json_edit(b, |v| set(v, "/basis/melanin", json!([1.0, 1.0, 1.0]))),
-        },
-        BadCase {
-            loader: "calibration",
-            what: "a regression slope missing",
-            edit: |b| {
-                json_edit(b, |v| {
-                    v["models"]["regression"]["melanin"]["slopes"][0]
-                        .as_array_mut()
-                        .unwrap()
-                        .pop();
-                })
-            },
-        },
-        BadCase {
-            loader: "calibration",
-            what: "an IDW k of 0",
-            edit: |b| json_edit(b, |v| set(v, "/models/lut-idw/melanin/k", json!(0))),
-        },
-        BadCase {
-            loader: "calibration",
-            what: "clear layers n2 = 4000000000",
-            edit: |b| json_edit(b, |v| set(v, "/device/stack/n2", json!(4_000_000_000u64))),
-        },
-        BadCase {
-            loader: "calibration",
-            what: "a negative LOO RMSE",
-            edit: |b| {
-                json_edit(b, |v| {
-                    set(v, "/validation/methods/0/both/rmse", json!(-0.1))
-                })
-            },
-        },
-        BadCase {
-            loader: "calibration-unsealed",
-            what: "one changed number",
-            edit: |b| json_edit(b, |v| set(v, "/range/c_m/0", json!(-0.123))),
-        },
-        BadCase {
-            loader: "basis",
-            what: "a non-unit vector",
-            edit: |b| json_edit(b, |v| set(v, "/melanin", json!([1.0, 1.0, 1.0]))),
-        },
-        BadCase {
-            loader: "closed-loop",
-            what: "a negative RMSE",
-            edit: |b| {
-                json_edit(b, |v| {
-                    set(
-                        v,
-                        "/comparison/maps/melanin/rmse_percent_of_range",
-                        json!(-3.0),
-                    )
-                })
-            },
-        },
-        BadCase {
-            loader: "closed-loop",
-            what: "r = 1e30",
-            edit: |b| {
-                json_edit(b, |v| {
-                    set(v, "/conventional/maps/hemoglobin/correlation", json!(1e30))
-                })
-            },
-        },
-        BadCase {
-            loader: "closed-loop",
-            what: "a ΔE00 mean above its max",
-            edit: |b| json_edit(b, |v| set(v, "/comparison/appearance/mean", json!(99.0))),
-        },
-        BadCase {
-            loader: "measurements-csv",
-            what: "a row one field short",
-            edit: |b| {
-                let text = String::from_utf8(b.clone()).unwrap();
-                let mut lines: Vec<String> = text.lines().map(String::from).collect();
-                let row = &mut lines[5];
-                let cut_at = row.rfind(',').unwrap();
-                row.truncate(cut_at);
-                *b = (lines.join("\n") + "\n").into_bytes();
-            },
-        },
-        BadCase {
-            loader: "measurements-csv",
-            what: "a duplicated row",
-            edit: |b| {
-                let text = String::from_utf8(b.clone()).unwrap();
-                let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        ),
+        set_at(
+            "calibration",
+            "a LUT value of 4294967296",
+            "/models/lut/melanin/targets/3/0",
+            json!(4294967296.0),
+        ),
+        set_at(
+            "calibration",
+            "a LUT value of -1",
+            "/models/lut/hemoglobin/targets/3/2",
+            json!(-1.0),
+        ),
+        set_at(
+            "calibration",
+            "a non-unit basis",
+            "/basis/melanin",
+            json!([1.0, 1.0, 1.0]),
+        ),
+        custom("calibration", "a regression slope missing", |b| {
+            json_edit(b, |v| {
+                let slopes = &mut v["models"]["regression"]["melanin"]["slopes"][0];
+                slopes.as_array_mut().unwrap().pop();
+            })
+        }),
+        set_at(
+            "calibration",
+            "an IDW k of 0",
+            "/models/lut-idw/melanin/k",
+            json!(0),
+        ),
+        set_at(
+            "calibration",
+            "clear layers n2 = 4000000000",
+            "/device/stack/n2",
+            json!(4_000_000_000u64),
+        ),
+        set_at(
+            "calibration",
+            "a negative LOO RMSE",
+            "/validation/methods/0/both/rmse",
+            json!(-0.1),
+        ),
+        set_at(
+            "calibration-unsealed",
+            "one changed number",
+            "/range/c_m/0",
+            json!(-0.123),
+        ),
+        set_at(
+            "basis",
+            "a non-unit vector",
+            "/melanin",
+            json!([1.0, 1.0, 1.0]),
+        ),
+        set_at(
+            "closed-loop",
+            "a negative RMSE",
+            "/comparison/maps/melanin/rmse_percent_of_range",
+            json!(-3.0),
+        ),
+        set_at(
+            "closed-loop",
+            "r = 1e30",
+            "/conventional/maps/hemoglobin/correlation",
+            json!(1e30),
+        ),
+        set_at(
+            "closed-loop",
+            "a ΔE00 mean above its max",
+            "/comparison/appearance/mean",
+            json!(99.0),
+        ),
+        custom("measurements-csv", "a row one field short", |b| {
+            edit_lines(b, |lines| {
+                let cut_at = lines[5].rfind(',').unwrap();
+                lines[5].truncate(cut_at);
+            })
+        }),
+        custom("measurements-csv", "a duplicated row", |b| {
+            edit_lines(b, |lines| {
                 let row = lines[3].clone();
                 lines.push(row);
-                *b = (lines.join("\n") + "\n").into_bytes();
-            },
-        },
-        BadCase {
-            loader: "measurements-csv",
-            what: "a duplicated column name",
-            edit: |b| {
-                let text = String::from_utf8(b.clone()).unwrap();
-                let (head, rest) = text.split_once('\n').unwrap();
-                let mut names: Vec<&str> = head.split(',').collect();
-                names[3] = names[2];
-                *b = format!("{}\n{rest}", names.join(",")).into_bytes();
-            },
-        },
-        BadCase {
-            loader: "ratings",
-            what: "a row one field short",
-            edit: |b| {
-                let text = String::from_utf8(b.clone()).unwrap();
-                let mut lines: Vec<String> = text.lines().map(String::from).collect();
+            })
+        }),
+        custom("measurements-csv", "a duplicated column name", |b| {
+            edit_lines(b, |lines| {
+                let mut names: Vec<String> = lines[0].split(',').map(String::from).collect();
+                names[3] = names[2].clone();
+                lines[0] = names.join(",");
+            })
+        }),
+        custom("ratings", "a row one field short", |b| {
+            edit_lines(b, |lines| {
                 let cut_at = lines[2].rfind(',').unwrap();
                 lines[2].truncate(cut_at);
-                *b = (lines.join("\n") + "\n").into_bytes();
-            },
-        },
-        BadCase {
-            loader: "png",
-            what: "cut by 4 bytes",
-            edit: |b| cut(b, 4),
-        },
-        BadCase {
-            loader: "png",
-            what: "cut by 40 bytes",
-            edit: |b| cut(b, 40),
-        },
-        BadCase {
-            loader: "jpeg",
-            what: "cut by 2 bytes",
-            edit: |b| cut(b, 2),
-        },
-        BadCase {
-            loader: "jpeg",
-            what: "cut by 7 bytes",
-            edit: |b| cut(b, 7),
-        },
-        BadCase {
-            loader: "jpeg",
-            what: "cut in half",
-            edit: |b| {
-                let n = b.len() / 2;
-                b.truncate(n)
-            },
-        },
-        BadCase {
-            loader: "tiff",
-            what: "cut by 5 bytes",
-            edit: |b| cut(b, 5),
-        },
-        BadCase {
-            loader: "tiff",
-            what: "cut in half",
-            edit: |b| {
-                let n = b.len() / 2;
-                b.truncate(n)
-            },
-        },
+            })
+        }),
+        custom("png", "cut by 4 bytes", |b| cut(b, 4)),
+        custom("png", "cut by 40 bytes", |b| cut(b, 40)),
+        custom("jpeg", "cut by 2 bytes", |b| cut(b, 2)),
+        custom("jpeg", "cut by 7 bytes", |b| cut(b, 7)),
+        custom("jpeg", "cut in half", |b| {
+            let half = b.len() / 2;
+            cut(b, half)
+        }),
+        custom("tiff", "cut by 5 bytes", |b| cut(b, 5)),
+        custom("tiff", "cut in half", |b| {
+            let half = b.len() / 2;
+            cut(b, half)
+        }),
     ]
+}
+
+/// A text file edited line by line.
+fn edit_lines(bytes: &mut Vec<u8>, f: impl FnOnce(&mut Vec<String>)) {
+    let text = String::from_utf8(bytes.clone()).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    f(&mut lines);
+    *bytes = (lines.join("\n") + "\n").into_bytes();
 }
