@@ -333,11 +333,7 @@ fn read_loo(path: &Path) -> Result<Vec<LooRow>, ReportError> {
             "missing: the fit directory is incomplete (rerun `skincal fit`)".into(),
         ));
     }
-    let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
-    use polars::prelude::SerReader;
-    let df = polars::prelude::ParquetReader::new(file)
-        .finish()
-        .map_err(|e| bad(e.to_string()))?;
+    let df = crate::table::read_parquet(path).map_err(bad)?;
     let four = |prefix: &str| -> Result<Vec<[f64; 4]>, String> {
         let cols: Vec<Vec<f64>> = INKS
             .iter()

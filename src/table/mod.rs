@@ -57,17 +57,22 @@ pub fn read_measurements(path: &std::path::Path) -> Result<DataFrame, TableError
             .and_then(|r| r.finish())
             .map_err(bad)
     } else {
-        let file = std::fs::File::open(path)
-            .map_err(|e| TableError::Read(format!("cannot read '{}': {e}", path.display())))?;
-        crate::io::contain_panic(|| ParquetReader::new(file).finish())
-            .map_err(|what| {
-                TableError::Read(format!(
-                    "'{}' is a damaged Parquet file (the reader failed: {what})",
-                    path.display()
-                ))
-            })?
-            .map_err(bad)
+        read_parquet(path).map_err(|e| {
+            TableError::Read(format!(
+                "cannot read '{}' as a measurement table: {e}",
+                path.display()
+            ))
+        })
     }
+}
+
+/// Reads a Parquet file. A panic inside polars' reader (it asserts on some
+/// damaged files) is contained and reported as damage; messages are clipped.
+pub fn read_parquet(path: &std::path::Path) -> Result<DataFrame, String> {
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    crate::io::contain_panic(|| ParquetReader::new(file).finish())
+        .map_err(|what| format!("a damaged Parquet file (the reader failed: {what})"))?
+        .map_err(|e| crate::format::clip(&e.to_string()))
 }
 
 /// Reads `path` and checks its CSV shape ([`csv_shape::check`]); the
