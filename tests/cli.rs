@@ -231,29 +231,33 @@ fn help_lists_commands_and_examples() {
     ] {
         assert!(text.contains(word), "{word} missing from --help");
     }
-    for cmd in [
-        &["basis"][..],
-        &["separate"],
-        &["target"],
-        &["simulate", "print-photo"],
-        &["simulate", "skin"],
-        &["ingest"],
-        &["fit"],
-        &["publish"],
-        &["verify"],
-        &["calibrations"],
-        &["render"],
-        &["demo"],
-    ] {
-        let mut args = cmd.to_vec();
+    // Every command and subcommand, found by walking the help's
+    // `Commands:` lists, has an example in its --help.
+    let mut queue: Vec<Vec<String>> = vec![Vec::new()];
+    let mut seen = 0;
+    while let Some(cmd) = queue.pop() {
+        let mut args: Vec<&str> = cmd.iter().map(String::as_str).collect();
         args.push("--help");
         let o = skincal(&args);
-        assert!(o.status.success());
-        assert!(
-            String::from_utf8_lossy(&o.stdout).contains("Example"),
-            "{cmd:?} --help has no example"
-        );
+        assert!(o.status.success(), "{cmd:?}");
+        let help = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(help.contains("Example"), "{cmd:?} --help has no example");
+        seen += 1;
+        let listed = help
+            .split("Commands:")
+            .nth(1)
+            .map(|rest| rest.split("\n\n").next().unwrap_or(""))
+            .unwrap_or("");
+        for line in listed.lines() {
+            let name = line.split_whitespace().next().unwrap_or("");
+            if !name.is_empty() && name != "help" && line.starts_with("  ") {
+                let mut sub = cmd.clone();
+                sub.push(name.to_string());
+                queue.push(sub);
+            }
+        }
     }
+    assert!(seen >= 20, "only {seen} commands found in the help");
 }
 
 #[test]

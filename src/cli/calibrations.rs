@@ -157,10 +157,17 @@ pub struct CalibrationsArgs {
 #[derive(Debug, Subcommand)]
 pub enum CalibrationsCommand {
     /// Every calibration and its versions (date, method, LOO RMSE, note).
+    #[command(after_help = "Example:\n  skincal calibrations --registry /shared/calibrations list")]
     List,
     /// One calibration: NAME (latest) or NAME@VERSION.
+    #[command(
+        after_help = "Examples:\n  skincal calibrations --registry cal show ujf-skin\n  skincal calibrations --registry cal show ujf-skin@2"
+    )]
     Show { reference: String },
     /// What changed between two calibrations: method, figures, basis, stack, device.
+    #[command(
+        after_help = "Example:\n  skincal calibrations --registry cal diff ujf-skin@1 ujf-skin@2"
+    )]
     Diff { a: String, b: String },
 }
 

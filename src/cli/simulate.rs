@@ -15,6 +15,9 @@ use super::progress::Ui;
 
 /// The virtual lab: print a chart and photograph it, or make a synthetic skin photo.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal simulate print-photo --target chart/manifest.json --camera-size 2400x1800 -o photos"
+)]
 pub struct SimulateArgs {
     #[command(subcommand)]
     what: SimulateCommand,

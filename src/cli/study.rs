@@ -26,6 +26,9 @@ use super::separate::separate;
 
 /// Studies with printed samples.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  skincal study clear --calibration ujf-skin --registry cal --image hand.tiff --white white.tiff -o study"
+)]
 pub struct StudyArgs {
     #[command(subcommand)]
     pub command: StudyCommand,
