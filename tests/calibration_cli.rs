@@ -631,6 +631,30 @@ fn bad_names_and_unwritable_registries_are_refused() {
         "{}",
         stderr(&o)
     );
+    // --registry before or after the subcommand, or from SKINCAL_REGISTRY.
+    let o = skincal(&["calibrations", "list", "--registry", path(&reg2)]);
+    assert!(
+        o.status.success() && stdout_of(&o).contains("cal"),
+        "{}",
+        stderr(&o)
+    );
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+        .env("SKINCAL_REGISTRY", &reg2)
+        .args(["calibrations", "show", "cal@1"])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success() && stdout_of(&o).contains("cal@1"),
+        "{}",
+        stderr(&o)
+    );
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+        .env_remove("SKINCAL_REGISTRY")
+        .args(["calibrations", "list"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("SKINCAL_REGISTRY"), "{}", stderr(&o));
     let o = skincal(&[
         "render",
         "x.tiff",

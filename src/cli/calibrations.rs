@@ -28,7 +28,7 @@ pub struct PublishArgs {
     #[arg(value_name = "FIT_DIR")]
     pub fit: PathBuf,
     /// The registry directory (created if absent).
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", env = "SKINCAL_REGISTRY")]
     pub registry: PathBuf,
     /// Calibration name: 1-64 letters, digits, '.', '_', '-', starting with
     /// a letter or digit; no trailing '.', no Windows device name (NUL,
@@ -147,9 +147,9 @@ pub fn run_verify(args: VerifyArgs, ui: &Ui) -> Result<(), Failure> {
     after_help = "Examples:\n  skincal calibrations --registry cal list\n  skincal calibrations --registry cal show ujf-skin@2\n  skincal calibrations --registry cal diff ujf-skin@1 ujf-skin@2"
 )]
 pub struct CalibrationsArgs {
-    /// The registry directory.
-    #[arg(long, value_name = "DIR")]
-    pub registry: PathBuf,
+    /// The registry directory (before or after the subcommand; required).
+    #[arg(long, value_name = "DIR", env = "SKINCAL_REGISTRY", global = true)]
+    pub registry: Option<PathBuf>,
     #[command(subcommand)]
     pub command: CalibrationsCommand,
 }
@@ -244,14 +244,20 @@ fn describe(c: &Calibration) -> Vec<(String, String)> {
 
 /// Runs `skincal calibrations`.
 pub fn run_calibrations(args: CalibrationsArgs, ui: &Ui) -> Result<(), Failure> {
+    // Optional to clap (a global option cannot be required), required here.
+    let registry = args.registry.ok_or_else(|| {
+        Failure::user(anyhow::anyhow!(
+            "which registry? Give --registry DIR (before or after the subcommand) or set SKINCAL_REGISTRY"
+        ))
+    })?;
     match args.command {
         CalibrationsCommand::List => {
-            let names = registry::names(&args.registry)?;
+            let names = registry::names(&registry)?;
             if names.is_empty() {
-                ui.say(&format!("{}: no calibrations yet", args.registry.display()));
+                ui.say(&format!("{}: no calibrations yet", registry.display()));
             }
             for name in names {
-                let index = read_index(&args.registry.join(&name), &name)?;
+                let index = read_index(&registry.join(&name), &name)?;
                 ui.say(&name);
                 for e in index.versions {
                     ui.say(&format!(
@@ -266,13 +272,13 @@ pub fn run_calibrations(args: CalibrationsArgs, ui: &Ui) -> Result<(), Failure> 
             }
         }
         CalibrationsCommand::Show { reference } => {
-            let c = load_ref(&args.registry, &reference)?;
+            let c = load_ref(&registry, &reference)?;
             for (k, v) in describe(&c) {
                 ui.say(&format!("{k:<20} {v}"));
             }
         }
         CalibrationsCommand::Diff { a, b } => {
-            let (ca, cb) = (load_ref(&args.registry, &a)?, load_ref(&args.registry, &b)?);
+            let (ca, cb) = (load_ref(&registry, &a)?, load_ref(&registry, &b)?);
             let (da, db) = (describe(&ca), describe(&cb));
             let mut same = 0;
             for (k, va) in &da {

@@ -39,7 +39,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "NAME@VERSION|FILE")]
     pub calibration: String,
     /// The registry directory for NAME@VERSION.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", env = "SKINCAL_REGISTRY")]
     pub registry: Option<PathBuf>,
     #[command(flatten)]
     pub radiometry: RadiometryArgs,

@@ -42,7 +42,7 @@ pub struct ReportArgs {
     pub calibration: Option<String>,
 
     /// Registry directory for --calibration NAME[@V].
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", env = "SKINCAL_REGISTRY")]
     pub registry: Option<PathBuf>,
 
     /// closed-loop.json written by `skincal demo`: adds the closed-loop section.

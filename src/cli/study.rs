@@ -61,7 +61,7 @@ pub struct ClearArgs {
     #[arg(long, value_name = "NAME@VERSION|FILE")]
     pub calibration: String,
     /// The registry directory for NAME@VERSION.
-    #[arg(long, value_name = "DIR")]
+    #[arg(long, value_name = "DIR", env = "SKINCAL_REGISTRY")]
     pub registry: Option<PathBuf>,
     /// The skin photo every sample prints.
     #[arg(long, value_name = "SKIN")]
