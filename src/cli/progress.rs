@@ -1,31 +1,72 @@
 //! What the user sees while a command runs: a spinner with the current step
-//! on a terminal, nothing when stderr is not a terminal or under `--quiet`.
+//! on a terminal; when stderr is not a terminal (a log file, CI), one line
+//! per step and a progress line at most every [`LOG_EVERY`]; nothing under
+//! `--quiet`.
 
 use std::io::IsTerminal;
-use std::time::Duration;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
+
+/// How often a long step logs its progress when stderr is not a terminal.
+pub const LOG_EVERY: Duration = Duration::from_secs(5);
 
 /// Progress display and informational messages of one command.
 pub struct Ui {
     quiet: bool,
     spinner: Option<ProgressBar>,
+    log: Option<LineLog>,
+}
+
+/// Progress as plain lines, for a stderr that is not a terminal.
+struct LineLog {
+    started: Instant,
+    /// When the last line was written, and its step.
+    last: Mutex<(Instant, String)>,
+}
+
+impl LineLog {
+    fn line(&self, step: &str, detail: Option<String>, force: bool) {
+        let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
+        let new_step = last.1 != step;
+        if new_step || force || last.0.elapsed() >= LOG_EVERY {
+            let t = self.started.elapsed().as_secs_f64();
+            match detail {
+                Some(d) => eprintln!("[{t:7.1} s] {step}: {d}"),
+                None => eprintln!("[{t:7.1} s] {step}"),
+            }
+            *last = (Instant::now(), step.to_string());
+        }
+    }
 }
 
 impl Ui {
     /// A spinner only when stderr is a terminal and not `--quiet`.
     pub fn new(quiet: bool) -> Self {
-        let spinner = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let terminal = std::io::stderr().is_terminal();
+        let spinner = (!quiet && terminal).then(|| {
             let bar = ProgressBar::new_spinner();
             bar.set_style(spinner_style());
             bar.enable_steady_tick(Duration::from_millis(120));
             bar
         });
-        Self { quiet, spinner }
+        let log = (!quiet && !terminal).then(|| LineLog {
+            started: Instant::now(),
+            last: Mutex::new((Instant::now(), String::new())),
+        });
+        Self {
+            quiet,
+            spinner,
+            log,
+        }
     }
 
     /// Names the step now running.
     pub fn step(&self, message: &str) {
+        if let Some(log) = &self.log {
+            log.line(message, None, false);
+        }
         if let Some(s) = &self.spinner {
             s.set_style(spinner_style());
             s.set_message(message.to_string());
@@ -34,6 +75,10 @@ impl Ui {
 
     /// Shows a progress bar for a step with `total` units of work, `done` so far.
     pub fn progress(&self, message: &str, done: u64, total: u64) {
+        if let Some(log) = &self.log {
+            let detail = (total > 1).then(|| format!("{done}/{total}"));
+            log.line(message, detail, total > 1 && done == total);
+        }
         if let Some(s) = &self.spinner {
             if total <= 1 {
                 self.step(message);
