@@ -631,8 +631,9 @@ fn bad_names_and_unwritable_registries_are_refused() {
         "{}",
         stderr(&o)
     );
-    // --registry before or after the subcommand, or from SKINCAL_REGISTRY.
-    let o = skincal(&["calibrations", "list", "--registry", path(&reg2)]);
+    // --registry before or after the subcommand, or from SKINCAL_REGISTRY;
+    // -q hides progress, never results.
+    let o = skincal(&["-q", "calibrations", "list", "--registry", path(&reg2)]);
     assert!(
         o.status.success() && stdout_of(&o).contains("cal"),
         "{}",

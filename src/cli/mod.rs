@@ -38,7 +38,7 @@ pub use failure::Failure;
     after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print\n  skincal report fit --calibration ujf-skin --registry cal -o report.html\n  skincal study clear --calibration ujf-skin --registry cal --image hand.tiff -o study\n  skincal evaluate study/ratings.csv --study study/study.json -o eval"
 )]
 struct Cli {
-    /// No progress display and no informational messages (warnings and errors still print).
+    /// No progress display (results, warnings and errors still print).
     #[arg(short, long, global = true)]
     quiet: bool,
 
@@ -93,7 +93,7 @@ pub(crate) fn run_line(args: &[String]) -> Result<(), Failure> {
             args.join(" ")
         ))
     })?;
-    dispatch(cli.command, &progress::Ui::new(true))
+    dispatch(cli.command, &progress::Ui::silent())
 }
 
 /// Parses the command line, runs the command, and returns its exit code.

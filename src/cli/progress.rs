@@ -14,7 +14,8 @@ pub const LOG_EVERY: Duration = Duration::from_secs(5);
 
 /// Progress display and informational messages of one command.
 pub struct Ui {
-    quiet: bool,
+    /// Whether result lines ([`Ui::say`]) print (false only for [`Ui::silent`]).
+    results: bool,
     spinner: Option<ProgressBar>,
     log: Option<LineLog>,
 }
@@ -42,7 +43,8 @@ impl LineLog {
 }
 
 impl Ui {
-    /// A spinner only when stderr is a terminal and not `--quiet`.
+    /// A spinner when stderr is a terminal, progress lines when it is not,
+    /// neither under `--quiet` (which never hides results).
     pub fn new(quiet: bool) -> Self {
         let terminal = std::io::stderr().is_terminal();
         let spinner = (!quiet && terminal).then(|| {
@@ -56,9 +58,19 @@ impl Ui {
             last: Mutex::new((Instant::now(), String::new())),
         });
         Self {
-            quiet,
+            results: true,
             spinner,
             log,
+        }
+    }
+
+    /// No progress and no result lines (warnings still print): for a stage
+    /// the demo runs on the user's behalf and reports itself.
+    pub fn silent() -> Self {
+        Self {
+            results: false,
+            spinner: None,
+            log: None,
         }
     }
 
@@ -97,9 +109,9 @@ impl Ui {
         }
     }
 
-    /// Prints a result line to stdout (suppressed by `--quiet`).
+    /// Prints a result line to stdout (also under `--quiet`).
     pub fn say(&self, line: &str) {
-        if !self.quiet {
+        if self.results {
             self.print(|| println!("{line}"));
         }
     }
