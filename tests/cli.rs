@@ -463,3 +463,36 @@ fn eight_bit_jpeg_read_as_linear_warns_loudly() {
     assert!(!stderr(&o).contains("LINEAR light"));
     assert!(String::from_utf8_lossy(&o.stdout).contains("reading it as sRGB"));
 }
+
+#[test]
+fn completions_and_man_pages_come_from_the_command_definitions() {
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let o = skincal(&["completions", shell]);
+        assert!(o.status.success(), "{shell}: {}", stderr(&o));
+        let script = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            script.contains("calibrations") && script.contains("print-photo"),
+            "{shell} completion lacks commands"
+        );
+    }
+    let o = skincal(&["completions", "tcsh"]);
+    assert_eq!(o.status.code(), Some(2));
+    let dir = tempfile::tempdir().unwrap();
+    let man = dir.path().join("man");
+    let o = skincal(&["man", "-o", path(&man)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let main = std::fs::read_to_string(man.join("skincal.1")).unwrap();
+    assert!(
+        main.starts_with(".ie") || main.contains(".TH"),
+        "{main:.200}"
+    );
+    for page in [
+        "skincal-fit.1",
+        "skincal-calibrations-list.1",
+        "skincal-simulate-print-photo.1",
+    ] {
+        let text = std::fs::read_to_string(man.join(page)).unwrap();
+        assert!(text.contains(".TH"), "{page} is not a man page");
+    }
+    assert!(!man.join("skincal-help.1").exists());
+}

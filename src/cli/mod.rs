@@ -14,6 +14,7 @@ mod progress;
 mod render;
 mod report;
 mod separate;
+mod shell;
 mod simulate;
 mod study;
 mod target;
@@ -62,6 +63,8 @@ enum Command {
     Study(study::StudyArgs),
     Evaluate(evaluate::EvaluateArgs),
     Demo(demo::DemoArgs),
+    Completions(shell::CompletionsArgs),
+    Man(shell::ManArgs),
 }
 
 fn dispatch(command: Command, ui: &progress::Ui) -> Result<(), Failure> {
@@ -80,6 +83,8 @@ fn dispatch(command: Command, ui: &progress::Ui) -> Result<(), Failure> {
         Command::Study(a) => study::run(a, ui),
         Command::Evaluate(a) => evaluate::run(a, ui),
         Command::Demo(a) => demo::run(a, ui),
+        Command::Completions(a) => shell::run_completions(a, ui),
+        Command::Man(a) => shell::run_man(a, ui),
     }
 }
 
