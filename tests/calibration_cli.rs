@@ -55,7 +55,7 @@ fn published_calibration_predicts_like_the_fitted_models() {
     let o = publish(
         &reg,
         "ujf-skin",
-        &["--method", "regression", "--printer", "UJF-6042"],
+        &["--method", "regression", "--printer-model", "UJF-6042"],
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let cal = Calibration::load(&reg.join("ujf-skin/v0001.json")).unwrap();

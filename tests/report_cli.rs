@@ -372,6 +372,20 @@ fn bad_input_is_refused_without_output() {
     ]);
     assert_user_error(&o, "--registry", &out);
 
+    // --target is the chart's manifest, as in ingest and publish.
+    let chart = reported().join("chart/manifest.json");
+    let fine = dir.path().join("with-target.html");
+    let o = skincal(&[
+        "report",
+        path(&fit),
+        "--target",
+        path(&chart),
+        "-o",
+        path(&fine),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(fine.is_file());
+
     let o = skincal(&["report", path(&fit), "-o", path(dir.path())]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is a directory"));

@@ -21,7 +21,7 @@ use super::progress::Ui;
 /// the SHA-256 of every input, sealed by a checksum.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal publish fit --registry /shared/calibrations --name ujf-skin --printer 'UJF-6042' --note 'new white ink'\n  skincal publish fit --registry cal --name ujf-skin --method mlp"
+    after_help = "Examples:\n  skincal publish fit --registry /shared/calibrations --name ujf-skin --printer-model 'UJF-6042' --note 'new white ink'\n  skincal publish fit --registry cal --name ujf-skin --method mlp"
 )]
 pub struct PublishArgs {
     /// The fit directory written by `skincal fit`.
@@ -41,8 +41,15 @@ pub struct PublishArgs {
     /// A note stored in the file and the index.
     #[arg(long)]
     pub note: Option<String>,
-    /// Printer model, recorded in the file (e.g. 'UJF-6042 MkII').
-    #[arg(long, default_value = "unspecified")]
+    /// Printer model, recorded in the file (e.g. 'UJF-6042 MkII'); free
+    /// text (`simulate --printer` names a virtual printer instead). The old
+    /// spelling --printer is accepted for one release.
+    #[arg(
+        long = "printer-model",
+        alias = "printer",
+        value_name = "TEXT",
+        default_value = "unspecified"
+    )]
     pub printer: String,
     /// Ink set, recorded in the file (e.g. 'LH-100').
     #[arg(long, default_value = "unspecified")]

@@ -131,7 +131,7 @@ pub fn calibration_loop(
             &s(&registry),
             "--name",
             DEMO_CALIBRATION,
-            "--printer",
+            "--printer-model",
             "virtual ujf-like",
             "--note",
             "skincal demo",

@@ -22,7 +22,7 @@ use super::render::load_calibration;
 /// written as its own SVG into `<report name>-plots/` next to the HTML.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal report fit -o report.html\n  skincal report fit --meas meas --target chart --calibration ujf-skin --registry cal -o report.html\n  skincal report demo-out/fit --closed-loop demo-out/closed-loop.json -o demo-out/report.html"
+    after_help = "Examples:\n  skincal report fit -o report.html\n  skincal report fit --meas meas --target chart/manifest.json --calibration ujf-skin --registry cal -o report.html\n  skincal report demo-out/fit --closed-loop demo-out/closed-loop.json -o demo-out/report.html"
 )]
 pub struct ReportArgs {
     /// Fit directory written by `skincal fit` (summary.json, loo.parquet).
@@ -33,8 +33,9 @@ pub struct ReportArgs {
     #[arg(long, value_name = "MEAS_DIR")]
     pub meas: Option<PathBuf>,
 
-    /// Target directory (manifest.json, preview.png); default: the one ingest read.
-    #[arg(long, value_name = "TARGET_DIR")]
+    /// The chart's manifest.json, as in ingest and publish (its directory,
+    /// the old meaning, is still accepted); default: the one ingest read.
+    #[arg(long, value_name = "manifest.json")]
     pub target: Option<PathBuf>,
 
     /// The published calibration to cite: NAME[@VERSION] (with --registry) or a file.
@@ -79,7 +80,15 @@ pub fn run(args: ReportArgs, ui: &Ui) -> Result<(), Failure> {
     ui.step("reading the fit and its inputs");
     let locations = Locations {
         meas_dir: args.meas.clone(),
-        target_dir: args.target.clone(),
+        // One meaning of --target across commands: the manifest; the
+        // report reads the chart's directory beside it.
+        target_dir: args.target.as_ref().map(|t| {
+            if t.is_dir() {
+                t.clone()
+            } else {
+                t.parent().map(PathBuf::from).unwrap_or_default()
+            }
+        }),
         closed_loop: args.closed_loop.clone(),
     };
     let sources = Sources::load(&args.fit_dir, &locations, calibration)?;

@@ -27,7 +27,7 @@ use super::separate::separate;
 /// Studies with printed samples.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Example:\n  skincal study clear --calibration ujf-skin --registry cal --image hand.tiff --white white.tiff -o study"
+    after_help = "Example:\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff --white white.tiff -o study"
 )]
 pub struct StudyArgs {
     #[command(subcommand)]
@@ -54,7 +54,7 @@ pub enum StudyCommand {
 /// hemoglobin edge (translucency).
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal study clear --calibration ujf-skin --registry cal --image hand.tiff --white white.tiff -o study\n  skincal study clear --calibration cal/ujf-skin/v0002.json --image hand.tiff --n2 2,6 --n3 2,6 --virtual-lab -o study"
+    after_help = "Examples:\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff --white white.tiff -o study\n  skincal study clear --calibration cal/ujf-skin/v0002.json --photo hand.tiff --n2 2,6 --n3 2,6 --virtual-lab -o study"
 )]
 pub struct ClearArgs {
     /// NAME@VERSION (or NAME) in --registry, or a calibration file.
@@ -63,8 +63,9 @@ pub struct ClearArgs {
     /// The registry directory for NAME@VERSION.
     #[arg(long, value_name = "DIR", env = "SKINCAL_REGISTRY")]
     pub registry: Option<PathBuf>,
-    /// The skin photo every sample prints.
-    #[arg(long, value_name = "SKIN")]
+    /// The skin photo every sample prints (the old spelling --image is
+    /// accepted for one release).
+    #[arg(long = "photo", alias = "image", value_name = "SKIN")]
     pub image: PathBuf,
     #[command(flatten)]
     pub radiometry: RadiometryArgs,
