@@ -193,14 +193,17 @@ fn any_changed_byte_is_caught_and_unknown_schemas_refused() {
     std::fs::write(
         &file,
         original.replacen(
-            "\"schema_version\": \"1.0.0\"",
+            "\"schema_version\": \"2.0.0\"",
             "\"schema_version\": \"99.0.0\"",
             1,
         ),
     )
     .unwrap();
     let e = Calibration::load(&file).unwrap_err().to_string();
-    assert!(e.contains("99.0.0") && e.contains("reads 1.x.y"), "{e}");
+    assert!(
+        e.contains("99.0.0") && e.contains("reads 2.x.y") && e.contains("1.x.y"),
+        "{e}"
+    );
     // And rendering with it is refused the same way.
     let o = skincal(&[
         "render",
@@ -572,6 +575,57 @@ fn a_render_too_large_for_memory_is_refused_up_front() {
     let small = dir.path().join("small");
     let o = render("40", "2000", &small);
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A calibration's checksum is RFC 8785 (JCS) canonical JSON: the few
+/// lines of Python in docs/calibration-format.md reproduce it; a file of
+/// schema 1 (skincal's own canonical form) still loads.
+#[test]
+fn the_checksum_is_jcs_python_reproduces_it_and_schema_1_still_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    assert!(publish(&reg, "jcs", &[]).status.success());
+    let file = reg.join("jcs/v0001.json");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let cal = Calibration::load(&file).unwrap();
+    assert_eq!(cal.schema_version, "2.0.0");
+
+    let python = "import hashlib, json, rfc8785, sys\n\
+        doc = json.load(open(sys.argv[1]))\n\
+        stated = doc.pop('checksum')\n\
+        print(hashlib.sha256(rfc8785.dumps(doc)).hexdigest() == stated)\n";
+    let has_jcs = std::process::Command::new("python3")
+        .args(["-c", "import rfc8785"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if has_jcs {
+        let o = std::process::Command::new("python3")
+            .args(["-c", python, path(&file)])
+            .output()
+            .unwrap();
+        assert_eq!(
+            String::from_utf8_lossy(&o.stdout).trim(),
+            "True",
+            "{}",
+            stderr(&o)
+        );
+    } else {
+        common::missing_tool("python3 with the rfc8785 package (pip install rfc8785)");
+    }
+
+    // The same content as a schema-1 file, sealed the old way, still loads.
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["schema_version"] = "1.0.0".into();
+    let old = skincal::calibration::canonical::canonical_without_checksum(&v);
+    v["checksum"] = skincal::io::sha256_hex(old.as_bytes()).into();
+    let v1 = dir.path().join("v1.json");
+    std::fs::write(&v1, serde_json::to_vec_pretty(&v).unwrap()).unwrap();
+    let loaded = Calibration::load(&v1).unwrap();
+    assert_eq!(loaded.predict_one(0.2, 0.1), cal.predict_one(0.2, 0.1));
+    // Sealed with the wrong form for its schema, it is refused.
+    v["schema_version"] = "2.0.0".into();
+    std::fs::write(&v1, serde_json::to_vec_pretty(&v).unwrap()).unwrap();
+    assert!(Calibration::load(&v1).is_err());
 }
 
 fn stdout_of(o: &std::process::Output) -> String {

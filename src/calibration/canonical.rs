@@ -1,10 +1,57 @@
-//! The canonical serialisation that a calibration's checksum covers: JSON
-//! with object keys sorted by Unicode code point, no whitespace, strings and
-//! numbers as serde_json writes them (numbers in the shortest form that reads
-//! back to the same `f64`). Written by hand because serde_json's key order
-//! depends on a cargo feature (`preserve_order`) any dependency may enable.
+//! The canonical serialisations that a calibration's checksum covers.
+//!
+//! - Schema 2 (what `publish` writes): RFC 8785, the JSON Canonicalization
+//!   Scheme (keys sorted by UTF-16 code units, ECMAScript number form),
+//!   through the maintained `serde_json_canonicalizer` crate, so that any
+//!   language with a JCS library verifies a file (Python: `rfc8785`; see
+//!   `docs/calibration-format.md`).
+//! - Schema 1 (files published before): keys sorted by code point, no
+//!   whitespace, numbers as serde_json writes them. Kept to read old files;
+//!   written by hand because serde_json's key order depends on a cargo
+//!   feature (`preserve_order`) any dependency may enable.
 
 use serde_json::Value;
+
+/// Which canonical form a file's checksum was computed over.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChecksumForm {
+    /// Schema 1.x: skincal's own canonical form ([`write_canonical`]).
+    Skincal1,
+    /// Schema 2.x: RFC 8785 (JCS).
+    Jcs,
+}
+
+impl ChecksumForm {
+    /// The form of a file of `schema_version` (`1.*` is [`Self::Skincal1`]).
+    pub fn of_schema(schema_version: &str) -> Self {
+        if schema_version.split('.').next() == Some("1") {
+            Self::Skincal1
+        } else {
+            Self::Jcs
+        }
+    }
+}
+
+/// SHA-256 (lower-case hex) of `value` without its top-level `checksum`, in
+/// the canonical form of its own `schema_version`.
+pub fn checksum_of(value: &Value) -> String {
+    let form = ChecksumForm::of_schema(value["schema_version"].as_str().unwrap_or(""));
+    crate::io::sha256_hex(&payload(value, form))
+}
+
+/// The bytes a checksum of `form` covers: `value` without its `checksum`.
+pub fn payload(value: &Value, form: ChecksumForm) -> Vec<u8> {
+    match form {
+        ChecksumForm::Skincal1 => canonical_without_checksum(value).into_bytes(),
+        ChecksumForm::Jcs => {
+            let mut v = value.clone();
+            if let Value::Object(map) = &mut v {
+                map.remove("checksum");
+            }
+            serde_json_canonicalizer::to_vec(&v).expect("a JSON value canonicalises")
+        }
+    }
+}
 
 /// Appends the canonical form of `value` to `out`.
 pub fn write_canonical(value: &Value, out: &mut String) {
@@ -37,7 +84,7 @@ pub fn write_canonical(value: &Value, out: &mut String) {
     }
 }
 
-/// The canonical form of `value` with the top-level `checksum` field left out.
+/// Schema 1's canonical form of `value` with the top-level `checksum` field left out.
 pub fn canonical_without_checksum(value: &Value) -> String {
     let mut v = value.clone();
     if let Value::Object(map) = &mut v {
@@ -51,6 +98,20 @@ pub fn canonical_without_checksum(value: &Value) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn jcs_sorts_keys_and_writes_numbers_as_ecmascript_does() {
+        let v: Value = serde_json::from_str(
+            r#"{"schema_version": "2.0.0", "b": [1e21, 1e-7, 0.1, 100.0, -0.0], "a": "é", "checksum": "c"}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            String::from_utf8(payload(&v, ChecksumForm::Jcs)).unwrap(),
+            r#"{"a":"é","b":[1e+21,1e-7,0.1,100,0],"schema_version":"2.0.0"}"#
+        );
+        assert_eq!(ChecksumForm::of_schema("1.0.0"), ChecksumForm::Skincal1);
+        assert_eq!(ChecksumForm::of_schema("2.3.1"), ChecksumForm::Jcs);
+    }
 
     #[test]
     fn keys_sorted_and_no_whitespace_at_any_depth() {

@@ -29,15 +29,24 @@ use baked::BakedTable;
 /// `format` of every calibration file.
 pub const FORMAT: &str = "skincal.calibration";
 /// The calibration file's format, for [`crate::format`]'s check (the major
-/// version of [`SCHEMA_VERSION`] is the one this skincal reads).
+/// version of [`SCHEMA_VERSION`] is the one this skincal writes).
 pub const CALIBRATION: crate::format::FileFormat = crate::format::FileFormat {
     name: FORMAT,
     version: SCHEMA_VERSION,
     file: "calibration file",
     written_by: "`skincal publish`",
 };
-/// The schema this build writes; it reads every `1.x.y`.
-pub const SCHEMA_VERSION: &str = "1.0.0";
+/// Schema 1, still read: the same fields, the checksum over skincal's own
+/// canonical form instead of RFC 8785 ([`canonical::ChecksumForm`]).
+pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat {
+    name: FORMAT,
+    version: "1.0.0",
+    file: "calibration file",
+    written_by: "`skincal publish`",
+};
+/// The schema this build writes (checksum over RFC 8785 canonical JSON); it
+/// reads every `2.x.y` and `1.x.y`.
+pub const SCHEMA_VERSION: &str = "2.0.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -165,7 +174,7 @@ impl Calibration {
     pub fn compute_checksum(&self) -> String {
         let text = serde_json::to_string(self).expect("a calibration serialises");
         let value: serde_json::Value = serde_json::from_str(&text).expect("its own JSON parses");
-        crate::io::sha256_hex(canonical::canonical_without_checksum(&value).as_bytes())
+        canonical::checksum_of(&value)
     }
 
     /// Sets `checksum` and returns the file's bytes (pretty JSON).
@@ -185,15 +194,21 @@ impl Calibration {
     pub fn from_json(text: &str) -> Result<Self, CalibrationError> {
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| invalid(format!("not valid JSON ({e})")))?;
-        CALIBRATION
-            .check_header(
-                value["format"].as_str().unwrap_or(""),
-                value["schema_version"].as_str().unwrap_or(""),
-            )
-            .map_err(|e| invalid(e.to_string()))?;
+        let version = value["schema_version"].as_str().unwrap_or("");
+        let format = match canonical::ChecksumForm::of_schema(version) {
+            canonical::ChecksumForm::Skincal1 => CALIBRATION_V1,
+            canonical::ChecksumForm::Jcs => CALIBRATION,
+        };
+        format
+            .check_header(value["format"].as_str().unwrap_or(""), version)
+            .map_err(|e| match e.kind {
+                crate::format::FormatErrorKind::Version { .. } => {
+                    invalid(format!("{e}; files of schema 1.x.y are read too"))
+                }
+                _ => invalid(e.to_string()),
+            })?;
         let stated = value["checksum"].as_str().unwrap_or("").to_string();
-        let actual =
-            crate::io::sha256_hex(canonical::canonical_without_checksum(&value).as_bytes());
+        let actual = canonical::checksum_of(&value);
         if stated != actual {
             return Err(invalid(format!(
                 "checksum mismatch: the file says {stated:.16}…, its content hashes to {actual:.16}… — it was changed after publishing"

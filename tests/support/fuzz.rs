@@ -329,11 +329,7 @@ fn collect_paths(v: &Value, at: String, out: &mut Vec<String>) {
 /// Recomputes a calibration's checksum, as someone editing it by hand with
 /// skincal's own canonical form would.
 pub fn reseal(value: &mut Value) {
-    if let Value::Object(o) = value {
-        o.remove("checksum");
-    }
-    let canonical = skincal::calibration::canonical::canonical_without_checksum(value);
-    let sum = skincal::io::sha256_hex(canonical.as_bytes());
+    let sum = skincal::calibration::canonical::checksum_of(value);
     if let Value::Object(o) = value {
         o.insert("checksum".into(), Value::String(sum));
     }
