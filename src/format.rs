@@ -282,7 +282,13 @@ pub fn read_to_string(path: &Path) -> Result<String, FormatError> {
 /// input is never echoed whole): every message that quotes input or a
 /// parser's report passes through it.
 pub fn clip(s: &str) -> String {
-    match s.char_indices().nth(MAX_QUOTED) {
+    clip_to(s, MAX_QUOTED)
+}
+
+/// `s` cut to `max_chars` characters, an ellipsis marking the cut (for a
+/// name or a cell quoted inside a longer message).
+pub fn clip_to(s: &str, max_chars: usize) -> String {
+    match s.char_indices().nth(max_chars) {
         Some((i, _)) => format!("{}…", &s[..i]),
         None => s.to_string(),
     }

@@ -134,14 +134,18 @@ pub fn contain_panic<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     CONTAINED.fetch_add(1, Ordering::SeqCst);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     CONTAINED.fetch_sub(1, Ordering::SeqCst);
-    result.map_err(|payload| {
-        let what = payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "no message".into());
-        crate::format::clip(&what)
-    })
+    result.map_err(|payload| panic_message(payload.as_ref()))
+}
+
+/// A panic's message (its `&str` or `String` payload), clipped to 200
+/// characters.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    let what = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into());
+    crate::format::clip(&what)
 }
 
 /// Whether a [`contain_panic`] section is running (a panic hook stays

@@ -43,14 +43,18 @@ pub fn checksum_of(value: &Value) -> String {
 pub fn payload(value: &Value, form: ChecksumForm) -> Vec<u8> {
     match form {
         ChecksumForm::Skincal1 => canonical_without_checksum(value).into_bytes(),
-        ChecksumForm::Jcs => {
-            let mut v = value.clone();
-            if let Value::Object(map) = &mut v {
-                map.remove("checksum");
-            }
-            serde_json_canonicalizer::to_vec(&v).expect("a JSON value canonicalises")
-        }
+        ChecksumForm::Jcs => serde_json_canonicalizer::to_vec(&without_checksum(value))
+            .expect("a JSON value canonicalises"),
     }
+}
+
+/// `value` with its top-level `checksum` field removed.
+fn without_checksum(value: &Value) -> Value {
+    let mut v = value.clone();
+    if let Value::Object(map) = &mut v {
+        map.remove("checksum");
+    }
+    v
 }
 
 /// Appends the canonical form of `value` to `out`.
@@ -86,12 +90,8 @@ pub fn write_canonical(value: &Value, out: &mut String) {
 
 /// Schema 1's canonical form of `value` with the top-level `checksum` field left out.
 pub fn canonical_without_checksum(value: &Value) -> String {
-    let mut v = value.clone();
-    if let Value::Object(map) = &mut v {
-        map.remove("checksum");
-    }
     let mut out = String::new();
-    write_canonical(&v, &mut out);
+    write_canonical(&without_checksum(value), &mut out);
     out
 }
 

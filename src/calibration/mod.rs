@@ -241,19 +241,15 @@ impl Calibration {
         }
         for (m, models) in &self.models {
             for l in Layer::BOTH {
-                if models.layer(l).method() != *m {
+                let model = models.layer(l);
+                if model.method() != *m {
                     return Err(invalid(format!(
                         "models.{m}.{} is a {} model",
                         l.name(),
-                        models.layer(l).method()
+                        model.method()
                     )));
                 }
-            }
-        }
-        for (m, models) in &self.models {
-            for l in Layer::BOTH {
-                models
-                    .layer(l)
+                model
                     .validate()
                     .map_err(|p| invalid(format!("models.{m}.{}: {p}", l.name())))?;
             }

@@ -55,12 +55,10 @@ pub fn has_dust(lum: &[f64], w: usize, h: usize) -> bool {
     if averaged.len() < 3 * MIN_DUST_PX {
         return false;
     }
-    let mut sorted = averaged.clone();
-    sorted.sort_unstable_by(f64::total_cmp);
-    let upper_quartile = sorted[sorted.len() * 3 / 4];
-    let limit = MAX_DUST_SHARE * upper_quartile;
-    let found = averaged.iter().filter(|&&v| v < limit).count();
-    found >= MIN_DUST_PX
+    averaged.sort_unstable_by(f64::total_cmp);
+    let upper_quartile = averaged[averaged.len() * 3 / 4];
+    let dark = averaged.partition_point(|&v| v < MAX_DUST_SHARE * upper_quartile);
+    dark >= MIN_DUST_PX
 }
 
 #[cfg(test)]

@@ -260,11 +260,12 @@ fn read_one<S: DensitySource + ?Sized>(
                     masked += 1;
                     continue;
                 }
+                let linear = d.map(|v| (-v as f64).exp());
                 window_lum.0[(y - ys.start) * xs.len() + (x - xs.start)] =
-                    d.iter().map(|v| (-v as f64).exp()).sum::<f64>() / 3.0;
+                    linear.iter().sum::<f64>() / 3.0;
                 let c = decomposer.concentrations(d);
                 for k in 0..3 {
-                    rgb[k].push((-d[k] as f64).exp());
+                    rgb[k].push(linear[k]);
                     conc[k].push(c[k] as f64);
                 }
             }

@@ -168,7 +168,7 @@ fn check_file_name(field: &str, name: &str) -> Result<(), String> {
 }
 
 fn clip(s: &str) -> String {
-    s.chars().take(60).collect()
+    crate::format::clip_to(s, 60)
 }
 
 #[cfg(test)]

@@ -115,13 +115,7 @@ pub fn main() -> ExitCode {
             return;
         }
         PANICKED.store(true, std::sync::atomic::Ordering::SeqCst);
-        let what = info
-            .payload()
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| info.payload().downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".to_string());
-        let what: String = what.chars().take(200).collect();
+        let what = skincal::io::panic_message(info.payload());
         let place = info
             .location()
             .map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));

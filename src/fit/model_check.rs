@@ -76,7 +76,7 @@ fn regression(m: &RegressionModel) -> Result<(), Problem> {
             "feature_names {:?} do not match the feature set's {:?}",
             m.feature_names
                 .iter()
-                .map(|n| n.chars().take(40).collect::<String>())
+                .map(|n| crate::format::clip_to(n, 40))
                 .take(12)
                 .collect::<Vec<_>>(),
             expected

@@ -142,7 +142,8 @@ pub fn render_conventional(
             settings.width_mm
         )));
     }
-    // The conventional print holds each dot's sRGB and CMYK besides.
+    // The conventional print holds each dot's sRGB and CMYK besides (about
+    // 30 B more a dot); counted as a second render, not measured.
     check_render_memory(wx * hy * 2)?;
     let (sx, sy) = (w as f64 / wx as f64, h as f64 / hy as f64);
     let srgb = crate::color::Transfer::Srgb;

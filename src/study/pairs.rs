@@ -227,7 +227,7 @@ pub fn check_pairs(pairs: &[AdjectivePair]) -> Result<(), PairsError> {
 }
 
 fn clip(s: &str) -> String {
-    s.chars().take(80).collect()
+    crate::format::clip_to(s, 80)
 }
 
 #[cfg(test)]

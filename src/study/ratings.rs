@@ -245,10 +245,7 @@ fn quoted(names: &[String]) -> String {
 
 /// `s` cut to 40 characters, an ellipsis marking the cut.
 fn cut(s: &str) -> String {
-    match s.char_indices().nth(40) {
-        Some((i, _)) => format!("{}…", &s[..i]),
-        None => s.to_string(),
-    }
+    crate::format::clip_to(s, 40)
 }
 
 /// A cell as `line N (`column` = "value")`, column and value cut to 40

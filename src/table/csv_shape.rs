@@ -73,7 +73,7 @@ pub fn check(text: &str) -> Result<(), String> {
         if names[..i].contains(name) {
             return Err(format!(
                 "line 1: the column name '{}' appears twice",
-                name.chars().take(60).collect::<String>()
+                crate::format::clip_to(name, 60)
             ));
         }
     }

@@ -122,12 +122,7 @@ fn guarded(load: fn(&Path) -> Result<(), String>, path: &Path) -> Outcome {
         let _ = tx.send(match r {
             Ok(Ok(())) => Outcome::Accepted,
             Ok(Err(m)) => Outcome::Refused(m),
-            Err(p) => Outcome::Panicked(
-                p.downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_default(),
-            ),
+            Err(p) => Outcome::Panicked(skincal::io::panic_message(p.as_ref())),
         });
     });
     rx.recv_timeout(HANG_LIMIT).unwrap_or(Outcome::Hung)
@@ -166,11 +161,7 @@ fn record(
         }
         Outcome::Panicked(m) => {
             tally.panics += 1;
-            tally.note(format!(
-                "{}: {what}: panicked: {}",
-                loader.name,
-                m.chars().take(200).collect::<String>()
-            ));
+            tally.note(format!("{}: {what}: panicked: {}", loader.name, m));
         }
         Outcome::Hung => {
             tally.hangs += 1;

@@ -19,7 +19,7 @@ const WINDOWS_DEVICES: [&str; 22] = [
 /// Windows device name, and not a name the registry uses for its own files
 /// (`index.json`, `vNNNN.json`).
 pub fn validate_name(name: &str) -> Result<(), CalibrationError> {
-    let shown: String = name.chars().take(80).collect();
+    let shown = crate::format::clip_to(name, 80);
     let refuse = |why: &str| {
         Err(invalid(format!(
             "'{shown}' is not a valid calibration name: {why} (use 1-{MAX_NAME_LEN} letters, digits, '.', '_' or '-', starting with a letter or digit, e.g. ujf-clear-2026-12)"

@@ -177,16 +177,20 @@ pub fn remove_stray_temps(dir: &Path) -> Vec<String> {
     let mut removed = Vec::new();
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        let is_temp = name.starts_with('.') && name.contains(TEMP_MARK);
         let is_file = entry
             .file_type()
             .is_ok_and(|t| t.is_file() || t.is_symlink());
-        if is_temp && is_file && fs::remove_file(entry.path()).is_ok() {
+        if is_temp_name(&name) && is_file && fs::remove_file(entry.path()).is_ok() {
             removed.push(name);
         }
     }
     removed.sort();
     removed
+}
+
+/// Whether `name` is one of the registry's temporary files (`.FILE.tmp-…`).
+pub fn is_temp_name(name: &str) -> bool {
+    name.starts_with('.') && name.contains(TEMP_MARK)
 }
 
 /// Whether `path` is a symbolic link (false when it does not exist).

@@ -142,7 +142,7 @@ fn verify_name_dir(dir: &Path, name: &str) -> Vec<String> {
         .flatten()
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.') && n.contains(safe_fs::TEMP_MARK))
+        .filter(|n| safe_fs::is_temp_name(n))
         .collect();
     if !strays.is_empty() {
         problems.push(format!(
