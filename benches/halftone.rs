@@ -1,6 +1,7 @@
-//! Floyd–Steinberg speed against the target issue's reference: >= 186 Mpx/s
-//! per plane on one core (Pillow's C dithering measured 186 Mpx/s on these
-//! machines), planes in parallel.
+//! Floyd–Steinberg speed against the performance issue's targets: one plane
+//! on one core >= 2x Pillow's C dithering (`convert('1')`, 190-195 Mpx/s on
+//! these machines: `benches/compare.sh` measures it in the same run), the
+//! wavefront on every core for one plane, and planes side by side.
 //!
 //! Run: `cargo bench --bench halftone` (prints its figures; nothing is asserted).
 
@@ -8,20 +9,21 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use skincal::halftone::{Scan, diffuse};
+use skincal::halftone::{Scan, diffuse, diffuse_wavefront};
 
 fn main() {
     // One plane of the default chart: ~200 mm square at 720 x 1200 dpi.
     let (w, h) = (5669usize, 9449usize);
     let mpx = (w * h) as f64 / 1e6;
-    // Patch-like content: flat 5 mm tiles of varying coverage.
-    let fill = |y: usize, row: &mut [u16]| {
-        let ty = y / 236;
-        for (x, v) in row.iter_mut().enumerate() {
-            let tx = x / 142;
-            *v = (((tx * 31 + ty * 17) % 97) as u32 * 65535 / 96) as u16;
-        }
+    // Patch-like content: flat 5 mm tiles of varying coverage, computed once
+    // so that the figures are the diffusion's own (as Pillow's are: it
+    // dithers an image already in memory); a row is then a copy.
+    let tile = |x: usize, y: usize| {
+        let (tx, ty) = (x / 142, y / 236);
+        (((tx * 31 + ty * 17) % 97) as u32 * 65535 / 96) as u16
     };
+    let plane: Vec<u16> = (0..w * h).map(|i| tile(i % w, i / w)).collect();
+    let fill = |y: usize, row: &mut [u16]| row.copy_from_slice(&plane[y * w..(y + 1) * w]);
     for scan in [Scan::Raster, Scan::Serpentine] {
         let mut best = f64::MAX;
         for _ in 0..3 {
@@ -30,10 +32,21 @@ fn main() {
             best = best.min(t.elapsed().as_secs_f64());
         }
         println!(
-            "Floyd-Steinberg {scan:?}, one plane {w}x{h} ({mpx:.1} Mpx), one core: {:.0} Mpx/s  [reference 186]",
+            "Floyd-Steinberg {scan:?}, one plane {w}x{h} ({mpx:.1} Mpx), one core: {:.0} Mpx/s  [target >= 2x Pillow]",
             mpx / best
         );
     }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut best = f64::MAX;
+    for _ in 0..3 {
+        let t = Instant::now();
+        black_box(diffuse_wavefront(w, h, Scan::Raster, threads, fill));
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    println!(
+        "Floyd-Steinberg Raster, one plane, wavefront on {threads} threads: {:.0} Mpx/s",
+        mpx / best
+    );
     let planes = 10;
     let t = Instant::now();
     let out: Vec<_> = (0..planes)

@@ -54,6 +54,12 @@ impl BitPlane {
         &mut self.data[y * rb..(y + 1) * rb]
     }
 
+    /// Every packed row, mutable, top to bottom (to hand rows to threads).
+    pub fn rows_mut(&mut self) -> std::slice::ChunksMut<'_, u8> {
+        let rb = self.row_bytes().max(1);
+        self.data.chunks_mut(rb)
+    }
+
     /// The dot at (x, y).
     pub fn get(&self, x: usize, y: usize) -> bool {
         self.data[y * self.row_bytes() + x / 8] & (0x80 >> (x % 8)) != 0

@@ -10,14 +10,12 @@
 //! row-streaming input (a full-resolution contone plane of the chart would
 //! need gigabytes). The arithmetic is fixed point, 0..=65535 per pixel; the
 //! four error shares are computed so that they sum exactly to the error, so
-//! no tone is lost to rounding.
+//! no tone is lost to rounding. The loops are in [`super::kernel`]; a raster
+//! scan runs two rows per loop there, and on several cores in
+//! [`super::wavefront`].
 
 use super::bitplane::BitPlane;
-
-/// Full coverage in the fixed-point scale.
-const FULL: i32 = 65535;
-/// The threshold: a dot is set at or above half coverage.
-const HALF: i32 = 32768;
+use super::kernel::{ForwardRow, PairRows, backward_row, forward_span, pair_span};
 
 /// Scan order of the rows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -31,8 +29,9 @@ pub enum Scan {
 }
 
 /// Diffuses a plane whose rows are produced on demand: `fill_row(y, row)`
-/// writes the coverage of row `y` (0 = no ink, 65535 = full) into `row`.
-/// Memory: two error rows and the output, never the whole contone plane.
+/// writes the coverage of row `y` (0 = no ink, 65535 = full) into `row`,
+/// once per row, top to bottom. Memory: three rows of input and error and
+/// the output, never the whole contone plane.
 pub fn diffuse<F: FnMut(usize, &mut [u16])>(
     width: usize,
     height: usize,
@@ -40,76 +39,47 @@ pub fn diffuse<F: FnMut(usize, &mut [u16])>(
     mut fill_row: F,
 ) -> BitPlane {
     let mut out = BitPlane::new(width, height);
-    let mut row = vec![0u16; width];
+    let mut upper = vec![0u16; width];
+    let mut lower = vec![0u16; width];
     // Error rows with one guard cell on each side: cell x + 1 belongs to pixel x.
-    let mut err_this = vec![0i32; width + 2];
-    let mut err_next = vec![0i32; width + 2];
-    for y in 0..height {
-        fill_row(y, &mut row);
-        err_next[0] = 0;
-        err_next[1] = 0;
-        err_next[width] = 0;
-        err_next[width + 1] = 0;
-        let bits = out.row_mut(y);
+    let mut above = vec![0i32; width + 2];
+    let mut below = vec![0i32; width + 2];
+    let mut rows = out.rows_mut();
+    let mut y = 0;
+    while y < height {
+        fill_row(y, &mut upper);
+        let bits = rows.next().expect("a row per y");
         if scan == Scan::Serpentine && y % 2 == 1 {
-            diffuse_row_backward(&row, &err_this, &mut err_next, bits);
+            backward_row(&upper, &above, &mut below, bits);
+            y += 1;
+        } else if scan == Scan::Raster && y + 1 < height && width >= 2 {
+            fill_row(y + 1, &mut lower);
+            let bits_lower = rows.next().expect("a row per y");
+            let mut state = PairRows::default();
+            pair_span(
+                [&upper, &lower],
+                0..width,
+                &above[..],
+                &mut below[..],
+                [bits, bits_lower],
+                &mut state,
+            );
+            y += 2;
         } else {
-            diffuse_row_forward(&row, &err_this, &mut err_next, bits);
+            let mut state = ForwardRow::default();
+            forward_span(
+                &upper,
+                0..width,
+                &above[..],
+                &mut below[..],
+                bits,
+                &mut state,
+            );
+            y += 1;
         }
-        std::mem::swap(&mut err_this, &mut err_next);
+        std::mem::swap(&mut above, &mut below);
     }
     out
-}
-
-/// Splits an error into its 7/16, 3/16, 5/16 and 1/16 shares, exactly.
-#[inline(always)]
-fn shares(e: i32) -> (i32, i32, i32, i32) {
-    let behind = (e * 3) >> 4;
-    let below = (e * 5) >> 4;
-    let ahead_below = e >> 4;
-    (e - behind - below - ahead_below, behind, below, ahead_below)
-}
-
-#[inline(always)]
-fn quantise(v: i32) -> (u8, i32) {
-    if v >= HALF { (1, v - FULL) } else { (0, v) }
-}
-
-fn diffuse_row_forward(row: &[u16], err_this: &[i32], err_next: &mut [i32], bits: &mut [u8]) {
-    let width = row.len();
-    let mut carry = 0i32;
-    let mut byte = 0u8;
-    for x in 0..width {
-        let (dot, e) = quantise(row[x] as i32 + carry + err_this[x + 1]);
-        let (next, behind, below, ahead_below) = shares(e);
-        err_next[x] += behind;
-        err_next[x + 1] += below;
-        err_next[x + 2] = ahead_below;
-        carry = next;
-        byte = (byte << 1) | dot;
-        if x % 8 == 7 {
-            bits[x / 8] = byte;
-        }
-    }
-    if !width.is_multiple_of(8) {
-        bits[width / 8] = byte << (8 - width % 8);
-    }
-}
-
-fn diffuse_row_backward(row: &[u16], err_this: &[i32], err_next: &mut [i32], bits: &mut [u8]) {
-    let width = row.len();
-    bits.fill(0);
-    let mut carry = 0i32;
-    for x in (0..width).rev() {
-        let (dot, e) = quantise(row[x] as i32 + carry + err_this[x + 1]);
-        let (next, behind, below, ahead_below) = shares(e);
-        // Mirrored: "behind" is now to the right, "ahead" to the left.
-        err_next[x + 2] += behind;
-        err_next[x + 1] += below;
-        err_next[x] = ahead_below;
-        carry = next;
-        bits[x / 8] |= dot << (7 - x % 8);
-    }
 }
 
 /// Diffuses a plane of coverages 0..1 (row-major; values are clamped).
@@ -207,5 +177,102 @@ mod tests {
         assert!(zero.as_bytes().iter().all(|&b| b == 0));
         let full = diffuse_u8(&[255; 100], 10, 10, Scan::Serpentine);
         assert!((full.coverage(0, 0, 10, 10) - 1.0).abs() < 1e-12);
+    }
+
+    use crate::halftone::diffuse_wavefront;
+
+    /// Full coverage and the threshold of the fixed-point scale.
+    const FULL: i32 = 65535;
+    const HALF: i32 = 32768;
+
+    /// The textbook loop (read-modify-write of the error row, a branch per
+    /// dot): what the fast kernels must reproduce bit for bit.
+    fn reference(plane: &[u16], width: usize, height: usize, scan: Scan) -> Vec<u8> {
+        let mut out = BitPlane::new(width, height);
+        let mut err_this = vec![0i32; width + 2];
+        let mut err_next = vec![0i32; width + 2];
+        for y in 0..height {
+            err_next.fill(0);
+            let backward = scan == Scan::Serpentine && y % 2 == 1;
+            let xs: Vec<usize> = if backward {
+                (0..width).rev().collect()
+            } else {
+                (0..width).collect()
+            };
+            let mut carry = 0;
+            for x in xs {
+                let v = plane[y * width + x] as i32 + carry + err_this[x + 1];
+                let e = if v >= HALF {
+                    out.set(x, y, true);
+                    v - FULL
+                } else {
+                    v
+                };
+                let (behind, below, ahead) = ((e * 3) >> 4, (e * 5) >> 4, e >> 4);
+                let next = e - behind - below - ahead;
+                let (behind_cell, ahead_cell) = if backward { (x + 2, x) } else { (x, x + 2) };
+                err_next[behind_cell] += behind;
+                err_next[x + 1] += below;
+                err_next[ahead_cell] += ahead;
+                carry = next;
+            }
+            std::mem::swap(&mut err_this, &mut err_next);
+        }
+        out.as_bytes().to_vec()
+    }
+
+    /// A plane with smooth gradients, flat areas, extremes and noise.
+    fn test_plane(width: usize, height: usize, seed: u64) -> Vec<u16> {
+        let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        (0..width * height)
+            .map(|i| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let (x, y) = (i % width, i / width);
+                match (x / 97 + y / 13) % 4 {
+                    0 => (state >> 48) as u16,
+                    1 => ((x * 65535) / width.max(1)) as u16,
+                    2 => [0, 65535, 32768, 32767][(x / 5) % 4],
+                    _ => 21845,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fast_kernels_equal_the_textbook_loop_bit_for_bit() {
+        for (width, height) in [(1, 3), (7, 5), (8, 4), (9, 6), (63, 9), (1000, 17)] {
+            let plane = test_plane(width, height, width as u64);
+            for scan in [Scan::Raster, Scan::Serpentine] {
+                let fast = diffuse(width, height, scan, |y, row| {
+                    row.copy_from_slice(&plane[y * width..(y + 1) * width])
+                });
+                assert_eq!(
+                    fast.as_bytes(),
+                    reference(&plane, width, height, scan),
+                    "{width}x{height} {scan:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_wavefront_gives_the_serial_result_bit_for_bit() {
+        for (width, height, threads) in [(1024, 9, 2), (1500, 31, 2), (2053, 40, 3), (3001, 7, 8)] {
+            let plane = test_plane(width, height, 7 * width as u64);
+            let fill =
+                |y: usize, row: &mut [u16]| row.copy_from_slice(&plane[y * width..(y + 1) * width]);
+            let serial = diffuse(width, height, Scan::Raster, fill);
+            let parallel = diffuse_wavefront(width, height, Scan::Raster, threads, fill);
+            assert_eq!(serial, parallel, "{width}x{height} on {threads} threads");
+        }
+        // Serpentine and small planes fall back to the serial pass.
+        let plane = test_plane(100, 10, 3);
+        let fill = |y: usize, row: &mut [u16]| row.copy_from_slice(&plane[y * 100..(y + 1) * 100]);
+        assert_eq!(
+            diffuse(100, 10, Scan::Serpentine, fill),
+            diffuse_wavefront(100, 10, Scan::Serpentine, 4, fill)
+        );
     }
 }

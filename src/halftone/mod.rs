@@ -4,6 +4,9 @@
 
 pub mod bitplane;
 pub mod error_diffusion;
+mod kernel;
+pub mod wavefront;
 
 pub use bitplane::BitPlane;
 pub use error_diffusion::{Scan, diffuse, diffuse_f32, diffuse_u8};
+pub use wavefront::diffuse_wavefront;
