@@ -1,7 +1,8 @@
-//! Pigment separation speed, against the targets of the foundation issue:
-//! decomposition of a 12 Mpx 16-bit image >= 100 Mpx/s (density computation
-//! included, file I/O excluded) and basis estimation on a 1 Mpx region
-//! <= 0.5 s, on the project's 2-core machines.
+//! Pigment separation speed, against the targets of the performance issue:
+//! decomposition of a 12 Mpx 16-bit image (density computation included,
+//! file I/O excluded) >= 250 Mpx/s on the lookup path and >= 100 Mpx/s with a
+//! white image, and basis estimation on a 1 Mpx region <= 0.5 s, on the
+//! project's 2-core machines.
 //!
 //! Run: `cargo bench --bench pigment` (prints its figures; nothing is asserted).
 
@@ -15,6 +16,10 @@ use skincal::pigment::{Decomposer, EstimationOptions, estimate_basis};
 use skincal::sim::{SkinOptions, synthesize_skin};
 
 const RUNS: usize = 7;
+
+/// The allocator the `skincal` binary uses (see src/main.rs).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() {
     println!("threads: {}", rayon::current_num_threads());
@@ -43,7 +48,7 @@ fn main() {
         black_box(dens.decompose(&decomposer, image.width, image.height));
     });
     println!(
-        "decomposition, 16-bit lookup path (density + solve): best {:.0} Mpx/s, median {:.0} Mpx/s  [target >= 100]",
+        "decomposition, 16-bit lookup path (density + solve): best {:.0} Mpx/s, median {:.0} Mpx/s  [target >= 250]",
         mpx / best.as_secs_f64(),
         mpx / median.as_secs_f64()
     );
@@ -55,7 +60,7 @@ fn main() {
         black_box(dens.decompose(&decomposer, image.width, image.height));
     });
     println!(
-        "decomposition, white-image path (flat-field + ln + solve): best {:.0} Mpx/s, median {:.0} Mpx/s",
+        "decomposition, white-image path (flat-field + ln + solve): best {:.0} Mpx/s, median {:.0} Mpx/s  [target >= 100]",
         mpx / best.as_secs_f64(),
         mpx / median.as_secs_f64()
     );

@@ -194,6 +194,16 @@ impl DensitySource for LookupSource<'_> {
             self.luts[2].get(p[2]),
         ]
     }
+
+    fn densities_into(&self, start: usize, [r, g, b]: [&mut [f32]; 3]) {
+        let codes = &self.rgb[3 * start..3 * (start + r.len())];
+        let [lr, lg, lb] = &*self.luts;
+        for (((p, r), g), b) in codes.chunks_exact(3).zip(r).zip(g).zip(b) {
+            *r = lr.get(p[0]);
+            *g = lg.get(p[1]);
+            *b = lb.get(p[2]);
+        }
+    }
 }
 
 /// The flat-field lookup path monomorphised.
@@ -217,6 +227,18 @@ impl DensitySource for FlatFieldSource<'_> {
             // NaN (masked input or reference) fails the comparison too.
             if d < self.max_density { d } else { f32::NAN }
         })
+    }
+
+    fn densities_into(&self, start: usize, planes: [&mut [f32]; 3]) {
+        let range = 3 * start..3 * (start + planes[0].len());
+        let (codes, white) = (&self.rgb[range.clone()], &self.white[range]);
+        for (c, plane) in planes.into_iter().enumerate() {
+            let pixels = codes.chunks_exact(3).zip(white.chunks_exact(3));
+            for (d, (p, w)) in plane.iter_mut().zip(pixels) {
+                let v = self.lut.get(p[c]) - self.lut.get(w[c]) + self.offset;
+                *d = if v < self.max_density { v } else { f32::NAN };
+            }
+        }
     }
 }
 
@@ -341,6 +363,54 @@ fn check_white_level(white: &[f32; 3]) -> Result<(), CaptureError> {
     Ok(())
 }
 
+/// Samples of a white reference that are saturated or not above the dark
+/// frame, and the sum of its linear levels over all samples.
+fn white_stats(w: &RgbImage, r: &Radiometry) -> (usize, f64) {
+    let t = r.transfer;
+    (0..w.pixel_count() * 3)
+        .into_par_iter()
+        .map(|i| {
+            let raw = w.normalised(i);
+            let d = r
+                .dark
+                .as_ref()
+                .map_or(0.0, |d| t.to_linear(d.normalised(i)));
+            let level = t.to_linear(raw) - d;
+            (
+                usize::from(raw >= r.saturation || level <= 0.0),
+                level as f64,
+            )
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+/// [`white_stats`] of 16-bit codes without a dark frame: the level and the
+/// verdict of each code are looked up (the same arithmetic, 65536 times
+/// instead of once per sample).
+fn white_stats_u16(codes: &[u16], r: &Radiometry) -> (usize, f64) {
+    let levels: Vec<f32> = (0..=u16::MAX)
+        .map(|c| r.transfer.to_linear(c as f32 / 65535.0))
+        .collect();
+    let bad: Vec<bool> = (0..=u16::MAX)
+        .map(|c| c as f32 / 65535.0 >= r.saturation || levels[c as usize] <= 0.0)
+        .collect();
+    codes
+        .par_chunks(1 << 16)
+        .map(|chunk| {
+            let mut count = 0usize;
+            // Four partial sums: the additions need not wait for each other.
+            let mut sums = [0.0f64; 4];
+            for quad in chunk.chunks(4) {
+                for (s, &c) in sums.iter_mut().zip(quad) {
+                    count += usize::from(bad[c as usize]);
+                    *s += levels[c as usize] as f64;
+                }
+            }
+            (count, sums.iter().sum::<f64>())
+        })
+        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
 /// The general path: linear values, dark subtraction, division by the white
 /// reference and `ln`, per pixel and channel.
 fn computed(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, CaptureError> {
@@ -383,23 +453,11 @@ fn computed(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, CaptureEr
 }
 
 fn check_white_image(w: &RgbImage, r: &Radiometry) -> Result<(), CaptureError> {
-    let t = r.transfer;
     let n = w.pixel_count() * 3;
-    let (bad, sum) = (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let raw = w.normalised(i);
-            let d = r
-                .dark
-                .as_ref()
-                .map_or(0.0, |d| t.to_linear(d.normalised(i)));
-            let level = t.to_linear(raw) - d;
-            (
-                usize::from(raw >= r.saturation || level <= 0.0),
-                level as f64,
-            )
-        })
-        .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let (bad, sum) = match (&w.samples, &r.dark) {
+        (Samples::U16 { data, .. }, None) => white_stats_u16(data, r),
+        _ => white_stats(w, r),
+    };
     let bad_fraction = bad as f64 / n.max(1) as f64;
     if bad_fraction > MAX_BAD_WHITE_FRACTION {
         return Err(CaptureError::Reference(format!(
@@ -430,6 +488,54 @@ mod tests {
                 data,
                 file_bits: 16,
             },
+        }
+    }
+
+    /// The block loops give what a per-pixel solve gives, bit for bit (NaN
+    /// for NaN), across block and chunk boundaries, on every path.
+    #[test]
+    fn block_decomposition_equals_the_per_pixel_solve() {
+        let (w, h) = (211, 160); // 33760 px: a partial chunk and partial blocks
+        let codes = |seed: u32| -> Vec<u16> {
+            let mut s = seed;
+            (0..w * h * 3)
+                .map(|i| {
+                    s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    match i % 997 {
+                        0 => 65535, // saturated
+                        1 => 0,     // below eps
+                        _ => 2000 + (s >> 16) as u16 % 60000,
+                    }
+                })
+                .collect()
+        };
+        let img = image(w, h, codes(1));
+        let white_codes: Vec<u16> = codes(2).iter().map(|c| c / 4 + 45000).collect();
+        let decomposer = Decomposer::new(&crate::pigment::basis::tests::reference_basis());
+        let mut lookup = Radiometry::new(Transfer::Srgb);
+        lookup.white = WhiteReference::Level([0.9, 0.8, 0.7]);
+        let mut flat = Radiometry::new(Transfer::Linear);
+        flat.white = WhiteReference::Image(image(w, h, white_codes));
+        let mut dark = flat.clone();
+        dark.dark = Some(image(w, h, vec![300; w * h * 3]));
+        for (name, r) in [("lookup", lookup), ("flat field", flat), ("computed", dark)] {
+            let dens = densities(&img, &r).unwrap();
+            let maps = dens.decompose(&decomposer, w, h);
+            for i in 0..w * h {
+                let want = decomposer.concentrations(dens.density(i));
+                let got = [maps.melanin[i], maps.hemoglobin[i], maps.shading[i]];
+                for c in 0..3 {
+                    assert_eq!(
+                        got[c].to_bits(),
+                        want[c].to_bits(),
+                        "{name}: pixel {i} channel {c}"
+                    );
+                }
+            }
+            assert!(
+                maps.masked_count() > 0,
+                "{name}: the test has masked pixels"
+            );
         }
     }
 
