@@ -65,64 +65,64 @@ pub fn diffuse_wavefront<F: Fn(usize, &mut [u16]) + Sync>(
         let bits: Vec<&mut [u8]> = rows.by_ref().take(2).collect();
         work[u % threads].push((u, bits));
     }
-    std::thread::scope(|scope| {
-        for units_of_thread in work {
-            let (errors, progress, fill_row) = (&errors, &progress, &fill_row);
-            scope.spawn(move || {
-                let mut upper = vec![0u16; width];
-                let mut lower = vec![0u16; width];
-                for (u, bits) in units_of_thread {
-                    let above = &errors[u % slots][..];
-                    let below = &errors[(u + 1) % slots][..];
-                    let wait_above = |end: usize| {
-                        if let Some(unit_above) = u.checked_sub(1) {
-                            // The last pixel of the span reads the cell below
-                            // pixel `end` of the row above.
-                            wait_until(&progress[unit_above].0, (end + 1).min(width));
-                        }
-                    };
-                    let publish = |done: usize| progress[u].0.store(done, Ordering::Release);
-                    fill_row(2 * u, &mut upper);
-                    match <[&mut [u8]; 2]>::try_from(bits) {
-                        Ok(bits) => {
-                            fill_row(2 * u + 1, &mut lower);
-                            let mut state = PairRows::default();
-                            let [bits_upper, bits_lower] = bits;
-                            for start in (0..width).step_by(SPAN) {
-                                let end = (start + SPAN).min(width);
-                                wait_above(end);
-                                pair_span(
-                                    [&upper, &lower],
-                                    start..end,
-                                    above,
-                                    &mut &below[..],
-                                    [&mut *bits_upper, &mut *bits_lower],
-                                    &mut state,
-                                );
-                                publish(PairRows::lower_done(end, width));
-                            }
-                        }
-                        Err(mut single) => {
-                            let bits = single.pop().expect("a unit has a row");
-                            let mut state = ForwardRow::default();
-                            for start in (0..width).step_by(SPAN) {
-                                let end = (start + SPAN).min(width);
-                                wait_above(end);
-                                forward_span(
-                                    &upper,
-                                    start..end,
-                                    above,
-                                    &mut &below[..],
-                                    bits,
-                                    &mut state,
-                                );
-                                publish(end);
-                            }
-                        }
+    let (errors, progress, fill_row) = (&errors, &progress, &fill_row);
+    let run = move |units_of_thread: Vec<(usize, Vec<&mut [u8]>)>| {
+        let mut upper = vec![0u16; width];
+        let mut lower = vec![0u16; width];
+        for (u, bits) in units_of_thread {
+            let above = &errors[u % slots][..];
+            let below = &errors[(u + 1) % slots][..];
+            let wait_above = |end: usize| {
+                if let Some(unit_above) = u.checked_sub(1) {
+                    // The last pixel of the span reads the cell below
+                    // pixel `end` of the row above.
+                    wait_until(&progress[unit_above].0, (end + 1).min(width));
+                }
+            };
+            let publish = |done: usize| progress[u].0.store(done, Ordering::Release);
+            fill_row(2 * u, &mut upper);
+            match <[&mut [u8]; 2]>::try_from(bits) {
+                Ok(bits) => {
+                    fill_row(2 * u + 1, &mut lower);
+                    let mut state = PairRows::default();
+                    let [bits_upper, bits_lower] = bits;
+                    for start in (0..width).step_by(SPAN) {
+                        let end = (start + SPAN).min(width);
+                        wait_above(end);
+                        pair_span(
+                            [&upper, &lower],
+                            start..end,
+                            above,
+                            &mut &below[..],
+                            [&mut *bits_upper, &mut *bits_lower],
+                            &mut state,
+                        );
+                        publish(PairRows::lower_done(end, width));
                     }
                 }
-            });
+                Err(mut single) => {
+                    let bits = single.pop().expect("a unit has a row");
+                    let mut state = ForwardRow::default();
+                    for start in (0..width).step_by(SPAN) {
+                        let end = (start + SPAN).min(width);
+                        wait_above(end);
+                        forward_span(&upper, start..end, above, &mut &below[..], bits, &mut state);
+                        publish(end);
+                    }
+                }
+            }
         }
+    };
+    // The calling thread takes a share itself: a new thread then starts on
+    // another core rather than queueing behind it (measured: with all shares
+    // on new threads, two of them sometimes shared a core for a whole plane).
+    let mut work = work.into_iter();
+    let own = work.next().unwrap_or_default();
+    std::thread::scope(|scope| {
+        for units_of_thread in work {
+            scope.spawn(move || run(units_of_thread));
+        }
+        run(own);
     });
     out
 }
