@@ -25,8 +25,10 @@ use super::basis::{estimate, print_basis};
 use super::progress::Ui;
 use super::separate::{separate, separation_outputs};
 
-/// Plate resolution of the demo chart, dpi (x, y): a quarter of the printer's.
-const DEMO_CHART_DPI: [u32; 2] = [180, 300];
+/// Plate resolution of the demo chart and mockup, dpi (x, y): the printer's own
+/// (at a quarter of it, halftone noise dominated the closed loop: melanin
+/// RMSE 23 % of range instead of 7 %).
+const DEMO_CHART_DPI: [u32; 2] = [720, 1200];
 /// Size of the demo skin photo, pixels.
 const DEMO_SKIN_SIZE: (usize, usize) = (640, 480);
 
@@ -145,7 +147,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         r(&maps.shading, &photo.maps.shading)
     ));
     ui.say(&format!(
-        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (a real print uses 720 x 1200 and the printer's ICC profile)",
+        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (the printer's resolution), colours through the built-in approximate CMYK conversion (a real print uses the printer's ICC profile)",
         chart.manifest.patches.len(),
         chart.manifest.chart.width_mm,
         chart.manifest.chart.height_mm,
@@ -153,7 +155,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         DEMO_CHART_DPI[1]
     ));
     ui.say(&format!(
-        "{:<12} {:>5.1} s   synthetic skin, basis, separation and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 180,300)",
+        "{:<12} {:>5.1} s   synthetic skin, basis, separation and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 720,1200)",
         "skin+chart",
         started.elapsed().as_secs_f64()
     ));

@@ -197,7 +197,7 @@ pub fn calibration_loop(
             .collect::<Vec<_>>(),
     )?;
     ui.say(&format!(
-        "{:<12} {:>5.1} s   the skin photo's sRGB through the ICC profile into one CMYK layer (the paper's comparison) -> {}",
+        "{:<12} {:>5.1} s   the skin photo's sRGB through the built-in approximate CMYK conversion into one CMYK layer (the paper's comparison, which used a printing ICC profile) -> {}",
         "conventional",
         t.elapsed().as_secs_f64(),
         conventional_dir.display()
