@@ -197,7 +197,7 @@ impl DensitySource for LookupSource<'_> {
 
     fn densities_into(&self, start: usize, [r, g, b]: [&mut [f32]; 3]) {
         let codes = &self.rgb[3 * start..3 * (start + r.len())];
-        let [lr, lg, lb] = &*self.luts;
+        let [lr, lg, lb] = self.luts;
         for (((p, r), g), b) in codes.chunks_exact(3).zip(r).zip(g).zip(b) {
             *r = lr.get(p[0]);
             *g = lg.get(p[1]);

@@ -186,8 +186,12 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         ));
         if let Some(a) = &c.appearance {
             ui.say(&format!(
-                "            appearance CIEDE2000 (D65, camera RGB as linear sRGB): mean {:.2}, p95 {:.2}, max {:.2}",
-                a.mean, a.p95, a.max
+                "            appearance S-CIELAB CIEDE2000 at {:.0} cm against the skin without its shading ({} interior pixels; D65, camera RGB as linear sRGB): mean {:.2}, p95 {:.2}, max {:.2}",
+                a.viewing_distance_mm.unwrap_or(f64::NAN) / 10.0,
+                a.pixels,
+                a.mean,
+                a.p95,
+                a.max
             ));
         }
     }

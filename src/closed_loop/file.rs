@@ -11,7 +11,8 @@ use crate::format::{FileFormat, FormatError, SelfCheck};
 /// The format name of `closed-loop.json`.
 pub const CLOSED_LOOP_FORMAT: &str = "skincal.closed-loop";
 /// Version of the `closed-loop.json` schema.
-pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.0.0";
+/// 1.1.0 adds `appearance.method` and `appearance.viewing_distance_mm` (S-CIELAB).
+pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.1.0";
 /// `closed-loop.json`'s format, for [`crate::format`]'s check.
 pub const CLOSED_LOOP: FileFormat = FileFormat {
     name: CLOSED_LOOP_FORMAT,
@@ -22,7 +23,7 @@ pub const CLOSED_LOOP: FileFormat = FileFormat {
 
 fn schema_1() -> String {
     // Files written before the field existed are of schema 1.0.0.
-    CLOSED_LOOP_SCHEMA_VERSION.to_string()
+    "1.0.0".to_string()
 }
 
 /// `closed-loop.json`: the calibrated mockup and the conventional

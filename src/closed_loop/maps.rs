@@ -1,6 +1,6 @@
 //! Closed-loop comparison of two sets of pigment maps (the maps of a skin
 //! photo and the maps separated from a photo of its printed mockup) and of
-//! their appearance (CIEDE2000).
+//! their appearance (S-CIELAB CIEDE2000, see [`super::appearance`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -28,13 +28,21 @@ pub struct MapComparison {
     pub pixels: usize,
 }
 
-/// CIEDE2000 between an original's and a mockup's appearance.
+/// CIEDE2000 between an original's and a mockup's appearance (mean, p95,
+/// max over `pixels` interior pixels).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AppearanceDifference {
     pub mean: f64,
     pub p95: f64,
     pub max: f64,
     pub pixels: usize,
+    /// How the difference was computed (absent in files of schema 1.0.0:
+    /// per-pixel ΔE00 after a box average, the reference with its shading).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
+    /// The viewing distance the S-CIELAB filter was made for, mm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viewing_distance_mm: Option<f64>,
 }
 
 /// One printed mockup against the original: pigment maps and appearance.
@@ -82,51 +90,16 @@ impl MockupComparison {
                     a.mean, a.p95, a.max
                 ));
             }
+            if let Some(d) = a.viewing_distance_mm
+                && !(d.is_finite() && d > 0.0)
+            {
+                return Err(format!(
+                    "appearance viewing_distance_mm {d}: expected a distance > 0"
+                ));
+            }
         }
         Ok(())
     }
-}
-
-/// Per original pixel: the mockup's colour there (linear RGB relative to
-/// white, NaN where it has none) and the CIEDE2000 against the original
-/// (NaN where either is masked). Colours are read as linear sRGB under D65
-/// (see [`crate::color::appearance::lab_of_linear_rgb`]).
-pub fn compare_appearance(
-    original: &[[f32; 3]],
-    width: usize,
-    height: usize,
-    mockup: &[[f32; 3]],
-    mockup_width: usize,
-    mockup_height: usize,
-    to_mockup: impl Fn(f64, f64) -> [f64; 2],
-) -> (Vec<[f32; 3]>, Vec<f32>, Option<AppearanceDifference>) {
-    use crate::color::appearance::{delta_e00, lab_of_linear_rgb};
-    let mut warped = vec![[f32::NAN; 3]; width * height];
-    let mut delta = vec![f32::NAN; width * height];
-    for y in 0..height {
-        for x in 0..width {
-            let i = y * width + x;
-            let [mx, my] = to_mockup(x as f64, y as f64);
-            let channel =
-                |k: usize| sample_with(mockup_width, mockup_height, |j| mockup[j][k], mx, my);
-            if let (Some(r), Some(g), Some(b)) = (channel(0), channel(1), channel(2)) {
-                warped[i] = [r as f32, g as f32, b as f32];
-                if original[i].iter().all(|v| v.is_finite()) {
-                    delta[i] =
-                        delta_e00(lab_of_linear_rgb(original[i]), lab_of_linear_rgb(warped[i]))
-                            as f32;
-                }
-            }
-        }
-    }
-    let valid: Vec<f32> = delta.iter().copied().filter(|v| v.is_finite()).collect();
-    let summary = (!valid.is_empty()).then(|| AppearanceDifference {
-        mean: valid.iter().map(|&v| v as f64).sum::<f64>() / valid.len() as f64,
-        p95: percentile(&valid, 95.0).unwrap_or(f64::NAN),
-        max: valid.iter().copied().fold(0.0f32, f32::max) as f64,
-        pixels: valid.len(),
-    });
-    (warped, delta, summary)
 }
 
 /// Bilinear sample of a map at `(x, y)` (pixel centres at integers); `None`
@@ -136,7 +109,13 @@ fn sample(map: &[f32], w: usize, h: usize, x: f64, y: f64) -> Option<f64> {
 }
 
 /// [`sample`] over any indexed image.
-fn sample_with(w: usize, h: usize, at: impl Fn(usize) -> f32, x: f64, y: f64) -> Option<f64> {
+pub(super) fn sample_with(
+    w: usize,
+    h: usize,
+    at: impl Fn(usize) -> f32,
+    x: f64,
+    y: f64,
+) -> Option<f64> {
     if !(x >= 0.0 && y >= 0.0 && x <= (w - 1) as f64 && y <= (h - 1) as f64) {
         return None;
     }
@@ -224,24 +203,6 @@ mod tests {
             hemoglobin: c,
             shading: vec![0.0; w * h],
         }
-    }
-
-    #[test]
-    fn appearance_of_an_identical_mockup_is_zero_and_a_darker_one_is_not() {
-        let orig: Vec<[f32; 3]> = (0..12)
-            .map(|i| [0.3 + 0.02 * i as f32, 0.25, 0.2])
-            .collect();
-        let (warped, delta, s) = compare_appearance(&orig, 4, 3, &orig, 4, 3, |x, y| [x, y]);
-        assert_eq!(warped, orig);
-        assert!(delta.iter().all(|&d| d == 0.0));
-        assert_eq!(s.unwrap().pixels, 12);
-        let darker: Vec<[f32; 3]> = orig.iter().map(|c| c.map(|v| v * 0.8)).collect();
-        let (_, _, s) = compare_appearance(&orig, 4, 3, &darker, 4, 3, |x, y| [x, y]);
-        let s = s.unwrap();
-        assert!(
-            s.mean > 2.0 && s.max >= s.p95 && s.p95 >= s.mean * 0.9,
-            "{s:?}"
-        );
     }
 
     #[test]

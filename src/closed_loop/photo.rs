@@ -1,14 +1,17 @@
-//! A photographed print against the skin photo it was rendered from: the
-//! photo is averaged over about the scale the eye integrates a halftone
-//! over, separated with the original's basis, resampled into the original's
-//! geometry and compared (pigment maps and CIEDE2000).
+//! A photographed print against the skin photo it was rendered from: for
+//! the pigment maps the photo is averaged over about the scale the eye
+//! integrates a halftone over, separated with the original's basis and
+//! resampled into the original's geometry; for appearance it is averaged
+//! over each original pixel's footprint and compared with the original
+//! without its shading through S-CIELAB ([`super::appearance`]).
 
 use crate::capture::image_file::encode_srgb_preview_png;
 use crate::capture::radiometry::{box_filter, densities};
 use crate::capture::{CaptureError, Radiometry, RgbImage};
 use crate::pigment::{Decomposer, DensitySource, PigmentBasis, PigmentMaps};
 
-use super::maps::{MockupComparison, compare_appearance, compare_maps};
+use super::appearance::{VIEWING_DISTANCE_MM, compare_appearance, warp_area_mean, without_shading};
+use super::maps::{MockupComparison, compare_maps};
 
 /// Box-filter radius on the original photo before separating, pixels
 /// (7 px ≈ 0.5 mm at the demo print's scale).
@@ -23,6 +26,9 @@ pub struct Original {
     pub maps: PigmentMaps,
     /// Linear RGB relative to white per pixel (0..~1), NaN where masked.
     pub reflectance: Vec<[f32; 3]>,
+    /// What a flat print of it should look like: the unaveraged photo's
+    /// linear RGB without its shading (see [`without_shading`]).
+    pub flat_reflectance: Vec<[f32; 3]>,
 }
 
 impl Original {
@@ -35,7 +41,12 @@ impl Original {
     ) -> Result<Self, CaptureError> {
         let (maps, reflectance) =
             maps_and_reflectance(&box_filter(image, ORIGINAL_SMOOTH_PX), radiometry, basis)?;
-        Ok(Original { maps, reflectance })
+        let (raw_maps, raw_reflectance) = maps_and_reflectance(image, radiometry, basis)?;
+        Ok(Original {
+            maps,
+            reflectance,
+            flat_reflectance: without_shading(&raw_reflectance, &raw_maps.shading),
+        })
     }
 }
 
@@ -71,9 +82,10 @@ pub struct ComparedPrint {
     pub maps: PigmentMaps,
     /// The figures.
     pub comparison: MockupComparison,
-    /// The photographed print in the original's geometry (linear RGB, NaN outside).
+    /// The photographed print in the original's geometry, averaged over
+    /// each original pixel (linear RGB, NaN outside).
     pub warped: Vec<[f32; 3]>,
-    /// CIEDE2000 per original pixel (NaN where either is masked).
+    /// S-CIELAB CIEDE2000 per original pixel (NaN outside the interior).
     pub delta_e00: Vec<f32>,
 }
 
@@ -117,13 +129,14 @@ pub fn compare_print(
     radiometry: &Radiometry,
     basis: &PigmentBasis,
     print_mm: [f64; 2],
-    mm_to_photo: impl Fn(f64, f64) -> [f64; 2],
+    mm_to_photo: impl Fn(f64, f64) -> [f64; 2] + Sync,
 ) -> Result<ComparedPrint, ClosedLoopError> {
     // The camera resolves the print's halftone dots: average the light over
     // ~0.5 mm, as the eye does, before separating (the original was
     // averaged the same way).
     let image = box_filter(photo, PRINT_SMOOTH_PX);
-    let (maps, photo_rgb) = maps_and_reflectance(&image, radiometry, basis)?;
+    let dens = densities(&image, radiometry)?;
+    let maps = dens.decompose(&Decomposer::new(basis), image.width, image.height);
     let (w, h) = (original.maps.width, original.maps.height);
     let to_photo = |x: f64, y: f64| {
         let x_mm = (x + 0.5) / w as f64 * print_mm[0];
@@ -133,14 +146,15 @@ pub fn compare_print(
     };
     let map_figures =
         compare_maps(&original.maps, &maps, to_photo).ok_or(ClosedLoopError::NoOverlap)?;
-    let (warped, delta_e00, appearance) = compare_appearance(
-        &original.reflectance,
+    let print_rgb = reflectance(photo, radiometry)?;
+    let warped = warp_area_mean(&print_rgb, photo.width, photo.height, w, h, to_photo);
+    let (delta_e00, appearance) = compare_appearance(
+        &original.flat_reflectance,
+        &warped,
         w,
         h,
-        &photo_rgb,
-        image.width,
-        image.height,
-        to_photo,
+        print_mm[0] / w as f64,
+        VIEWING_DISTANCE_MM,
     );
     Ok(ComparedPrint {
         maps,
@@ -153,9 +167,10 @@ pub fn compare_print(
     })
 }
 
-/// Side-by-side images for people, as `(file name, PNG)`: `original.png`,
+/// Side-by-side images for people, as `(file name, PNG)`: `original.png`
+/// (the original without its shading, what the print is compared with),
 /// `{name}.png` (the photographed print in the original's geometry) and
-/// `{name}-delta-e00.png` (CIEDE2000, black 0, white ≥ 10).
+/// `{name}-delta-e00.png` (S-CIELAB CIEDE2000, black 0, white ≥ 10).
 pub fn side_by_side_pngs(
     original: &Original,
     compared: &ComparedPrint,
@@ -171,7 +186,7 @@ pub fn side_by_side_pngs(
         .map(|d| [(d / 10.0).min(1.0); 3])
         .collect();
     Ok(vec![
-        ("original.png".to_string(), png(&original.reflectance)?),
+        ("original.png".to_string(), png(&original.flat_reflectance)?),
         (format!("{name}.png"), png(&compared.warped)?),
         (format!("{name}-delta-e00.png"), png(&delta_grey)?),
     ])

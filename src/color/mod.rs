@@ -6,6 +6,7 @@
 pub mod appearance;
 pub mod density;
 pub mod icc;
+pub mod scielab;
 pub mod transfer;
 
 pub use density::{DEFAULT_DENSITY_EPS, DensityLut, optical_density};

@@ -180,8 +180,14 @@ pub(super) fn pair_span<I: ErrorsIn + ?Sized, O: ErrorsOut + ?Sized>(
     debug_assert!(width >= 2 && lower.len() == width);
     // The first two pixels of the upper row run alone; the cell below pixel
     // -1 (a guard) is dropped.
-    for i in span.start..span.end.min(2) {
-        state.handover = state.upper.step(i, upper[i], above.cell(i + 1), bits_upper);
+    let prologue = span.start..span.end.min(2);
+    for (i, &value) in upper
+        .iter()
+        .enumerate()
+        .take(prologue.end)
+        .skip(prologue.start)
+    {
+        state.handover = state.upper.step(i, value, above.cell(i + 1), bits_upper);
     }
     for i in span.start.max(2)..span.end {
         let handover = state.upper.step(i, upper[i], above.cell(i + 1), bits_upper);

@@ -22,6 +22,9 @@ use super::kernel::{ForwardRow, PairRows, forward_span, pair_span};
 /// (measured on 2 cores: 256–1024 are within 5 %).
 const SPAN: usize = 512;
 
+/// A unit of work: its index and its one or two packed output rows.
+type Unit<'a> = (usize, Vec<&'a mut [u8]>);
+
 /// A counter on a cache line of its own, so that polling one unit's
 /// progress does not slow the unit writing the next.
 #[repr(align(128))]
@@ -59,14 +62,14 @@ pub fn diffuse_wavefront<F: Fn(usize, &mut [u16]) + Sync>(
     // Pixels of each unit's lower row done (their errors below published).
     let progress: Vec<Progress> = (0..units).map(|_| Progress(AtomicUsize::new(0))).collect();
     let mut out = BitPlane::new(width, height);
-    let mut work: Vec<Vec<(usize, Vec<&mut [u8]>)>> = (0..threads).map(|_| Vec::new()).collect();
+    let mut work: Vec<Vec<Unit>> = (0..threads).map(|_| Vec::new()).collect();
     let mut rows = out.rows_mut();
     for u in 0..units {
         let bits: Vec<&mut [u8]> = rows.by_ref().take(2).collect();
         work[u % threads].push((u, bits));
     }
     let (errors, progress, fill_row) = (&errors, &progress, &fill_row);
-    let run = move |units_of_thread: Vec<(usize, Vec<&mut [u8]>)>| {
+    let run = move |units_of_thread: Vec<Unit>| {
         let mut upper = vec![0u16; width];
         let mut lower = vec![0u16; width];
         for (u, bits) in units_of_thread {

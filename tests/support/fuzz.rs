@@ -556,6 +556,8 @@ fn closed_loop_seed() -> Vec<u8> {
             p95: 4.9,
             max: 14.0,
             pixels: 1000,
+            method: Some(skincal::closed_loop::appearance::APPEARANCE_METHOD.into()),
+            viewing_distance_mm: Some(400.0),
         }),
     };
     let file = ClosedLoopFile {

@@ -78,7 +78,7 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
         crate::report::CLOSED_LOOP_SECTION,
         "8. Closed loop",
         &format!(
-            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed and separated again: its melanin and hemoglobin maps and its appearance against the original's. Beside it, the conventional single-layer print (the photo's sRGB through the ICC profile, as the paper's comparison).",
+            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed and separated again: its melanin and hemoglobin maps against the original's, and its appearance against the original without its shading (S-CIELAB CIEDE2000 for the viewing distance in the file, camera RGB read as linear sRGB; the rim within the filter's support is left out). Beside it, the conventional single-layer print (the photo's sRGB through skincal's built-in approximate CMYK conversion; the paper used a printing ICC profile).",
             f.calibration, f.mockup_width_mm
         ),
     );
@@ -114,25 +114,25 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
         .collect();
     w.page.table(
         "appearance-table",
-        &["print", "CIEDE2000 mean", "p95", "max"],
+        &["print", "S-CIELAB CIEDE2000 mean", "p95", "max"],
         &rows,
     );
     let img = |name: &str| thumbnail(&cl.images.join(name), 480);
     let rows = [
         [
-            ("original.png", "original skin photo"),
+            ("original.png", "original skin photo, without its shading"),
             ("mockup.png", "calibrated mockup, as photographed"),
             (
                 "mockup-delta-e00.png",
-                "its CIEDE2000 (black 0, white ≥ 10)",
+                "its S-CIELAB CIEDE2000 (black 0 or outside the interior, white ≥ 10)",
             ),
         ],
         [
-            ("original.png", "original skin photo"),
+            ("original.png", "original skin photo, without its shading"),
             ("conventional.png", "conventional print, as photographed"),
             (
                 "conventional-delta-e00.png",
-                "its CIEDE2000 (black 0, white ≥ 10)",
+                "its S-CIELAB CIEDE2000 (black 0 or outside the interior, white ≥ 10)",
             ),
         ],
     ];
