@@ -167,10 +167,14 @@ pub fn compare_print(
     })
 }
 
+/// Linear RGB of the pixels a ΔE00 map leaves out (dark blue).
+const OUTSIDE_INTERIOR: [f32; 3] = [0.0, 0.01, 0.12];
+
 /// Side-by-side images for people, as `(file name, PNG)`: `original.png`
 /// (the original without its shading, what the print is compared with),
 /// `{name}.png` (the photographed print in the original's geometry) and
-/// `{name}-delta-e00.png` (S-CIELAB CIEDE2000, black 0, white ≥ 10).
+/// `{name}-delta-e00.png` (S-CIELAB CIEDE2000, black 0, white ≥ 10, dark
+/// blue outside the compared interior).
 pub fn side_by_side_pngs(
     original: &Original,
     compared: &ComparedPrint,
@@ -180,10 +184,19 @@ pub fn side_by_side_pngs(
     let png = |rgb: &[[f32; 3]]| {
         encode_srgb_preview_png(w, h, rgb).map_err(|e| ClosedLoopError::Encode(e.to_string()))
     };
+    // Grey for the figure; pixels outside the compared interior (the rim
+    // within the filter's support, masked pixels) in dark blue, so that
+    // they do not read as "no difference".
     let delta_grey: Vec<[f32; 3]> = compared
         .delta_e00
         .iter()
-        .map(|d| [(d / 10.0).min(1.0); 3])
+        .map(|d| {
+            if d.is_finite() {
+                [(d / 10.0).min(1.0); 3]
+            } else {
+                OUTSIDE_INTERIOR
+            }
+        })
         .collect();
     Ok(vec![
         ("original.png".to_string(), png(&original.flat_reflectance)?),
