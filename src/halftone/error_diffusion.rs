@@ -39,6 +39,10 @@ pub fn diffuse<F: FnMut(usize, &mut [u16])>(
     mut fill_row: F,
 ) -> BitPlane {
     let mut out = BitPlane::new(width, height);
+    if width == 0 {
+        // No pixels, no rows to hand out (`rows_mut` yields none).
+        return out;
+    }
     let mut upper = vec![0u16; width];
     let mut lower = vec![0u16; width];
     // Error rows with one guard cell on each side: cell x + 1 belongs to pixel x.
@@ -169,6 +173,16 @@ mod tests {
         for x in 0..w {
             assert_eq!(fwd.get(x, 0), rev.get(w - 1 - x, 0));
         }
+    }
+
+    #[test]
+    fn empty_planes_give_empty_planes() {
+        for scan in [Scan::Raster, Scan::Serpentine] {
+            assert_eq!(diffuse_u8(&[], 0, 5, scan).height(), 5);
+            assert_eq!(diffuse_u8(&[], 7, 0, scan).as_bytes().len(), 0);
+        }
+        let plane = crate::halftone::diffuse_wavefront(0, 4, Scan::Raster, 2, |_, _| {});
+        assert_eq!(plane.as_bytes().len(), 0);
     }
 
     #[test]

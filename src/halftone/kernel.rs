@@ -15,13 +15,13 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicI32, Ordering};
 
 /// Full coverage in the fixed-point scale.
-pub(super) const FULL: i32 = 65535;
+const FULL: i32 = 65535;
 /// The threshold: a dot is set at or above half coverage.
-pub(super) const HALF: i32 = 32768;
+const HALF: i32 = 32768;
 
 /// Splits an error into its 7/16, 3/16, 5/16 and 1/16 shares, exactly.
 #[inline(always)]
-pub(super) fn shares(e: i32) -> (i32, i32, i32, i32) {
+fn shares(e: i32) -> (i32, i32, i32, i32) {
     let behind = (e * 3) >> 4;
     let below = (e * 5) >> 4;
     let ahead_below = e >> 4;
