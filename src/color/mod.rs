@@ -4,6 +4,7 @@
 //! Knows nothing about charts, pigments or models.
 
 pub mod appearance;
+pub mod colorimetry;
 pub mod density;
 pub mod icc;
 pub mod scielab;
