@@ -14,7 +14,7 @@ use std::time::Instant;
 use skincal::capture::photo_set::{WHITE_SMOOTH_PX, load_photo_set};
 use skincal::chart::Manifest;
 use skincal::closed_loop::{
-    OriginalFiles, VIEWING_DISTANCE_MM, compare_job, load_original, record_original, reflectance,
+    AppearanceSettings, OriginalFiles, compare_job, load_original, record_original, reflectance,
     side_by_side_images,
 };
 use skincal::color::CmykConverter;
@@ -104,7 +104,7 @@ fn main() {
             &original,
             &photo_image,
             &photo_radiometry,
-            VIEWING_DISTANCE_MM,
+            &AppearanceSettings::default(),
         )
         .expect("compare");
         let t_compare = t.elapsed().as_secs_f64();

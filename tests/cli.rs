@@ -178,7 +178,19 @@ fn demo_runs_on_the_embedded_default() {
         .unwrap();
         assert!(file.registration.max_residual_px < 1.0, "{name}");
         assert_eq!(&file.comparison, figures, "{name}");
+        // Colour through the camera characterised on the virtual checker.
+        assert!(
+            file.colour.starts_with("characterised camera"),
+            "{name}: {}",
+            file.colour
+        );
+        assert!(file.inputs.contains_key("camera"), "{name}");
     }
+    skincal::capture::characterisation::CameraFile::read(&out.join("camera/camera.json"))
+        .expect("the demo's camera characterisation");
+    // The calibrated mockup looks more like the skin than the conventional print.
+    let mean_de = |which: &str| closed[which]["appearance"]["mean"].as_f64().unwrap();
+    assert!(mean_de("comparison") < mean_de("conventional"), "{closed}");
     for pigment in ["melanin", "hemoglobin"] {
         let r = c[pigment]["correlation"].as_f64().unwrap();
         let rmse = c[pigment]["rmse_percent_of_range"].as_f64().unwrap();

@@ -10,7 +10,7 @@ use common::{assert_user_error, load_photo, path, print_photo, skincal, stderr};
 use skincal::capture::photo_set::{WHITE_SMOOTH_PX, load_photo_set};
 use skincal::chart::{ChartSpec, Manifest};
 use skincal::closed_loop::{
-    ComparisonFile, OriginalFiles, VIEWING_DISTANCE_MM, compare_job, print_as_original,
+    AppearanceSettings, ComparisonFile, OriginalFiles, compare_job, print_as_original,
     record_original, reflectance,
 };
 use skincal::color::CmykConverter;
@@ -202,7 +202,7 @@ fn a_print_against_a_second_photo_of_itself_is_the_metric_floor() {
         &original,
         &image,
         &radiometry,
-        VIEWING_DISTANCE_MM,
+        &AppearanceSettings::default(),
     )
     .unwrap()
     .compared
@@ -222,7 +222,7 @@ fn a_print_against_a_second_photo_of_itself_is_the_metric_floor() {
         &original,
         &image,
         &radiometry,
-        VIEWING_DISTANCE_MM,
+        &AppearanceSettings::default(),
     )
     .unwrap()
     .compared

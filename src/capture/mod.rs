@@ -4,6 +4,8 @@
 //!
 //! Fits nothing.
 
+pub mod characterisation;
+pub mod checker;
 pub mod complete;
 pub mod dust;
 pub mod edge;

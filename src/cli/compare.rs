@@ -6,12 +6,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
+use skincal::capture::characterisation::CameraFile;
 use skincal::chart::Manifest;
 use skincal::closed_loop::comparison::{AGAINST_ORIGINAL, AGAINST_SECOND_PHOTO};
 use skincal::closed_loop::{
-    ComparisonFile, OriginalFiles, compare_job, job_placement, load_original, print_as_original,
-    side_by_side_images,
+    AppearanceSettings, ComparisonFile, OriginalFiles, compare_job, job_placement, load_original,
+    print_as_original, side_by_side_images,
 };
+use skincal::color::camera_model::CameraColorimetry;
 use skincal::io::{InputFile, write_all_atomic};
 
 use super::Failure;
@@ -31,7 +33,9 @@ use super::separate::separation_outputs;
 /// come from the job's manifest (checked by SHA-256); --original* override.
 /// With --reference-photo the photo is compared with another photo of the
 /// same print instead: what the metric reports for a perfect print, its floor.
-/// Colour is approximate: camera RGB relative to white read as linear sRGB.
+/// Colour comes through the camera's characterisation with --camera (see
+/// `skincal camera`); without it camera RGB relative to white is read as
+/// linear sRGB, and the figures are labelled approximate.
 ///
 /// Writes comparison.json (inputs with SHA-256, the marks' residuals, the
 /// figures), original.png, print.png (the print in the original's geometry),
@@ -69,6 +73,10 @@ pub struct CompareArgs {
     /// The dark frame of --reference-photo [default: --dark].
     #[arg(long, value_name = "FILE", requires = "reference_photo")]
     pub reference_dark: Option<PathBuf>,
+    /// The camera's characterisation (camera.json from `skincal camera`):
+    /// colour through it instead of camera RGB read as linear sRGB.
+    #[arg(long, value_name = "camera.json")]
+    pub camera: Option<PathBuf>,
     /// Viewing distance the S-CIELAB filter is made for, cm.
     #[arg(long, value_name = "CM", default_value_t = skincal::closed_loop::VIEWING_DISTANCE_MM / 10.0, value_parser = parse_distance)]
     pub viewing_distance_cm: f64,
@@ -90,6 +98,13 @@ fn parse_distance(s: &str) -> Result<f64, String> {
 /// Runs `skincal compare`.
 pub fn run(args: CompareArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
+    let appearance = AppearanceSettings {
+        viewing_distance_mm: args.viewing_distance_cm * 10.0,
+        colorimetry: match &args.camera {
+            Some(path) => CameraFile::read(path)?.colorimetry(),
+            None => CameraColorimetry::ApproximateSrgb,
+        },
+    };
     let manifest = Manifest::read(&args.job)?;
     job_placement(&manifest)?;
     let render = manifest.render.as_ref().expect("checked by job_placement");
@@ -131,15 +146,9 @@ pub fn run(args: CompareArgs, ui: &Ui) -> Result<(), Failure> {
         }
     };
     ui.step("finding the job's marks and comparing");
-    let compared = compare_job(
-        &manifest,
-        &original,
-        &photo,
-        &radiometry,
-        args.viewing_distance_cm * 10.0,
-    )?;
+    let compared = compare_job(&manifest, &original, &photo, &radiometry, &appearance)?;
     let inputs = input_files(&args, &original_files, against)?;
-    let file = ComparisonFile::new(&compared, render, inputs, against);
+    let file = ComparisonFile::new(&compared, render, inputs, against, &appearance.colorimetry);
     let mut files = vec![(
         args.output.join("comparison.json"),
         serde_json::to_vec_pretty(&file).map_err(Failure::internal)?,
@@ -178,7 +187,8 @@ fn input_files(
     } else {
         ["reference_photo", "reference_white", "reference_dark"]
     };
-    let roles: [(&str, Option<&Path>); 7] = [
+    let roles: [(&str, Option<&Path>); 8] = [
+        ("camera", args.camera.as_deref()),
         ("job", Some(&args.job)),
         ("photo", Some(&args.photo)),
         ("white", args.radiometry.white.as_deref()),

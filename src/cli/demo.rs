@@ -179,7 +179,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         ));
         if let Some(a) = &c.appearance {
             ui.say(&format!(
-                "            appearance S-CIELAB CIEDE2000 at {:.0} cm against the skin without its shading ({} interior pixels; D65, camera RGB as linear sRGB): mean {:.2}, p95 {:.2}, max {:.2}",
+                "            appearance S-CIELAB CIEDE2000 at {:.0} cm against the skin without its shading ({} interior pixels; D50, through the camera characterised on the virtual checker): mean {:.2}, p95 {:.2}, max {:.2}",
                 a.viewing_distance_mm.unwrap_or(f64::NAN) / 10.0,
                 a.pixels,
                 a.mean,
@@ -204,7 +204,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         ));
     }
     ui.say(&format!(
-        "wrote {0}/: skin/, basis.json, maps/, chart/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-compare,-photo-2,-floor}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
+        "wrote {0}/: skin/, basis.json, maps/, chart/, chart-photo/, meas/, fit/, registry/, checker/, camera/, mockup{{,-photo,-compare,-photo-2,-floor}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
         dir.display(),
         started.elapsed().as_secs_f64()
     ));

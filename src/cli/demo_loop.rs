@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use skincal::capture::characterisation::CameraFile;
 use skincal::capture::photo_set::WHITE_SMOOTH_PX;
 use skincal::capture::photo_set::load_photo_set;
 use skincal::chart::Manifest;
@@ -160,6 +161,7 @@ pub fn calibration_loop(
             &s(&mockup),
         ]),
     )?;
+    characterise_camera(dir, &seed_s, ui)?;
     let calibrated = photograph_and_compare(dir, "mockup", &seed_s, ui)?;
 
     // The paper's comparison: the skin photo's colour through the ICC
@@ -267,7 +269,11 @@ pub fn photograph_and_compare(
         &print_photo_args(&print, &photo, seed, &["--rotation", "3"]),
     )?;
     let compared = dir.join(format!("{name}-compare"));
-    stage(ui, "compare", &compare_args(&print, &photo, &compared, &[]))?;
+    stage(
+        ui,
+        "compare",
+        &compare_args(&print, &photo, &compared, &dir.join("camera"), &[]),
+    )?;
     let file = ComparisonFile::read(&compared.join("comparison.json"))?;
     let truth = read_photo_truth(&photo.join("truth.json"))?;
     let error = registration_error_px(
@@ -296,6 +302,60 @@ pub fn photograph_and_compare(
     Ok(file.comparison)
 }
 
+/// The camera characterisation in `camera_dir`.
+fn camera_file(camera_dir: &Path) -> std::path::PathBuf {
+    camera_dir.join("camera.json")
+}
+
+/// Photographs the lab's colour checker with the mockups' camera
+/// (`DIR/checker`) and characterises the camera from it (`DIR/camera`), as
+/// a user does before comparing prints.
+fn characterise_camera(dir: &Path, seed: &str, ui: &Ui) -> Result<(), Failure> {
+    let (checker, camera) = (dir.join("checker"), dir.join("camera"));
+    let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
+    stage(
+        ui,
+        "checker",
+        &args(&[
+            "simulate",
+            "checker-photo",
+            "--camera-size",
+            "1600x1200",
+            "--seed",
+            seed,
+            "-o",
+            &s(&checker),
+        ]),
+    )?;
+    stage(
+        ui,
+        "camera",
+        &args(&[
+            "camera",
+            "--photo",
+            &s(&checker.join("checker.tiff")),
+            "--white",
+            &s(&checker.join("white.tiff")),
+            "--dark",
+            &s(&checker.join("dark.tiff")),
+            "-o",
+            &s(&camera),
+        ]),
+    )?;
+    let file = CameraFile::read(&camera_file(&camera))?;
+    let m = file.selected_model();
+    ui.say(&format!(
+        "{:<12}         {} selected: ΔE00 on the checker {:.2} mean / {:.2} max, leave-one-out {:.2} / {:.2}",
+        "camera",
+        file.selected.name(),
+        m.fit_delta_e00.mean,
+        m.fit_delta_e00.max,
+        m.loo_delta_e00.mean,
+        m.loo_delta_e00.max
+    ));
+    Ok(())
+}
+
 /// `simulate print-photo` of the job in `print` into `photo` as the demo
 /// photographs its prints (1600 × 1200, 90 % of the frame), with `extra`.
 fn print_photo_args(print: &Path, photo: &Path, seed: &str, extra: &[&str]) -> Vec<String> {
@@ -321,7 +381,15 @@ fn print_photo_args(print: &Path, photo: &Path, seed: &str, extra: &[&str]) -> V
 }
 
 /// `compare` of the photo set in `photo` of the job in `print` into `out`, with `extra`.
-fn compare_args(print: &Path, photo: &Path, out: &Path, extra: &[String]) -> Vec<String> {
+/// `compare` of the photo in `photo` of the job in `print` into `out`,
+/// through the camera characterised in `DIR/camera` (`camera`), with `extra`.
+fn compare_args(
+    print: &Path,
+    photo: &Path,
+    out: &Path,
+    camera: &Path,
+    extra: &[String],
+) -> Vec<String> {
     let mut args: Vec<String> = vec![
         "compare".into(),
         "--job".into(),
@@ -332,6 +400,8 @@ fn compare_args(print: &Path, photo: &Path, out: &Path, extra: &[String]) -> Vec
         s(&photo.join("white.tiff")),
         "--dark".into(),
         s(&photo.join("dark.tiff")),
+        "--camera".into(),
+        s(&camera_file(camera)),
         "-o".into(),
         s(out),
     ];
@@ -373,7 +443,7 @@ fn metric_floor(dir: &Path, name: &str, seed: u64, ui: &Ui) -> Result<MockupComp
     stage(
         ui,
         "floor",
-        &compare_args(&print, &second, &out, &reference),
+        &compare_args(&print, &second, &out, &dir.join("camera"), &reference),
     )?;
     Ok(ComparisonFile::read(&out.join("comparison.json"))?.comparison)
 }

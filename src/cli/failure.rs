@@ -10,8 +10,10 @@
 
 use skincal::calibration::CalibrationError;
 use skincal::capture::CaptureError;
+use skincal::capture::checker::CheckerError;
 use skincal::chart::ChartError;
 use skincal::closed_loop::{ClosedLoopError, OriginalError};
+use skincal::color::camera_model::FitError as CameraFitError;
 use skincal::fit::FitError;
 use skincal::format::FormatError;
 use skincal::ingest::IngestError;
@@ -82,7 +84,14 @@ macro_rules! always_the_users {
         })*
     };
 }
-always_the_users!(IoError, FormatError, CalibrationError, SimError);
+always_the_users!(
+    IoError,
+    FormatError,
+    CalibrationError,
+    SimError,
+    CheckerError,
+    CameraFitError,
+);
 
 /// Errors that say themselves which variants are the user's.
 macro_rules! as_the_error_says {

@@ -4,6 +4,7 @@
 mod args;
 mod basis;
 mod calibrations;
+mod camera;
 mod compare;
 mod demo;
 mod demo_loop;
@@ -37,7 +38,7 @@ pub use failure::Failure;
 #[derive(Debug, Parser)]
 #[command(name = "skincal", version, about, long_about, propagate_version = true)]
 #[command(
-    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print\n  skincal compare --job print/manifest.json --photo print.tiff --white white.tiff -o cmp\n  skincal report fit --calibration ujf-skin --registry cal -o report.html\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff -o study\n  skincal evaluate study/ratings.csv --study study/study.json -o eval"
+    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print\n  skincal camera --photo checker.tiff --white white.tiff -o camera\n  skincal compare --job print/manifest.json --photo print.tiff --white white.tiff --camera camera/camera.json -o cmp\n  skincal report fit --calibration ujf-skin --registry cal -o report.html\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff -o study\n  skincal evaluate study/ratings.csv --study study/study.json -o eval"
 )]
 struct Cli {
     /// No progress display (results, warnings and errors still print).
@@ -60,6 +61,7 @@ enum Command {
     Verify(calibrations::VerifyArgs),
     Calibrations(calibrations::CalibrationsArgs),
     Render(render::RenderArgs),
+    Camera(camera::CameraArgs),
     Compare(compare::CompareArgs),
     Report(report::ReportArgs),
     Study(study::StudyArgs),
@@ -81,6 +83,7 @@ fn dispatch(command: Command, ui: &progress::Ui) -> Result<(), Failure> {
         Command::Verify(a) => calibrations::run_verify(a, ui),
         Command::Calibrations(a) => calibrations::run_calibrations(a, ui),
         Command::Render(a) => render::run(a, ui),
+        Command::Camera(a) => camera::run(a, ui),
         Command::Compare(a) => compare::run(a, ui),
         Command::Report(a) => report::run(a, ui),
         Command::Study(a) => study::run(a, ui),

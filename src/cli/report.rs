@@ -22,7 +22,7 @@ use super::render::load_calibration;
 /// written as its own SVG into `<report name>-plots/` next to the HTML.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal report fit -o report.html\n  skincal report fit --meas meas --target chart/manifest.json --calibration ujf-skin --registry cal -o report.html\n  skincal report demo-out/fit --closed-loop demo-out/closed-loop.json -o demo-out/report.html"
+    after_help = "Examples:\n  skincal report fit -o report.html\n  skincal report fit --meas meas --target chart/manifest.json --calibration ujf-skin --registry cal -o report.html\n  skincal report demo-out/fit --closed-loop demo-out/closed-loop.json -o demo-out/report.html\n  skincal report fit --comparison cmp/comparison.json -o report.html"
 )]
 pub struct ReportArgs {
     /// Fit directory written by `skincal fit` (summary.json, loo.parquet).
@@ -49,6 +49,11 @@ pub struct ReportArgs {
     /// closed-loop.json written by `skincal demo`: adds the closed-loop section.
     #[arg(long, value_name = "FILE")]
     pub closed_loop: Option<PathBuf>,
+
+    /// comparison.json written by `skincal compare`: adds a section for that
+    /// printed job against its original (the images beside the file).
+    #[arg(long, value_name = "comparison.json")]
+    pub comparison: Option<PathBuf>,
 
     /// The HTML file to write.
     #[arg(short, long, value_name = "REPORT.html")]
@@ -90,6 +95,7 @@ pub fn run(args: ReportArgs, ui: &Ui) -> Result<(), Failure> {
             }
         }),
         closed_loop: args.closed_loop.clone(),
+        comparison: args.comparison.clone(),
     };
     let sources = Sources::load(&args.fit_dir, &locations, calibration)?;
     for m in &sources.missing {

@@ -5,7 +5,10 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 use skincal::io::write_all_atomic;
-use skincal::sim::photo_files::{print_and_photograph_job, print_photo_files, skin_photo_files};
+use skincal::sim::checker_photo::{CheckerPhotoOptions, photograph_checker};
+use skincal::sim::photo_files::{
+    checker_photo_files, print_and_photograph_job, print_photo_files, skin_photo_files,
+};
 use skincal::sim::printer::PrinterDefects;
 use skincal::sim::skin_model::simulate_skin;
 use skincal::sim::{Placement, PrintPhotoOptions, VirtualPrinter};
@@ -16,7 +19,7 @@ use super::progress::Ui;
 /// The virtual lab: print a chart and photograph it, or make a synthetic skin photo.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal simulate print-photo --target chart/manifest.json --camera-size 2400x1800 -o photos"
+    after_help = "Examples:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal simulate print-photo --target chart/manifest.json --camera-size 2400x1800 -o photos\n  skincal simulate checker-photo -o checker"
 )]
 pub struct SimulateArgs {
     #[command(subcommand)]
@@ -27,6 +30,7 @@ pub struct SimulateArgs {
 enum SimulateCommand {
     PrintPhoto(PrintPhotoArgs),
     Skin(SkinArgs),
+    CheckerPhoto(CheckerPhotoArgs),
 }
 
 /// A synthetic polarised skin photo (palm-like) from known melanin, hemoglobin
@@ -108,12 +112,74 @@ struct PrintPhotoArgs {
     output: PathBuf,
 }
 
+/// Photograph a ColorChecker Classic with the lab's camera and light (the
+/// camera of the skin and print photos): the chart's published spectra off
+/// by a batch's deviation, on a grey card, with its white reference and dark
+/// frame, for `skincal camera`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  skincal simulate checker-photo -o checker\n  skincal camera --photo checker/checker.tiff --white checker/white.tiff --dark checker/dark.tiff -o camera"
+)]
+struct CheckerPhotoArgs {
+    /// Camera frame size, WIDTHxHEIGHT pixels [default: 5472x3648, 20 Mpx].
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    camera_size: Option<(usize, usize)>,
+
+    /// Chart rotation in the frame, degrees (any angle, negative allowed).
+    #[arg(long, default_value_t = CheckerPhotoOptions::default().placement.rotation_deg, allow_negative_numbers = true)]
+    rotation: f64,
+
+    /// The chart's longer side as a fraction of the frame's shorter side (0.3..1).
+    #[arg(long, default_value_t = CheckerPhotoOptions::default().placement.fill, value_parser = parse_fill)]
+    fill: f64,
+
+    /// Seed of the chart's batch deviation and the noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+
+    /// Output directory: checker.tiff, white.tiff, dark.tiff, truth.json, preview.png.
+    #[arg(short, long, value_name = "CHECKER_DIR")]
+    output: PathBuf,
+}
+
 /// Runs `skincal simulate ...`.
 pub fn run(args: SimulateArgs, ui: &Ui) -> Result<(), Failure> {
     match args.what {
         SimulateCommand::PrintPhoto(a) => print_photo(a, ui),
         SimulateCommand::Skin(a) => skin(a, ui),
+        SimulateCommand::CheckerPhoto(a) => checker_photo(a, ui),
     }
+}
+
+fn checker_photo(args: CheckerPhotoArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = Instant::now();
+    let mut options = CheckerPhotoOptions {
+        seed: args.seed,
+        ..Default::default()
+    };
+    if let Some((w, h)) = args.camera_size {
+        options.camera.width = w;
+        options.camera.height = h;
+    }
+    options.placement.rotation_deg = args.rotation;
+    options.placement.fill = args.fill;
+    ui.step("photographing the colour checker");
+    let photo = photograph_checker(&options);
+    write_all_atomic(&checker_photo_files(
+        &args.output,
+        &photo,
+        options.camera.exposure,
+    )?)?;
+    ui.clear();
+    ui.say(&format!(
+        "photographed a ColorChecker Classic at {}x{} (seed {}) and wrote {}/checker.tiff, white.tiff, dark.tiff, truth.json and preview.png in {:.1} s",
+        photo.width,
+        photo.height,
+        args.seed,
+        args.output.display(),
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(())
 }
 
 fn skin(args: SkinArgs, ui: &Ui) -> Result<(), Failure> {

@@ -11,6 +11,7 @@
 //! backdrop never mixes into the rim.
 
 use crate::color::appearance::delta_e00;
+use crate::color::camera_model::CameraColorimetry;
 use crate::color::scielab::{Scielab, mm_per_degree};
 use crate::stats::percentile;
 
@@ -20,8 +21,41 @@ use super::maps::{AppearanceDifference, sample_with};
 /// print; the compare issue's default).
 pub const VIEWING_DISTANCE_MM: f64 = 400.0;
 
-/// How [`compare_appearance`] computes, as written into `closed-loop.json`.
+/// How [`compare_appearance`] computes without a camera characterisation,
+/// as written into `closed-loop.json`.
 pub const APPEARANCE_METHOD: &str = "S-CIELAB (Zhang & Wandell 1996) CIEDE2000 under D65, camera RGB read as linear sRGB; reference: the original without its shading; rim within the filter's support excluded";
+
+/// How the appearance is judged: the viewer's distance and the camera's colorimetry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppearanceSettings {
+    /// Viewing distance the S-CIELAB filter is made for, mm (> 0).
+    pub viewing_distance_mm: f64,
+    /// How camera RGB becomes colour.
+    pub colorimetry: CameraColorimetry,
+}
+
+impl Default for AppearanceSettings {
+    /// [`VIEWING_DISTANCE_MM`], camera RGB read as linear sRGB.
+    fn default() -> Self {
+        Self {
+            viewing_distance_mm: VIEWING_DISTANCE_MM,
+            colorimetry: CameraColorimetry::ApproximateSrgb,
+        }
+    }
+}
+
+impl AppearanceSettings {
+    /// The method line written into the files.
+    pub fn method(&self) -> String {
+        match &self.colorimetry {
+            CameraColorimetry::ApproximateSrgb => APPEARANCE_METHOD.to_string(),
+            CameraColorimetry::Characterised { transform, .. } => format!(
+                "S-CIELAB (Zhang & Wandell 1996) CIEDE2000 under D50 through the camera's {} characterisation; reference: the original without its shading; rim within the filter's support excluded",
+                transform.kind.name()
+            ),
+        }
+    }
+}
 
 /// The original without its shading: `rgb · exp(k)` per pixel (NaN stays NaN).
 pub fn without_shading(rgb: &[[f32; 3]], shading: &[f32]) -> Vec<[f32; 3]> {
@@ -76,16 +110,18 @@ pub fn compare_appearance(
     width: usize,
     height: usize,
     mm_per_px: f64,
-    viewing_distance_mm: f64,
+    settings: &AppearanceSettings,
 ) -> (Vec<f32>, Option<AppearanceDifference>) {
+    let viewing_distance_mm = settings.viewing_distance_mm;
     let filter = Scielab::new(mm_per_degree(viewing_distance_mm) / mm_per_px);
     let known = |img: &[[f32; 3]]| -> Vec<bool> {
         img.iter()
             .map(|c| c.iter().all(|v| v.is_finite()))
             .collect()
     };
-    let a = filter.lab(reference, &known(reference), width, height);
-    let b = filter.lab(print, &known(print), width, height);
+    let colorimetry = &settings.colorimetry;
+    let a = filter.lab(reference, &known(reference), width, height, colorimetry);
+    let b = filter.lab(print, &known(print), width, height, colorimetry);
     let delta: Vec<f32> = a
         .iter()
         .zip(&b)
@@ -100,7 +136,7 @@ pub fn compare_appearance(
         p95: percentile(&valid, 95.0).unwrap_or(f64::NAN),
         max: valid.iter().copied().fold(0.0f32, f32::max) as f64,
         pixels: valid.len(),
-        method: Some(APPEARANCE_METHOD.to_string()),
+        method: Some(settings.method()),
         viewing_distance_mm: Some(viewing_distance_mm),
     });
     (delta, summary)
@@ -123,7 +159,7 @@ mod tests {
             })
             .collect();
         // 0.1 mm pixels at 400 mm: ~70 px per degree, radius 35 px.
-        let (delta, s) = compare_appearance(&img, &img, w, h, 0.1, 400.0);
+        let (delta, s) = compare_appearance(&img, &img, w, h, 0.1, &AppearanceSettings::default());
         let s = s.expect("an interior");
         assert_eq!(s.pixels, (w - 70) * (h - 70));
         assert!(s.max < 1e-6, "{s:?}");
@@ -135,13 +171,27 @@ mod tests {
         let (w, h) = (90, 90);
         let reference = vec![[0.5f32, 0.4, 0.35]; w * h];
         let darker = vec![[0.45f32, 0.36, 0.315]; w * h];
-        let (_, s) = compare_appearance(&reference, &darker, w, h, 0.1, 400.0);
+        let (_, s) = compare_appearance(
+            &reference,
+            &darker,
+            w,
+            h,
+            0.1,
+            &AppearanceSettings::default(),
+        );
         assert!(s.unwrap().mean > 2.0);
         let masked = vec![[f32::NAN; 3]; w * h];
         assert!(
-            compare_appearance(&reference, &masked, w, h, 0.1, 400.0)
-                .1
-                .is_none()
+            compare_appearance(
+                &reference,
+                &masked,
+                w,
+                h,
+                0.1,
+                &AppearanceSettings::default()
+            )
+            .1
+            .is_none()
         );
     }
 

@@ -27,7 +27,7 @@ pub const COMPARISON: FileFormat = FileFormat {
 };
 
 /// How colour is computed from camera RGB without a camera characterisation.
-pub const APPROXIMATE_COLOUR: &str = "approximate: camera RGB relative to white read as linear sRGB (D65); no camera characterisation";
+pub use crate::color::camera_model::APPROXIMATE_COLOUR;
 
 /// `against` of a comparison with the job's original skin photo.
 pub const AGAINST_ORIGINAL: &str = "original";
@@ -78,7 +78,8 @@ pub struct ComparisonFile {
     /// What the photo was compared with: [`AGAINST_ORIGINAL`] or
     /// [`AGAINST_SECOND_PHOTO`].
     pub against: String,
-    /// How colour was computed from camera RGB ([`APPROXIMATE_COLOUR`]).
+    /// How colour was computed from camera RGB ([`APPROXIMATE_COLOUR`], or
+    /// the camera characterisation used).
     pub colour: String,
     /// The print job.
     pub print: PrintedImage,
@@ -90,12 +91,14 @@ pub struct ComparisonFile {
 
 impl ComparisonFile {
     /// The file of `job`, with the job's calibration and method, the files
-    /// read and what the photo was compared with (`against`).
+    /// read, what the photo was compared with (`against`) and how colour
+    /// was computed from camera RGB.
     pub fn new(
         job: &JobComparison,
         render: &crate::chart::manifest::RenderInfo,
         inputs: BTreeMap<String, InputFile>,
         against: &str,
+        colorimetry: &crate::color::camera_model::CameraColorimetry,
     ) -> Self {
         let r = &job.registration;
         ComparisonFile {
@@ -105,7 +108,7 @@ impl ComparisonFile {
             producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
             inputs,
             against: against.into(),
-            colour: APPROXIMATE_COLOUR.into(),
+            colour: colorimetry.describe(),
             print: PrintedImage {
                 calibration: render.calibration.clone(),
                 method: render.method.clone(),

@@ -8,6 +8,7 @@ use crate::capture::{Radiometry, RgbImage};
 use crate::chart::Manifest;
 use crate::chart::manifest::ImagePlacement;
 
+use super::appearance::AppearanceSettings;
 use super::photo::{
     ClosedLoopError, ComparedPrint, Original, PhotoLight, PrintOnGrid, compare_print,
 };
@@ -48,7 +49,7 @@ pub fn compare_job(
     original: &Original,
     photo: &RgbImage,
     radiometry: &Radiometry,
-    viewing_distance_mm: f64,
+    appearance: &AppearanceSettings,
 ) -> Result<JobComparison, ClosedLoopError> {
     let placement = job_placement(manifest)?;
     let render = manifest.render.as_ref().expect("checked by job_placement");
@@ -67,7 +68,7 @@ pub fn compare_job(
         &light,
         &manifest.basis,
         [placement.width_mm, placement.height_mm],
-        viewing_distance_mm,
+        appearance,
         |x, y| h.apply([x + placement.x_mm, y + placement.y_mm]),
     )?;
     Ok(JobComparison {

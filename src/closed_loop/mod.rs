@@ -18,7 +18,7 @@ pub mod maps;
 pub mod original;
 pub mod photo;
 
-pub use appearance::{VIEWING_DISTANCE_MM, compare_appearance};
+pub use appearance::{AppearanceSettings, VIEWING_DISTANCE_MM, compare_appearance};
 pub use comparison::{COMPARISON, COMPARISON_FORMAT, COMPARISON_SCHEMA_VERSION, ComparisonFile};
 pub use edge::measure_edge;
 pub use file::{CLOSED_LOOP, CLOSED_LOOP_FORMAT, CLOSED_LOOP_SCHEMA_VERSION, ClosedLoopFile};

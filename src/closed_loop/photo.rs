@@ -12,7 +12,7 @@ use crate::capture::{CaptureError, Radiometry, RgbImage};
 use crate::color::DEFAULT_DENSITY_EPS;
 use crate::pigment::{Decomposer, DensitySource, PigmentBasis, PigmentMaps};
 
-use super::appearance::{compare_appearance, warp_area_mean, without_shading};
+use super::appearance::{AppearanceSettings, compare_appearance, warp_area_mean, without_shading};
 use super::maps::{MockupComparison, compare_maps, sample_n};
 
 /// Box-filter radius on the original photo before separating, pixels
@@ -293,8 +293,8 @@ impl ClosedLoopError {
     }
 }
 
-/// Compares a photo of a print with its original, for a viewer at
-/// `viewing_distance_mm` (see [`super::VIEWING_DISTANCE_MM`]).
+/// Compares a photo of a print with its original, for the viewer and
+/// camera colorimetry of `appearance`.
 ///
 /// `print_mm` is the printed image's size (width, height) in millimetres;
 /// `mm_to_photo(x_mm, y_mm)` maps a point of the print to photo pixel
@@ -306,7 +306,7 @@ pub fn compare_print(
     light: &PhotoLight,
     basis: &PigmentBasis,
     print_mm: [f64; 2],
-    viewing_distance_mm: f64,
+    appearance: &AppearanceSettings,
     mm_to_photo: impl Fn(f64, f64) -> [f64; 2] + Sync,
 ) -> Result<ComparedPrint, ClosedLoopError> {
     let (w, h) = (original.maps.width, original.maps.height);
@@ -314,19 +314,19 @@ pub fn compare_print(
     let map_figures = compare_maps(&original.maps, &print.maps, print.rim_px, |x, y| [x, y])
         .ok_or(ClosedLoopError::NoOverlap)?;
     let (maps, warped) = (print.maps, print.warped);
-    let (delta_e00, appearance) = compare_appearance(
+    let (delta_e00, appearance_figures) = compare_appearance(
         &original.flat_reflectance,
         &warped,
         w,
         h,
         print_mm[0] / w as f64,
-        viewing_distance_mm,
+        appearance,
     );
     Ok(ComparedPrint {
         maps,
         comparison: MockupComparison {
             maps: map_figures,
-            appearance,
+            appearance: appearance_figures,
         },
         warped,
         delta_e00,

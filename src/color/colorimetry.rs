@@ -111,6 +111,10 @@ pub fn white_of(illuminant: &Spectrum) -> [f64; 3] {
     xyz_of_reflectance(&[1.0; BANDS], illuminant)
 }
 
+/// CIE 15:2004's D50 white point (2°), Y = 1: what CIELAB against D50 is
+/// taken relative to (as palette's `D50`).
+pub const D50_WHITE: [f64; 3] = [0.96422, 1.0, 0.82521];
+
 /// The white a CIELAB colour is relative to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "UPPERCASE")]

@@ -4,6 +4,8 @@
 //! Knows nothing about charts, pigments or models.
 
 pub mod appearance;
+pub mod camera_model;
+pub mod checker;
 pub mod colorimetry;
 pub mod density;
 pub mod icc;

@@ -19,9 +19,10 @@
 //! Hand-written: no crate implements S-CIELAB; the convolutions are
 //! separable and run on rayon.
 
-use palette::white_point::D65;
-use palette::{FromColor, Lab, LinSrgb, Xyz};
 use rayon::prelude::*;
+
+use super::camera_model::CameraColorimetry;
+use super::colorimetry::lab_of_xyz;
 
 /// XYZ → opponent (luminance, red–green, blue–yellow), Poirson & Wandell
 /// (1993) as tabulated in Zhang's S-CIELAB code.
@@ -86,16 +87,18 @@ impl Scielab {
         self.radius
     }
 
-    /// CIELAB (D65, L* 100 = white) of every pixel after the filter, with
-    /// `None` where the kernel's support reaches a pixel that is not
-    /// `valid` or lies outside the image. `rgb` is linear RGB relative to
-    /// white read as linear sRGB primaries, row-major.
+    /// CIELAB (L* 100 = white, against `colorimetry`'s white) of every
+    /// pixel after the filter, with `None` where the kernel's support
+    /// reaches a pixel that is not `valid` or lies outside the image. `rgb`
+    /// is camera linear RGB relative to white, row-major, taken to XYZ by
+    /// `colorimetry`.
     pub fn lab(
         &self,
         rgb: &[[f32; 3]],
         valid: &[bool],
         width: usize,
         height: usize,
+        colorimetry: &CameraColorimetry,
     ) -> Vec<Option<[f64; 3]>> {
         let n = width * height;
         debug_assert!(rgb.len() == n && valid.len() == n);
@@ -106,12 +109,7 @@ impl Scielab {
                 if !ok {
                     return [0.0; 3];
                 }
-                let xyz = Xyz::<D65, f64>::from_color(LinSrgb::new(
-                    c[0] as f64,
-                    c[1] as f64,
-                    c[2] as f64,
-                ));
-                mul(&XYZ_TO_OPPONENT, [xyz.x, xyz.y, xyz.z])
+                mul(&XYZ_TO_OPPONENT, colorimetry.xyz(*c))
             })
             .collect();
         let filtered: [Vec<f64>; 3] = std::array::from_fn(|c| {
@@ -127,14 +125,13 @@ impl Scielab {
         });
         let interior = interior(valid, width, height, self.radius);
         let to_xyz = inverse(&XYZ_TO_OPPONENT);
+        let white = colorimetry.white();
         (0..n)
             .into_par_iter()
             .map(|i| {
                 interior[i].then(|| {
                     let xyz = mul(&to_xyz, [filtered[0][i], filtered[1][i], filtered[2][i]]);
-                    let lab =
-                        Lab::<D65, f64>::from_color(Xyz::<D65, f64>::new(xyz[0], xyz[1], xyz[2]));
-                    [lab.l, lab.a, lab.b]
+                    lab_of_xyz(xyz, white)
                 })
             })
             .collect()
@@ -247,7 +244,13 @@ mod tests {
         let (w, h) = (60, 40);
         let colour = [0.55f32, 0.38, 0.30];
         let f = Scielab::new(20.0); // radius 10 px
-        let lab = f.lab(&vec![colour; w * h], &vec![true; w * h], w, h);
+        let lab = f.lab(
+            &vec![colour; w * h],
+            &vec![true; w * h],
+            w,
+            h,
+            &CameraColorimetry::ApproximateSrgb,
+        );
         let want = lab_of_linear_rgb(colour);
         let inside: Vec<[f64; 3]> = lab.iter().flatten().copied().collect();
         assert_eq!(inside.len(), (w - 20) * (h - 20));
@@ -257,7 +260,13 @@ mod tests {
         // An invalid pixel takes its window out of the interior.
         let mut valid = vec![true; w * h];
         valid[20 * w + 30] = false;
-        let lab = f.lab(&vec![colour; w * h], &valid, w, h);
+        let lab = f.lab(
+            &vec![colour; w * h],
+            &valid,
+            w,
+            h,
+            &CameraColorimetry::ApproximateSrgb,
+        );
         assert!(lab[20 * w + 30].is_none() && lab[25 * w + 35].is_none());
         assert!(lab[20 * w + 41].is_some());
     }
@@ -273,8 +282,20 @@ mod tests {
             .map(|i| if (i % w + i / w) % 2 == 0 { ink } else { paper })
             .collect();
         let f = Scielab::new(224.0);
-        let a = f.lab(&checker, &vec![true; w * h], w, h);
-        let b = f.lab(&vec![mean; w * h], &vec![true; w * h], w, h);
+        let a = f.lab(
+            &checker,
+            &vec![true; w * h],
+            w,
+            h,
+            &CameraColorimetry::ApproximateSrgb,
+        );
+        let b = f.lab(
+            &vec![mean; w * h],
+            &vec![true; w * h],
+            w,
+            h,
+            &CameraColorimetry::ApproximateSrgb,
+        );
         let centre = 150 * w + 150;
         let filtered = delta_e00(a[centre].unwrap(), b[centre].unwrap());
         let unfiltered = delta_e00(lab_of_linear_rgb(ink), lab_of_linear_rgb(mean));

@@ -85,6 +85,12 @@ pub struct ClosedLoop {
     pub images: PathBuf,
 }
 
+/// One `comparison.json` and where it was read from (its images lie beside it).
+pub struct ComparisonSource {
+    pub file: crate::closed_loop::ComparisonFile,
+    pub path: PathBuf,
+}
+
 /// Everything a report is made from.
 pub struct Sources {
     pub fit_dir: PathBuf,
@@ -97,6 +103,8 @@ pub struct Sources {
     /// The published calibration and where it came from (`name@vN` or a path).
     pub calibration: Option<(Calibration, String)>,
     pub closed_loop: Option<ClosedLoop>,
+    /// `--comparison`: one `skincal compare` run.
+    pub comparison: Option<ComparisonSource>,
     /// What could not be found, for the report to say.
     pub missing: Vec<String>,
 }
@@ -107,6 +115,7 @@ pub struct Locations {
     pub meas_dir: Option<PathBuf>,
     pub target_dir: Option<PathBuf>,
     pub closed_loop: Option<PathBuf>,
+    pub comparison: Option<PathBuf>,
 }
 
 impl Sources {
@@ -150,6 +159,14 @@ impl Sources {
             Some(p) => Some(read_closed_loop(p)?),
             None => None,
         };
+        let comparison = match &locations.comparison {
+            Some(p) => Some(ComparisonSource {
+                file: crate::closed_loop::ComparisonFile::read(p)
+                    .map_err(|e| ReportError::Input(e.to_string()))?,
+                path: p.clone(),
+            }),
+            None => None,
+        };
         Ok(Self {
             fit_dir: fit_dir.to_path_buf(),
             summary,
@@ -159,6 +176,7 @@ impl Sources {
             basis,
             calibration,
             closed_loop,
+            comparison,
             missing,
         })
     }

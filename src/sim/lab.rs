@@ -15,7 +15,7 @@ use crate::capture::photo_set::load_photo_set;
 use crate::chart::manifest::ImagePlacement;
 use crate::chart::{ChartError, Manifest};
 use crate::closed_loop::{
-    ClosedLoopError, JobComparison, Original, VIEWING_DISTANCE_MM, compare_job, measure_edge,
+    AppearanceSettings, ClosedLoopError, JobComparison, Original, compare_job, measure_edge,
     reflectance,
 };
 use crate::format::FormatError;
@@ -99,7 +99,7 @@ pub fn compare_photographed(
         original,
         &image,
         &radiometry,
-        VIEWING_DISTANCE_MM,
+        &AppearanceSettings::default(),
     )?;
     let truth = read_photo_truth(&photo_dir.join("truth.json"))?;
     let error = registration_error_px(

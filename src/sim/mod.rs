@@ -3,6 +3,7 @@
 //! production code paths.
 
 pub mod camera;
+pub mod checker_photo;
 pub mod lab;
 pub mod noise;
 pub mod photo_files;

@@ -86,6 +86,33 @@ pub fn print_photo_files(
     ])
 }
 
+/// `checker.tiff`, `white.tiff`, `dark.tiff`, `truth.json` and
+/// `preview.png` of a photographed colour checker, in `dir`.
+pub fn checker_photo_files(
+    dir: &Path,
+    photo: &super::checker_photo::CheckerPhoto,
+    exposure: f64,
+) -> Result<Vec<OutputFile>, CaptureError> {
+    let (w, h) = (photo.width, photo.height);
+    let truth = serde_json::to_string_pretty(&photo.truth).expect("the truth serialises") + "\n";
+    Ok(vec![
+        (
+            dir.join("checker.tiff"),
+            encode_rgb16_tiff(w, h, &photo.checker)?,
+        ),
+        (
+            dir.join("white.tiff"),
+            encode_rgb16_tiff(w, h, &photo.white)?,
+        ),
+        (dir.join("dark.tiff"), encode_rgb16_tiff(w, h, &photo.dark)?),
+        (dir.join("truth.json"), truth.into_bytes()),
+        (
+            dir.join("preview.png"),
+            preview(&photo.checker, w, h, exposure)?,
+        ),
+    ])
+}
+
 /// Reads the lab's `truth.json` of a photographed print.
 pub fn read_photo_truth(path: &Path) -> Result<PhotoTruth, crate::format::FormatError> {
     PHOTO_TRUTH.read_json(path)

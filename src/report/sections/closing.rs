@@ -78,8 +78,14 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
         crate::report::CLOSED_LOOP_SECTION,
         "8. Closed loop",
         &format!(
-            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed, found by its registration marks and separated again: its melanin and hemoglobin maps against the original's (the rim where the print's averaging box reaches past the image left out), and its appearance against the original without its shading (S-CIELAB CIEDE2000 for the viewing distance in the file, camera RGB read as linear sRGB; the rim within the filter's support is left out). Beside it, the conventional single-layer print (the photo's sRGB through skincal's built-in approximate CMYK conversion; the paper used a printing ICC profile), and the metric's floor where the file has one: the mockup's photo against a second photo of the same print, what the figures read for a perfect print.",
-            f.calibration, f.mockup_width_mm
+            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed, found by its registration marks and separated again: its melanin and hemoglobin maps against the original's (the rim where the print's averaging box reaches past the image left out), and its appearance against the original without its shading ({}; the rim within the filter's support is left out). Beside it, the conventional single-layer print (the photo's sRGB through skincal's built-in approximate CMYK conversion; the paper used a printing ICC profile), and the metric's floor where the file has one: the mockup's photo against a second photo of the same print, what the figures read for a perfect print.",
+            f.calibration,
+            f.mockup_width_mm,
+            f.comparison
+                .appearance
+                .as_ref()
+                .and_then(|a| a.method.clone())
+                .unwrap_or_else(|| "S-CIELAB CIEDE2000 for the viewing distance in the file".into())
         ),
     );
     let mut prints = vec![
@@ -108,16 +114,7 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
     );
     let rows: Vec<Vec<Cell>> = prints
         .iter()
-        .filter_map(|(name, key, m)| {
-            let a = m.appearance.as_ref()?;
-            let k = |what: &str| format!("closed_loop/{key}/appearance/{what}");
-            Some(vec![
-                Cell::text(*name),
-                Cell::number(k("mean"), a.mean, 2),
-                Cell::number(k("p95"), a.p95, 2),
-                Cell::number(k("max"), a.max, 2),
-            ])
-        })
+        .filter_map(|(name, key, m)| appearance_row(name, key, m))
         .collect();
     w.page.table(
         "appearance-table",
@@ -163,7 +160,20 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
     Ok(())
 }
 
-fn mockup_rows(name: &str, key: &str, m: &MockupComparison) -> Vec<Vec<Cell>> {
+/// A print's appearance figures as a table row (`None` without an interior).
+pub(super) fn appearance_row(name: &str, key: &str, m: &MockupComparison) -> Option<Vec<Cell>> {
+    let a = m.appearance.as_ref()?;
+    let k = |what: &str| format!("closed_loop/{key}/appearance/{what}");
+    Some(vec![
+        Cell::text(name),
+        Cell::number(k("mean"), a.mean, 2),
+        Cell::number(k("p95"), a.p95, 2),
+        Cell::number(k("max"), a.max, 2),
+    ])
+}
+
+/// A print's map figures as table rows.
+pub(super) fn mockup_rows(name: &str, key: &str, m: &MockupComparison) -> Vec<Vec<Cell>> {
     let pair = |what: &str,
                 label: &str,
                 digits: usize,

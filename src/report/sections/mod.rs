@@ -1,6 +1,7 @@
 //! The report's sections, in the order a calibration engineer reads them.
 
 mod closing;
+mod comparison;
 mod inputs;
 mod methods;
 
@@ -39,6 +40,7 @@ pub(super) fn build(sources: &Sources) -> Result<Report, ReportError> {
     if sources.closed_loop.is_some() {
         closing::closed_loop(&mut w, sources)?;
     }
+    comparison::comparison(&mut w, sources)?;
     let s = &sources.summary;
     let subtitle = format!(
         "{} · fit of {} patches on {} by {} · best method: {}",

@@ -1,0 +1,365 @@
+//! `camera.json`: a camera characterised from a photographed colour checker
+//! (`skincal camera`) — the files it came from, where the checker was
+//! found, every model fitted with its CIEDE2000 scores, the one selected,
+//! and each patch's reading against its reference.
+//!
+//! The reference is the checker's CIELAB (D50): built in (the ColorChecker
+//! Classic from published spectra, [`crate::color::checker`]) or read from
+//! a CGATS file as X-Rite and ArgyllCMS ship them (`SAMPLE_ID` or
+//! `SAMPLE_NAME` A1..D6, and `LAB_L LAB_A LAB_B` or `XYZ_X XYZ_Y XYZ_Z`
+//! with white Y = 100), e.g. ArgyllCMS's `ref/ColorChecker.cie`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::checker::CheckerReading;
+use crate::color::camera_model::{CameraColorimetry, FittedModel, ModelKind};
+use crate::color::checker::{self, PATCHES};
+use crate::color::colorimetry::{LabWhite, lab_of_xyz};
+use crate::format::{FileFormat, FormatError, SelfCheck};
+use crate::io::InputFile;
+
+/// The format name of `camera.json`.
+pub const CAMERA_FORMAT: &str = "skincal.camera";
+/// Version of the `camera.json` schema.
+pub const CAMERA_SCHEMA_VERSION: &str = "1.0.0";
+/// `camera.json`'s format, for [`crate::format`]'s check.
+pub const CAMERA: FileFormat = FileFormat {
+    name: CAMERA_FORMAT,
+    version: CAMERA_SCHEMA_VERSION,
+    file: "camera.json",
+    written_by: "`skincal camera`",
+};
+
+/// The built-in reference's description.
+pub const BUILTIN_REFERENCE: &str = "built-in: ColorChecker Classic, CIELAB D50 (CIE 1931 2°) of Ohta's (1997) spectra at 400-700 nm";
+
+/// What the checker's patches should read.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckerReference {
+    /// Where the values come from ([`BUILTIN_REFERENCE`] or the file read).
+    pub source: String,
+    /// CIELAB (D50) of each patch, row-major from A1 (dark skin).
+    pub lab_d50: Vec<[f64; 3]>,
+}
+
+impl CheckerReference {
+    /// The built-in reference.
+    pub fn builtin() -> Self {
+        Self {
+            source: BUILTIN_REFERENCE.into(),
+            lab_d50: checker::builtin_reference_lab().to_vec(),
+        }
+    }
+
+    /// Reads a CGATS reference file (see the module's notes). The message
+    /// names the file and what is missing.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            format!(
+                "cannot read the checker reference '{}': {e}",
+                path.display()
+            )
+        })?;
+        let lab = parse_cgats_reference(&text)
+            .map_err(|e| format!("checker reference '{}': {e}", path.display()))?;
+        Ok(Self {
+            source: path.display().to_string(),
+            lab_d50: lab.to_vec(),
+        })
+    }
+
+    /// The values as a fixed array.
+    pub fn lab_array(&self) -> [[f64; 3]; PATCHES] {
+        std::array::from_fn(|i| self.lab_d50[i])
+    }
+}
+
+/// The 24 patches' CIELAB (D50) of a CGATS reference file.
+///
+/// Hand-written: the one CGATS crate on crates.io is a small single-author
+/// project, and reading one table of numbers needs a few lines.
+fn parse_cgats_reference(text: &str) -> Result<[[f64; 3]; PATCHES], String> {
+    let tokens: Vec<&str> = text
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or(""))
+        .flat_map(str::split_whitespace)
+        .collect();
+    let between = |start: &str, end: &str| -> Option<&[&str]> {
+        let a = tokens.iter().position(|t| *t == start)?;
+        let b = a + tokens[a..].iter().position(|t| *t == end)?;
+        Some(&tokens[a + 1..b])
+    };
+    let fields = between("BEGIN_DATA_FORMAT", "END_DATA_FORMAT")
+        .ok_or("no BEGIN_DATA_FORMAT ... END_DATA_FORMAT block")?;
+    let data = between("BEGIN_DATA", "END_DATA").ok_or("no BEGIN_DATA ... END_DATA block")?;
+    let field = |name: &str| fields.iter().position(|f| f.eq_ignore_ascii_case(name));
+    let id = field("SAMPLE_ID").or_else(|| field("SAMPLE_NAME"));
+    let (columns, xyz) = match (field("LAB_L"), field("LAB_A"), field("LAB_B")) {
+        (Some(l), Some(a), Some(b)) => ([l, a, b], false),
+        _ => match (field("XYZ_X"), field("XYZ_Y"), field("XYZ_Z")) {
+            (Some(x), Some(y), Some(z)) => ([x, y, z], true),
+            _ => {
+                return Err("it has neither LAB_L LAB_A LAB_B nor XYZ_X XYZ_Y XYZ_Z fields".into());
+            }
+        },
+    };
+    let n = fields.len();
+    if data.len() % n != 0 {
+        return Err(format!(
+            "its data has {} values, not a whole number of {n}-field rows",
+            data.len()
+        ));
+    }
+    let rows = data.len() / n;
+    if rows != PATCHES {
+        return Err(format!(
+            "it has {rows} patches; a ColorChecker Classic has {PATCHES}"
+        ));
+    }
+    let mut lab: [Option<[f64; 3]>; PATCHES] = [None; PATCHES];
+    for (r, row) in data.chunks(n).enumerate() {
+        let index = match id {
+            Some(k) => {
+                let name = row[k].trim_matches('"');
+                checker::index_of_label(name)
+                    .ok_or_else(|| format!("row {}: '{name}' is not a patch label A1..D6", r + 1))?
+            }
+            None => r,
+        };
+        let mut v = [0.0; 3];
+        for (c, &k) in columns.iter().enumerate() {
+            v[c] = row[k]
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("row {}: '{}' is not a number", r + 1, row[k]))?;
+        }
+        let value = if xyz {
+            lab_of_xyz(v.map(|x| x / 100.0), LabWhite::D50)
+        } else {
+            v
+        };
+        if lab[index].replace(value).is_some() {
+            return Err(format!("patch {} appears twice", checker::label(index)));
+        }
+    }
+    Ok(std::array::from_fn(|i| {
+        lab[i].expect("24 distinct rows fill every patch")
+    }))
+}
+
+/// One patch of the checker as read and fitted.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PatchRecord {
+    /// A1..D6.
+    pub label: String,
+    /// Its name.
+    pub name: String,
+    /// Camera linear RGB relative to white.
+    pub camera_rgb: [f64; 3],
+    /// Relative standard deviation in its window.
+    pub relative_std: f64,
+    /// Reference CIELAB (D50).
+    pub reference_lab: [f64; 3],
+    /// CIELAB (D50) through the selected model.
+    pub fitted_lab: [f64; 3],
+    /// Their CIEDE2000.
+    pub delta_e00: f64,
+}
+
+/// `camera.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CameraFile {
+    /// [`CAMERA_FORMAT`].
+    pub format: String,
+    /// [`CAMERA_SCHEMA_VERSION`].
+    pub schema_version: String,
+    /// Files read, by role (photo, white, dark, reference), with SHA-256.
+    pub inputs: BTreeMap<String, InputFile>,
+    /// The reference's source.
+    pub reference: String,
+    /// Where the checker was found: photo pixels of its corners (A1's first, clockwise).
+    pub corners_px: [[f64; 2]; 4],
+    /// Correlation of the read colours with the reference (orientation check).
+    pub correlation: f64,
+    /// Every model fitted.
+    pub models: Vec<FittedModel>,
+    /// The model used: the lowest leave-one-out mean ΔE00.
+    pub selected: ModelKind,
+    /// The patches, A1..D6.
+    pub patches: Vec<PatchRecord>,
+}
+
+impl CameraFile {
+    /// The file for a reading, its reference and fitted models.
+    pub fn new(
+        reading: &CheckerReading,
+        reference: &CheckerReference,
+        models: Vec<FittedModel>,
+        selected: usize,
+        inputs: BTreeMap<String, InputFile>,
+    ) -> Self {
+        let chosen = &models[selected];
+        let patches = (0..PATCHES)
+            .map(|i| PatchRecord {
+                label: checker::label(i),
+                name: checker::NAMES[i].into(),
+                camera_rgb: reading.patches[i].rgb,
+                relative_std: reading.patches[i].relative_std,
+                reference_lab: reference.lab_d50[i],
+                fitted_lab: chosen.transform.lab(reading.patches[i].rgb),
+                delta_e00: chosen.patch_delta_e00[i],
+            })
+            .collect();
+        Self {
+            format: CAMERA_FORMAT.into(),
+            schema_version: CAMERA_SCHEMA_VERSION.into(),
+            inputs,
+            reference: reference.source.clone(),
+            corners_px: reading.corners_px,
+            correlation: reading.correlation,
+            selected: chosen.transform.kind,
+            models,
+            patches,
+        }
+    }
+
+    /// Reads and checks `path`.
+    pub fn read(path: &Path) -> Result<Self, FormatError> {
+        let file: CameraFile = CAMERA.read_json(path)?;
+        CAMERA.self_check(path, file)
+    }
+
+    /// The selected model.
+    pub fn selected_model(&self) -> &FittedModel {
+        self.models
+            .iter()
+            .find(|m| m.transform.kind == self.selected)
+            .expect("checked on reading: the selected model is in the file")
+    }
+
+    /// The colorimetry the closed loop uses with this camera.
+    pub fn colorimetry(&self) -> CameraColorimetry {
+        let m = self.selected_model();
+        CameraColorimetry::Characterised {
+            transform: m.transform.clone(),
+            loo_mean_delta_e00: m.loo_delta_e00.mean,
+        }
+    }
+}
+
+impl SelfCheck for CameraFile {
+    fn self_check(&self) -> Result<(), String> {
+        if self.models.is_empty() {
+            return Err("models is empty".into());
+        }
+        for (i, m) in self.models.iter().enumerate() {
+            m.transform
+                .check()
+                .map_err(|e| format!("models[{i}]: {e}"))?;
+            for (what, s) in [
+                ("fit_delta_e00", m.fit_delta_e00),
+                ("loo_delta_e00", m.loo_delta_e00),
+            ] {
+                if !(s.mean.is_finite() && s.mean >= 0.0 && s.max >= s.mean) {
+                    return Err(format!(
+                        "models[{i}].{what} is mean {} max {}, expected 0 <= mean <= max",
+                        s.mean, s.max
+                    ));
+                }
+            }
+        }
+        if !self
+            .models
+            .iter()
+            .any(|m| m.transform.kind == self.selected)
+        {
+            return Err(format!(
+                "selected is {}, which is not among the models",
+                self.selected.name()
+            ));
+        }
+        if self.patches.len() != PATCHES {
+            return Err(format!(
+                "patches has {} entries, expected {PATCHES}",
+                self.patches.len()
+            ));
+        }
+        if !(-1.0..=1.0).contains(&self.correlation) {
+            return Err(format!(
+                "correlation is {}, expected -1..1",
+                self.correlation
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_argyll_and_xrite_style_references() {
+        let mut text = String::from(
+            "CGATS.17\nNUMBER_OF_FIELDS 4\nBEGIN_DATA_FORMAT\nSAMPLE_ID LAB_L LAB_A LAB_B\nEND_DATA_FORMAT\nNUMBER_OF_SETS 24\nBEGIN_DATA\n",
+        );
+        // Rows in reverse order, Argyll's A01 spelling: the labels place them.
+        for i in (0..PATCHES).rev() {
+            let l = checker::label(i);
+            let argyll = format!("{}{:02}", &l[..1], &l[1..].parse::<usize>().unwrap());
+            text += &format!("{argyll} {} {} {}\n", 10.0 + i as f64, i as f64 - 5.0, 0.5);
+        }
+        text += "END_DATA\n";
+        let lab = parse_cgats_reference(&text).unwrap();
+        for (i, v) in lab.iter().enumerate() {
+            assert_eq!(*v, [10.0 + i as f64, i as f64 - 5.0, 0.5]);
+        }
+        let xyz = "BEGIN_DATA_FORMAT\nSAMPLE_NAME XYZ_X XYZ_Y XYZ_Z\nEND_DATA_FORMAT\nBEGIN_DATA\n"
+            .to_string()
+            + &(0..PATCHES)
+                .map(|i| format!("\"{}\" 96.422 100 82.521\n", checker::label(i)))
+                .collect::<String>()
+            + "END_DATA\n";
+        let lab = parse_cgats_reference(&xyz).unwrap();
+        assert!((lab[3][0] - 100.0).abs() < 1e-6 && lab[3][1].abs() < 1e-3);
+    }
+
+    #[test]
+    fn refuses_broken_references_naming_the_problem() {
+        let head = "BEGIN_DATA_FORMAT\nSAMPLE_ID LAB_L LAB_A LAB_B\nEND_DATA_FORMAT\nBEGIN_DATA\n";
+        let rows = |n: usize| -> String {
+            (0..n)
+                .map(|i| format!("{} 50 0 0\n", checker::label(i)))
+                .collect()
+        };
+        let cases = [
+            (format!("{head}{}END_DATA\n", rows(23)), "23 patches"),
+            (
+                format!("{head}{}A1 50 0 0\nEND_DATA\n", rows(23)),
+                "appears twice",
+            ),
+            (
+                format!("{head}{}Z9 50 0 0\nEND_DATA\n", rows(23)),
+                "not a patch label",
+            ),
+            (
+                format!("{head}{}D6 x 0 0\nEND_DATA\n", rows(23)),
+                "not a number",
+            ),
+            (
+                "BEGIN_DATA_FORMAT\nSAMPLE_ID RGB_R\nEND_DATA_FORMAT\nBEGIN_DATA\nEND_DATA\n"
+                    .to_string(),
+                "neither",
+            ),
+            ("hello".to_string(), "BEGIN_DATA_FORMAT"),
+        ];
+        for (text, want) in cases {
+            let e = parse_cgats_reference(&text).unwrap_err();
+            assert!(e.contains(want), "{e} (wanted {want})");
+        }
+    }
+}
