@@ -114,16 +114,16 @@ fn main() {
             .map(|(n, b)| (out.join(n), b))
             .collect::<Vec<_>>();
         let t_images = t.elapsed().as_secs_f64();
-        let inputs: Vec<InputFile> = [
+        let paths = [
             job.join("manifest.json"),
             photo.join("chart.tiff"),
             photo.join("white.tiff"),
             photo.join("dark.tiff"),
             files.photo.clone(),
-        ]
-        .iter()
-        .map(|p| InputFile::hashed(p).expect("hash"))
-        .collect();
+        ];
+        let inputs: Vec<InputFile> =
+            InputFile::hashed_all(&paths.iter().map(|p| p.as_path()).collect::<Vec<_>>())
+                .expect("hash");
         let t_hash = t.elapsed().as_secs_f64();
         outputs.push((
             out.join("comparison.json"),
@@ -133,7 +133,7 @@ fn main() {
         let total = t.elapsed().as_secs_f64();
         let m = &compared.compared.comparison.maps;
         println!(
-            "compare of a {}x{} photo (run {run}): {total:.2} s = read {t_read:.2} + original {:.2} + marks and comparison {:.2} + images {:.2} + SHA-256 {:.2} + write {:.2}; melanin RMSE {:.1} %, mark residual {:.2} px",
+            "compare of a {}x{} photo (run {run}): {total:.2} s = read {t_read:.2} + original {:.2} + marks and comparison {:.2} + images {:.2} + SHA-256 {:.2} + write {:.2}; melanin RMSE {:.4} %, mark residual {:.2} px",
             photo_image.width,
             photo_image.height,
             t_original - t_read,

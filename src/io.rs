@@ -291,4 +291,11 @@ impl InputFile {
             sha256: sha256_file(path)?,
         })
     }
+
+    /// [`Self::hashed`] of every path, side by side on rayon (three 20 Mpx
+    /// TIFFs are 0.4 s of SHA-256 on one core), in the order given.
+    pub fn hashed_all(paths: &[&Path]) -> Result<Vec<Self>, IoError> {
+        use rayon::prelude::*;
+        paths.par_iter().map(|p| Self::hashed(p)).collect()
+    }
 }

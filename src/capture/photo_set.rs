@@ -37,9 +37,17 @@ pub fn load_photo_set(
     photo: &str,
     what: &'static str,
 ) -> Result<(RgbImage, Radiometry), CaptureError> {
-    let image = load_rgb(&dir.join(photo), what)?;
-    let white = load_rgb(&dir.join("white.tiff"), "white reference")?;
-    let dark = load_rgb(&dir.join("dark.tiff"), "dark frame")?;
+    // The three files decode side by side.
+    let (image, (white, dark)) = rayon::join(
+        || load_rgb(&dir.join(photo), what),
+        || {
+            rayon::join(
+                || load_rgb(&dir.join("white.tiff"), "white reference"),
+                || load_rgb(&dir.join("dark.tiff"), "dark frame"),
+            )
+        },
+    );
+    let (image, white, dark) = (image?, white?, dark?);
     Ok((
         image,
         radiometry_from_frames(&white, Some(dark), WHITE_SMOOTH_PX),

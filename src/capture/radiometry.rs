@@ -476,6 +476,74 @@ fn computed(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, CaptureEr
         .collect())
 }
 
+/// Linear light relative to white of every sample of `image`, NaN where
+/// masked: what `exp(-density)` of [`densities`] is, computed directly (a
+/// table lookup and a division per sample instead of a logarithm and an
+/// exponential): `v = white_reflectance · (I − D) / (W − D)` from the
+/// transfer-decoded image `I`, dark frame `D` and white `W`; NaN where the
+/// image or the white is saturated, where `W ≤ D`, and where `v ≤ eps`, as
+/// [`densities`] masks them.
+pub fn linear_light(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, CaptureError> {
+    if let Some(dark) = &r.dark {
+        check_same_size(image, dark, "the dark frame")?;
+    }
+    match &r.white {
+        WhiteReference::Image(w) => {
+            check_same_size(image, w, "the white reference")?;
+            check_white_image(w, r)?;
+        }
+        WhiteReference::Level(level) => check_white_level(level)?,
+    }
+    // Per 16-bit code: the decoded level and whether it is saturated, with
+    // the same arithmetic as `RgbImage::normalised` and `Transfer::to_linear`.
+    let table: Vec<(f32, bool)> = (0..=u16::MAX)
+        .map(|c| {
+            let x = c as f32 / 65535.0;
+            (r.transfer.to_linear(x), x >= r.saturation)
+        })
+        .collect();
+    let sample = |img: &RgbImage, i: usize| -> (f32, bool) {
+        match &img.samples {
+            Samples::U16 { data, .. } => table[data[i] as usize],
+            Samples::F32(data) => (r.transfer.to_linear(data[i]), data[i] >= r.saturation),
+        }
+    };
+    let dark = |i: usize| r.dark.as_ref().map_or(0.0, |d| sample(d, i).0);
+    let white = |i: usize| -> Option<f32> {
+        match &r.white {
+            WhiteReference::Level(level) => Some(level[i % 3]),
+            WhiteReference::Image(w) => match sample(w, i) {
+                (_, true) => None,
+                (v, false) => Some(v),
+            },
+        }
+    };
+    Ok((0..image.pixel_count())
+        .into_par_iter()
+        .map(|p| {
+            [0, 1, 2].map(|c| {
+                let i = 3 * p + c;
+                let (level, saturated) = sample(image, i);
+                if saturated {
+                    return f32::NAN;
+                }
+                let d = dark(i);
+                match white(i) {
+                    Some(w) if w - d > 0.0 => {
+                        let v = r.white_reflectance * (level - d) / (w - d);
+                        if v > r.eps && v.is_finite() {
+                            v
+                        } else {
+                            f32::NAN
+                        }
+                    }
+                    _ => f32::NAN,
+                }
+            })
+        })
+        .collect())
+}
+
 fn check_white_image(w: &RgbImage, r: &Radiometry) -> Result<(), CaptureError> {
     let n = w.pixel_count() * 3;
     let (bad, sum) = match (&w.samples, &r.dark) {
@@ -560,6 +628,61 @@ mod tests {
                 maps.masked_count() > 0,
                 "{name}: the test has masked pixels"
             );
+        }
+    }
+
+    /// The direct flat field is `exp(-density)` on every path, masked where
+    /// the densities are.
+    #[test]
+    fn linear_light_is_the_light_of_the_densities() {
+        let (w, h) = (61, 40);
+        let codes: Vec<u16> = (0..w * h * 3)
+            .map(|i| match i % 499 {
+                0 => 65535,
+                1 => 0,
+                _ => 1500 + (i * 7919 % 62000) as u16,
+            })
+            .collect();
+        let img = image(w, h, codes.clone());
+        let mut level = Radiometry::new(Transfer::Srgb);
+        level.white = WhiteReference::Level([0.9, 0.8, 0.7]);
+        let mut flat = Radiometry::new(Transfer::Linear);
+        flat.white =
+            WhiteReference::Image(image(w, h, codes.iter().map(|c| c / 5 + 50000).collect()));
+        flat.white_reflectance = 0.99;
+        let mut dark = flat.clone();
+        dark.dark = Some(image(w, h, vec![400; w * h * 3]));
+        let float = RgbImage {
+            width: w,
+            height: h,
+            samples: Samples::F32(codes.iter().map(|&c| c as f32 / 65535.0).collect()),
+        };
+        for (name, img, r) in [
+            ("level", &img, &level),
+            ("flat field", &img, &flat),
+            ("dark frame", &img, &dark),
+            ("float image", &float, &dark),
+        ] {
+            let light = linear_light(img, r).unwrap();
+            let dens = densities(img, r).unwrap();
+            let mut masked = 0;
+            for (i, v) in light.iter().enumerate() {
+                let want = dens.density(i).map(|d| (-d).exp());
+                for c in 0..3 {
+                    assert_eq!(v[c].is_nan(), want[c].is_nan(), "{name}: {i}/{c}");
+                    if v[c].is_nan() {
+                        masked += 1;
+                    } else {
+                        assert!(
+                            (v[c] / want[c] - 1.0).abs() < 2e-6,
+                            "{name}: {} vs {}",
+                            v[c],
+                            want[c]
+                        );
+                    }
+                }
+            }
+            assert!(masked > 0, "{name}: the test has masked samples");
         }
     }
 

@@ -62,8 +62,23 @@ impl RadiometryArgs {
         image_path: &Path,
         ui: &Ui,
     ) -> Result<(RgbImage, Radiometry, BTreeMap<String, String>), Failure> {
-        ui.step(&format!("reading {}", image_path.display()));
-        let image = load_rgb(image_path, "image")?;
+        ui.step(&format!(
+            "reading {} and its references",
+            image_path.display()
+        ));
+        // The three files decode side by side (a 20 Mpx TIFF takes ~0.3 s).
+        let optional =
+            |p: &Option<PathBuf>, what| p.as_deref().map(|p| load_rgb(p, what)).transpose();
+        let (image, (white, dark)) = rayon::join(
+            || load_rgb(image_path, "image"),
+            || {
+                rayon::join(
+                    || optional(&self.white, "white reference"),
+                    || optional(&self.dark, "dark frame"),
+                )
+            },
+        );
+        let (image, white, dark) = (image?, white?, dark?);
         let transfer = self.transfer.unwrap_or_else(|| image.default_transfer());
         if image.file_bits() == 8 && transfer == Transfer::Linear {
             ui.warn(&format!(
@@ -91,9 +106,7 @@ impl RadiometryArgs {
                 format!("{},{},{}", level[0], level[1], level[2]),
             );
         }
-        if let Some(path) = &self.white {
-            ui.step(&format!("reading white reference {}", path.display()));
-            let white = load_rgb(path, "white reference")?;
+        if let (Some(path), Some(white)) = (&self.white, white) {
             let white = if self.white_smooth > 0 {
                 box_filter(&white, self.white_smooth)
             } else {
@@ -103,9 +116,8 @@ impl RadiometryArgs {
             provenance.insert("white".into(), path.display().to_string());
             provenance.insert("white_smooth_px".into(), self.white_smooth.to_string());
         }
-        if let Some(path) = &self.dark {
-            ui.step(&format!("reading dark frame {}", path.display()));
-            radiometry.dark = Some(load_rgb(path, "dark frame")?);
+        if let (Some(path), Some(dark)) = (&self.dark, dark) {
+            radiometry.dark = Some(dark);
             provenance.insert("dark".into(), path.display().to_string());
         }
         Ok((image, radiometry, provenance))

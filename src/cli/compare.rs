@@ -197,10 +197,13 @@ fn input_files(
         (role[1], original.white.as_deref()),
         (role[2], original.dark.as_deref()),
     ];
-    for (role, path) in roles {
-        if let Some(p) = path {
-            inputs.insert(role.to_string(), InputFile::hashed(p)?);
-        }
+    let given: Vec<(&str, &Path)> = roles
+        .iter()
+        .filter_map(|(role, path)| path.map(|p| (*role, p)))
+        .collect();
+    let paths: Vec<&Path> = given.iter().map(|(_, p)| *p).collect();
+    for ((role, _), file) in given.iter().zip(InputFile::hashed_all(&paths)?) {
+        inputs.insert(role.to_string(), file);
     }
     Ok(inputs)
 }

@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::capture::radiometry::{box_filter, box_filter_rgb, densities};
+use crate::capture::radiometry::{box_filter, box_filter_rgb, densities, linear_light};
 use crate::capture::{CaptureError, Radiometry, RgbImage};
 use crate::color::DEFAULT_DENSITY_EPS;
 use crate::pigment::{Decomposer, DensitySource, PigmentBasis, PigmentMaps};
@@ -66,10 +66,7 @@ pub fn reflectance(
     image: &RgbImage,
     radiometry: &Radiometry,
 ) -> Result<Vec<[f32; 3]>, CaptureError> {
-    let dens = densities(image, radiometry)?;
-    Ok((0..image.pixel_count())
-        .map(|i| dens.density(i).map(|v| (-v).exp()))
-        .collect())
+    linear_light(image, radiometry)
 }
 
 /// Every pixel of `image` decomposed with `basis`, and its [`reflectance`],
@@ -105,6 +102,26 @@ impl PhotoLight {
             width: photo.width,
             height: photo.height,
             rgb: reflectance(photo, radiometry)?,
+        })
+    }
+
+    /// Columns `x0..x1` and rows `y0..y1` (within the photo) as a photo of their own.
+    /// `None` when that is the whole photo.
+    fn crop(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> Option<PhotoLight> {
+        if (x0, y0, x1, y1) == (0, 0, self.width, self.height) {
+            return None;
+        }
+        let rgb = (y0..y1)
+            .flat_map(|y| {
+                self.rgb[y * self.width + x0..y * self.width + x1]
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        Some(PhotoLight {
+            width: x1 - x0,
+            height: y1 - y0,
+            rgb,
         })
     }
 
@@ -148,7 +165,14 @@ fn print_maps_on_grid(
     [w, h]: [usize; 2],
     to_photo: impl Fn(f64, f64) -> [f64; 2] + Sync,
 ) -> PigmentMaps {
-    let mean = light.box_mean(smooth_px);
+    // Only the part of the photo the samples' boxes reach is averaged: the
+    // printed image's footprint with the box's radius and the bilinear
+    // neighbour to spare, so every value sampled is what averaging the
+    // whole photo gives.
+    let [x0, y0, x1, y1] = footprint(&to_photo, [w, h], smooth_px + 2, light);
+    let cropped = light.crop(x0, y0, x1, y1);
+    let crop = cropped.as_ref().unwrap_or(light);
+    let mean = crop.box_mean(smooth_px);
     let decomposer = Decomposer::new(basis);
     let concentrations = |j: usize| {
         let v = [mean[3 * j], mean[3 * j + 1], mean[3 * j + 2]];
@@ -158,7 +182,8 @@ fn print_maps_on_grid(
         .into_par_iter()
         .map(|i| {
             let [u, v] = to_photo((i % w) as f64, (i / w) as f64);
-            sample_n(light.width, light.height, concentrations, u, v)
+            let (u, v) = (u - x0 as f64, v - y0 as f64);
+            sample_n(crop.width, crop.height, concentrations, u, v)
                 .map_or([f32::NAN; 3], |c| c.map(|x| x as f32))
         })
         .collect();
@@ -169,6 +194,44 @@ fn print_maps_on_grid(
         hemoglobin: at.iter().map(|c| c[1]).collect(),
         shading: at.iter().map(|c| c[2]).collect(),
     }
+}
+
+/// The photo pixels `[x0, y0, x1, y1)` (clipped to the photo) that the
+/// `w × h` original's grid covers through `to_photo` (original pixel
+/// centres to photo pixel centres), widened by `margin` pixels; the whole
+/// photo when the grid misses it.
+fn footprint(
+    to_photo: impl Fn(f64, f64) -> [f64; 2],
+    [w, h]: [usize; 2],
+    margin: usize,
+    light: &PhotoLight,
+) -> [usize; 4] {
+    // A homography maps the grid's outline to a quadrilateral, so its
+    // corners bound it.
+    let corners = [
+        (-0.5, -0.5),
+        (w as f64 - 0.5, -0.5),
+        (w as f64 - 0.5, h as f64 - 0.5),
+        (-0.5, h as f64 - 0.5),
+    ]
+    .map(|(x, y)| to_photo(x, y));
+    let lowest = |k: usize| corners.iter().map(|c| c[k]).fold(f64::INFINITY, f64::min);
+    let highest = |k: usize| {
+        corners
+            .iter()
+            .map(|c| c[k])
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let clip = |v: f64, n: usize| v.clamp(0.0, n as f64) as usize;
+    let m = margin as f64;
+    let x0 = clip(lowest(0).floor() - m, light.width);
+    let y0 = clip(lowest(1).floor() - m, light.height);
+    let x1 = clip(highest(0).ceil() + 1.0 + m, light.width);
+    let y1 = clip(highest(1).ceil() + 1.0 + m, light.height);
+    if x1 <= x0 || y1 <= y0 || !corners.iter().flatten().all(|v| v.is_finite()) {
+        return [0, 0, light.width, light.height];
+    }
+    [x0, y0, x1, y1]
 }
 
 /// A photographed print resampled into a `w × h` original's grid, as the
