@@ -188,6 +188,11 @@ fn demo_runs_on_the_embedded_default() {
     }
     skincal::capture::characterisation::CameraFile::read(&out.join("camera/camera.json"))
         .expect("the demo's camera characterisation");
+    let ti3 = std::fs::read_to_string(out.join("meas/measurements-melanin.ti3")).unwrap();
+    assert!(
+        ti3.contains("characterised camera"),
+        "the chart's XYZ through the camera"
+    );
     // The calibrated mockup looks more like the skin than the conventional print.
     let mean_de = |which: &str| closed[which]["appearance"]["mean"].as_f64().unwrap();
     assert!(mean_de("comparison") < mean_de("conventional"), "{closed}");
@@ -239,6 +244,32 @@ fn demo_runs_on_the_embedded_default() {
         assert!(html.contains(&key), "{key}");
     }
     assert!(out.join("report-plots/04-loo-rmse.svg").is_file());
+    // One `compare` run as a section of its own, with its images.
+    let page = dir.path().join("compare-report.html");
+    let o = skincal(&[
+        "report",
+        path(&out.join("fit")),
+        "--comparison",
+        path(&out.join("mockup-compare/comparison.json")),
+        "-o",
+        path(&page),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(&page).unwrap();
+    let id = skincal::report::COMPARISON_SECTION;
+    assert!(html.contains(&format!("<section id=\"{id}\">")), "{id}");
+    let mockup =
+        skincal::closed_loop::ComparisonFile::read(&out.join("mockup-compare/comparison.json"))
+            .unwrap();
+    let key = format!(
+        "data-key=\"closed_loop/comparison_file/hemoglobin/correlation\" data-value=\"{:?}\"",
+        mockup.comparison.maps.hemoglobin.correlation
+    );
+    assert!(html.contains(&key), "{key}");
+    assert!(
+        !html.contains("were not found beside"),
+        "the images are found"
+    );
     // The published calibration verifies.
     let o = skincal(&["verify", path(&out.join("registry"))]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -204,7 +204,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         ));
     }
     ui.say(&format!(
-        "wrote {0}/: skin/, basis.json, maps/, chart/, chart-photo/, meas/, fit/, registry/, checker/, camera/, mockup{{,-photo,-compare,-photo-2,-floor}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
+        "wrote {0}/: skin/, basis.json, maps/, chart/, checker/, camera/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-compare,-photo-2,-floor}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
         dir.display(),
         started.elapsed().as_secs_f64()
     ));

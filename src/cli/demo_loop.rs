@@ -71,6 +71,7 @@ pub fn calibration_loop(
     let camera = if fast { "1600x1200" } else { "2400x1800" };
     let seed_s = seed.to_string();
     let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
+    characterise_camera(dir, &seed_s, ui)?;
     stage(
         ui,
         "print-photo",
@@ -102,6 +103,8 @@ pub fn calibration_loop(
             &s(&photos.join("white.tiff")),
             "--dark",
             &s(&photos.join("dark.tiff")),
+            "--camera",
+            &s(&camera_file(&dir.join("camera"))),
             "-o",
             &s(&dir.join("meas")),
         ]),
@@ -161,7 +164,6 @@ pub fn calibration_loop(
             &s(&mockup),
         ]),
     )?;
-    characterise_camera(dir, &seed_s, ui)?;
     let calibrated = photograph_and_compare(dir, "mockup", &seed_s, ui)?;
 
     // The paper's comparison: the skin photo's colour through the ICC

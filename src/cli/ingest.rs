@@ -47,6 +47,12 @@ pub struct IngestArgs {
     #[arg(long, value_name = "X1,Y1,...,X4,Y4", value_parser = parse_corners)]
     pub corners: Option<[[f64; 2]; 4]>,
 
+    /// The camera's characterisation (camera.json from `skincal camera`): the
+    /// per-layer ArgyllCMS files' XYZ through it instead of camera RGB read
+    /// as linear sRGB.
+    #[arg(long, value_name = "camera.json")]
+    pub camera: Option<PathBuf>,
+
     /// Side of the sampled window as a fraction of the patch side (0.1..1).
     #[arg(long, default_value_t = 0.6, value_parser = parse_window)]
     pub window: f64,
@@ -61,6 +67,10 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
     let manifest = Manifest::read(&args.target)?;
     let basis = load_basis(&args.basis)?;
+    let colorimetry = match &args.camera {
+        Some(path) => skincal::capture::characterisation::CameraFile::read(path)?.colorimetry(),
+        None => skincal::color::camera_model::CameraColorimetry::ApproximateSrgb,
+    };
     // The references are read (and the white smoothed) once, with the first photo.
     let (first, radiometry, mut provenance) = args.radiometry.load(&args.photo[0], ui)?;
     provenance.remove("image");
@@ -93,6 +103,8 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
         radiometry_record: radiometry_record(provenance),
         white_path: args.radiometry.white.as_deref(),
         dark_path: args.radiometry.dark.as_deref(),
+        colorimetry: &colorimetry,
+        camera_path: args.camera.as_deref(),
         corners: args.corners,
         options: ReadOptions {
             window: args.window,

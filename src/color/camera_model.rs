@@ -135,6 +135,16 @@ impl CameraColorimetry {
         }
     }
 
+    /// XYZ relative to D50 (white Y = 1), the ICC profile connection space
+    /// ArgyllCMS's profilers expect: through the characterisation, or the
+    /// approximate reading adapted from D65 with the Bradford transform.
+    pub fn xyz_d50(&self, rgb: [f32; 3]) -> [f64; 3] {
+        match self {
+            CameraColorimetry::ApproximateSrgb => super::appearance::xyz_d50_of_linear_rgb(rgb),
+            CameraColorimetry::Characterised { transform, .. } => transform.xyz(rgb.map(f64::from)),
+        }
+    }
+
     /// The white CIELAB is taken against.
     pub fn white(&self) -> LabWhite {
         match self {

@@ -83,6 +83,10 @@ pub struct IngestInputs<'a> {
     /// The white-reference and dark-frame files, when used (hashed into the record).
     pub white_path: Option<&'a Path>,
     pub dark_path: Option<&'a Path>,
+    /// How camera RGB becomes XYZ in the per-layer ArgyllCMS files, and the
+    /// camera characterisation file it came from (hashed into the record).
+    pub colorimetry: &'a crate::color::camera_model::CameraColorimetry,
+    pub camera_path: Option<&'a Path>,
     /// Photo pixel centres of the top-left, top-right, bottom-right and
     /// bottom-left corner fiducials, instead of finding them.
     pub corners: Option<[[f64; 2]; 4]>,
@@ -213,6 +217,7 @@ pub fn ingest(
                 &manifest.patches,
                 &merged,
                 layer,
+                inputs.colorimetry,
                 &record.producer,
                 &record.created,
             )
@@ -234,6 +239,7 @@ fn input_files(inputs: &IngestInputs<'_>) -> Result<BTreeMap<String, InputFile>,
         ("basis", Some(inputs.basis_path)),
         ("white", inputs.white_path),
         ("dark", inputs.dark_path),
+        ("camera", inputs.camera_path),
     ] {
         if let Some(p) = path {
             files.insert(role.to_string(), InputFile::hashed(p)?);

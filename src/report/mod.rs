@@ -63,6 +63,9 @@ pub const SECTIONS: [&str; 7] = [
     "calibration",
 ];
 
+/// The id of the `--comparison` section.
+pub use sections::COMPARISON_SECTION;
+
 /// The id of the closed-loop section.
 pub const CLOSED_LOOP_SECTION: &str = "closed-loop";
 

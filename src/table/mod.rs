@@ -299,13 +299,14 @@ pub fn write_ti3(
 /// (one CMYK set per file, as Argyll's format holds: with both layers
 /// printed, a layer's CMYK does not determine the colour), that layer's
 /// design CMYK (%) as the device values, XYZ (D50, white Y = 100) from the
-/// measured linear RGB read as linear sRGB (approximate: no camera
-/// characterisation), and the camera RGB and its standard deviation (%)
-/// beside them. `layer` is `melanin` or `hemoglobin`.
+/// measured linear RGB through `colorimetry` (the camera's characterisation,
+/// or read as linear sRGB: approximate), and the camera RGB and its
+/// standard deviation (%) beside them. `layer` is `melanin` or `hemoglobin`.
 pub fn write_layer_ti3(
     patches: &[ManifestPatch],
     readings: &[MergedReading],
     layer: &str,
+    colorimetry: &crate::color::camera_model::CameraColorimetry,
     originator: &str,
     created: &str,
 ) -> String {
@@ -335,7 +336,8 @@ pub fn write_layer_ti3(
         })
         .map(|(p, r)| {
             let rgb = r.reading.rgb.map(|s| s.trimmed_mean as f32);
-            let xyz = crate::color::appearance::xyz_d50_of_linear_rgb(rgb)
+            let xyz = colorimetry
+                .xyz_d50(rgb)
                 .map(|v| format!("{:.4}", 100.0 * v))
                 .join(" ");
             let cmyk = if melanin {
@@ -352,7 +354,8 @@ pub fn write_layer_ti3(
             )
         });
     let descriptor = format!(
-        "skincal {layer}-layer measurements (the other layer at its first level): design CMYK, XYZ D50 from camera RGB read as linear sRGB (approximate, no camera characterisation)"
+        "skincal {layer}-layer measurements (the other layer at its first level): design CMYK, XYZ D50 from camera RGB ({})",
+        colorimetry.describe()
     );
     let header = CgatsHeader {
         kind: "CTI3",

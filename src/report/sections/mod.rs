@@ -2,6 +2,7 @@
 
 mod closing;
 mod comparison;
+pub use comparison::COMPARISON_SECTION;
 mod inputs;
 mod methods;
 
