@@ -227,25 +227,19 @@ fn read_window(
         y0 + (1.0 - WINDOW_INSET) * PATCH_MM,
     );
     let corners = [[a, c], [b, c], [b, d], [a, d]].map(|p| to_photo.apply(p));
-    let lo = |k: usize, n: usize| {
-        corners
+    // The window's pixel span along axis `k` (0 = x, 1 = y) of an `n`-pixel side.
+    let span = |k: usize, n: usize| {
+        let (lo, hi) = corners
             .iter()
-            .map(|p| p[k])
-            .fold(f64::INFINITY, f64::min)
-            .floor()
-            .clamp(0.0, n as f64) as usize
-    };
-    let hi = |k: usize, n: usize| {
-        corners
-            .iter()
-            .map(|p| p[k])
-            .fold(f64::NEG_INFINITY, f64::max)
-            .ceil()
-            .clamp(0.0, n as f64) as usize
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p[k]), b.max(p[k]))
+            });
+        let clip = |v: f64| v.clamp(0.0, n as f64) as usize;
+        clip(lo.floor())..clip(hi.ceil())
     };
     let (mut sum, mut greys, mut masked) = ([0.0f64; 3], Vec::new(), 0usize);
-    for y in lo(1, height)..hi(1, height) {
-        for x in lo(0, width)..hi(0, width) {
+    for y in span(1, height) {
+        for x in span(0, width) {
             let [u, v] = to_chart.apply([x as f64 + 0.5, y as f64 + 0.5]);
             if u < a || u >= b || v < c || v >= d {
                 continue;
@@ -397,42 +391,12 @@ fn border_median(lum: &[f32], w: usize, h: usize) -> f32 {
 
 /// Indices of the largest 4-connected region of `mask`.
 fn largest_region(mask: &[bool], w: usize, h: usize) -> Vec<usize> {
-    let mut label = vec![false; mask.len()];
     let mut best = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..mask.len() {
-        if !mask[start] || label[start] {
-            continue;
+    super::components::for_each_component(mask, w, h, |pixels| {
+        if pixels.len() > best.len() {
+            best = pixels.to_vec();
         }
-        let mut region = Vec::new();
-        label[start] = true;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
-            region.push(i);
-            let (x, y) = (i % w, i / w);
-            let mut visit = |j: usize| {
-                if mask[j] && !label[j] {
-                    label[j] = true;
-                    stack.push(j);
-                }
-            };
-            if x > 0 {
-                visit(i - 1);
-            }
-            if x + 1 < w {
-                visit(i + 1);
-            }
-            if y > 0 {
-                visit(i - w);
-            }
-            if y + 1 < h {
-                visit(i + w);
-            }
-        }
-        if region.len() > best.len() {
-            best = region;
-        }
-    }
+    });
     best
 }
 

@@ -7,6 +7,7 @@
 pub mod characterisation;
 pub mod checker;
 pub mod complete;
+pub mod components;
 pub mod dust;
 pub mod edge;
 pub mod homography;

@@ -316,20 +316,12 @@ fn pick_corners(squares: &[Blob]) -> Option<[Blob; 4]> {
 /// do not touch the frame border, with area, centroid and bounding box.
 fn dark_blobs(v: &[f32], w: usize, h: usize, threshold: f32) -> Vec<Blob> {
     let dark: Vec<bool> = v.iter().map(|&x| x < threshold).collect();
-    let mut seen = vec![false; w * h];
     let mut blobs = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if !dark[start] || seen[start] {
-            continue;
-        }
-        seen[start] = true;
-        stack.push(start);
-        let (mut area, mut sx, mut sy, mut border) = (0usize, 0.0f64, 0.0f64, false);
+    super::components::for_each_component(&dark, w, h, |pixels| {
+        let (mut sx, mut sy, mut border) = (0.0f64, 0.0f64, false);
         let mut bbox = [usize::MAX, 0, usize::MAX, 0];
-        while let Some(i) = stack.pop() {
+        for &i in pixels {
             let (x, y) = (i % w, i / w);
-            area += 1;
             sx += x as f64 + 0.5;
             sy += y as f64 + 0.5;
             bbox = [
@@ -339,26 +331,9 @@ fn dark_blobs(v: &[f32], w: usize, h: usize, threshold: f32) -> Vec<Blob> {
                 bbox[3].max(y + 1),
             ];
             border |= x == 0 || y == 0 || x + 1 == w || y + 1 == h;
-            let mut visit = |j: usize| {
-                if dark[j] && !seen[j] {
-                    seen[j] = true;
-                    stack.push(j);
-                }
-            };
-            if x > 0 {
-                visit(i - 1);
-            }
-            if x + 1 < w {
-                visit(i + 1);
-            }
-            if y > 0 {
-                visit(i - w);
-            }
-            if y + 1 < h {
-                visit(i + w);
-            }
         }
         if !border {
+            let area = pixels.len();
             blobs.push(Blob {
                 area,
                 cx: sx / area as f64,
@@ -366,6 +341,6 @@ fn dark_blobs(v: &[f32], w: usize, h: usize, threshold: f32) -> Vec<Blob> {
                 bbox,
             });
         }
-    }
+    });
     blobs
 }
