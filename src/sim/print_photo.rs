@@ -236,22 +236,103 @@ impl PrintImage {
     }
 }
 
+/// What the print optics need to know of a print: its size on the plates,
+/// their resolution and the layer stack it is printed with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sheet {
+    /// Width, mm.
+    pub width_mm: f64,
+    /// Height, mm.
+    pub height_mm: f64,
+    /// Plate resolution, dpi (x, y).
+    pub dpi: [u32; 2],
+    /// Clear layers and white.
+    pub stack: crate::chart::spec::StackSpec,
+}
+
+impl Sheet {
+    /// The sheet of a chart or print job.
+    pub fn of(manifest: &Manifest) -> Self {
+        Self {
+            width_mm: manifest.chart.width_mm,
+            height_mm: manifest.chart.height_mm,
+            dpi: manifest.chart.dpi,
+            stack: manifest.spec.stack,
+        }
+    }
+}
+
+/// The print grid of [`print_reflectance`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrintGrid {
+    /// Width, cells.
+    pub width: usize,
+    /// Height, cells.
+    pub height: usize,
+    /// Cell side, mm.
+    pub cell_mm: f64,
+    /// Sideways spread of the light coming back up through the n1 clear
+    /// layers on top: Gaussian sigma, cells (see [`print_reflectance`]).
+    pub top_sigma_cells: f64,
+}
+
 /// Prints the chart: coverage from the dots, defects, depth blur, spectral mixing.
 pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOptions) -> PrintImage {
+    let camera = &options.camera;
+    let (grid, rows) = print_reflectance(&Sheet::of(manifest), planes, options, |_, row| {
+        row.iter()
+            .map(|r| camera.rgb_of(r).map(|v| v as f32))
+            .collect::<Vec<_>>()
+    });
+    let mut rgb: Vec<[f32; 3]> = rows.into_iter().flatten().collect();
+    // The n1 layers' spread of the returning light commutes with the
+    // camera's band integration (both linear), so it is applied to the RGB.
+    for ch in 0..3 {
+        let mut plane: Vec<f32> = rgb.iter().map(|v| v[ch]).collect();
+        gaussian_blur(&mut plane, grid.width, grid.height, grid.top_sigma_cells);
+        for (v, b) in rgb.iter_mut().zip(plane) {
+            v[ch] = b;
+        }
+    }
+    PrintImage {
+        width: grid.width,
+        height: grid.height,
+        cell_mm: grid.cell_mm,
+        rgb,
+    }
+}
+
+/// Prints `planes` on `sheet` on a grid of `options.grid_mm` cells —
+/// coverage from the dots, the printer's defects, the blur of the light in
+/// the n2 and n3 clear layers, spectral mixing — and hands the reflectance
+/// spectra (0..1 per band) of each grid row, top to bottom, to `row(y,
+/// spectra)`; returns the grid and what `row` returned, in row order.
+///
+/// The spectra are those before the n1 clear layers on top spread the
+/// returning light sideways (Gaussian, `grid.top_sigma_cells`): light from
+/// above is uniform, so that spread is a blur of the reflected light alone,
+/// linear, and whoever observes the print applies it (a camera to its RGB,
+/// a spectrophotometer to its aperture).
+pub fn print_reflectance<R: Send>(
+    sheet: &Sheet,
+    planes: &LayerPlanes,
+    options: &PrintPhotoOptions,
+    row: impl Fn(usize, &[Spectrum]) -> R + Sync,
+) -> (PrintGrid, Vec<R>) {
     let cell = options.grid_mm;
-    let gw = (manifest.chart.width_mm / cell).ceil() as usize;
-    let gh = (manifest.chart.height_mm / cell).ceil() as usize;
+    let gw = (sheet.width_mm / cell).ceil() as usize;
+    let gh = (sheet.height_mm / cell).ceil() as usize;
     let p = &options.printer;
     let d = &p.defects;
-    let dpi = manifest.chart.dpi;
+    let dpi = sheet.dpi;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
     let streak_rows: [Vec<usize>; 2] = std::array::from_fn(|_| {
-        let count = (d.streaks_per_100mm * manifest.chart.height_mm / 100.0).round() as usize;
+        let count = (d.streaks_per_100mm * sheet.height_mm / 100.0).round() as usize;
         (0..count)
             .map(|_| rng.gen_range(0..planes.height))
             .collect()
     });
-    let spec = &manifest.spec.stack;
+    let spec = &sheet.stack;
     let coverage: Vec<[Vec<f32>; 4]> = (0..2)
         .map(|layer| {
             let offset = if layer == 1 {
@@ -277,17 +358,14 @@ pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOpti
         })
         .collect();
     let primaries = p.primaries();
-    let camera = &options.camera;
     // Light spreads sideways in clear layers on its way down and on its way
-    // back up (see the module docs of `printer`). Under uniform light the
-    // n1 clear layers on top only blur the way up, which commutes with the
-    // camera's band integration, so that blur is applied to the RGB; the
-    // n2 layers blur both passes between the ink layers and the n3 layers
-    // the round trip between the hemoglobin layer and the white ink.
+    // back up (see the module docs of `printer`): the n2 layers blur both
+    // passes between the ink layers and the n3 layers the round trip
+    // between the hemoglobin layer and the white ink; the n1 layers on top
+    // only the way up (left to the observer, see above).
     let spread = |n: f64| p.blur_per_clear_mm * n.sqrt() / cell;
     let between = gaussian_kernel(spread(spec.n2 as f64));
     let base = gaussian_kernel(spread(2.0 * spec.n3 as f64));
-    let sigma_top = spread(spec.n1 as f64);
     let clear_pass = |n: u32| -> Spectrum {
         std::array::from_fn(|b| (-2.0 * p.clear_absorbance[b] * n as f64).exp())
     };
@@ -310,7 +388,7 @@ pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOpti
     // Rows a tile needs beyond its own so that its three blurs are exact.
     let halo = 2 * (between.len() / 2) + base.len() / 2;
     let tiles: Vec<usize> = (0..gh).step_by(TILE_ROWS).collect();
-    let mut rgb: Vec<[f32; 3]> = tiles
+    let rows: Vec<R> = tiles
         .par_iter()
         .flat_map_iter(|&y0| {
             let y1 = (y0 + TILE_ROWS).min(gh);
@@ -330,31 +408,28 @@ pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOpti
             multiply_bands(&mut light, &hemoglobin, None);
             // Up the n2 clear layers to the melanin layer.
             blur_bands(&mut light, gw, rows, &between);
+            let row = &row;
             (y0..y1)
-                .flat_map(|y| (0..gw).map(move |x| (x, y)))
-                .map(|(x, y)| {
-                    let i = (y - h0) * gw + x;
-                    let (t, u) = (&melanin[i], &light[i]);
-                    let reflectance: Spectrum =
-                        std::array::from_fn(|b| t[b] as f64 * above[b] * u[b] as f64);
-                    camera.rgb_of(&reflectance).map(|v| v as f32)
+                .map(|y| {
+                    let spectra: Vec<Spectrum> = (0..gw)
+                        .map(|x| {
+                            let i = (y - h0) * gw + x;
+                            let (t, u) = (&melanin[i], &light[i]);
+                            std::array::from_fn(|b| t[b] as f64 * above[b] * u[b] as f64)
+                        })
+                        .collect();
+                    row(y, &spectra)
                 })
                 .collect::<Vec<_>>()
         })
         .collect();
-    for ch in 0..3 {
-        let mut plane: Vec<f32> = rgb.iter().map(|v| v[ch]).collect();
-        gaussian_blur(&mut plane, gw, gh, sigma_top);
-        for (v, b) in rgb.iter_mut().zip(plane) {
-            v[ch] = b;
-        }
-    }
-    PrintImage {
+    let grid = PrintGrid {
         width: gw,
         height: gh,
         cell_mm: cell,
-        rgb,
-    }
+        top_sigma_cells: spread(spec.n1 as f64),
+    };
+    (grid, rows)
 }
 
 /// Share of inked dots per grid cell, with the layer shifted by `offset_mm`
@@ -432,7 +507,7 @@ fn apply_banding(map: &mut [f32], gw: usize, cell_mm: f64, amplitude: f64, perio
 const TILE_ROWS: usize = 64;
 
 /// A normalised Gaussian kernel (radius 3 sigma); `[1]` for sigma < 0.05 cells.
-fn gaussian_kernel(sigma: f64) -> Vec<f32> {
+pub(crate) fn gaussian_kernel(sigma: f64) -> Vec<f32> {
     if sigma < 0.05 {
         return vec![1.0];
     }
