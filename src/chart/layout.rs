@@ -164,8 +164,8 @@ fn cell_order(n: usize, scramble: bool, seed: u64) -> Vec<usize> {
     cells
 }
 
-/// Row label as ArgyllCMS uses: A..Z, then AA, AB, ...
-fn row_letters(row: usize) -> String {
+/// Row label as ArgyllCMS uses: A..Z, then AA, AB, ... (`row` from 0).
+pub fn row_letters(row: usize) -> String {
     let mut n = row + 1;
     let mut s = Vec::new();
     while n > 0 {

@@ -3,6 +3,8 @@
 //! production code paths.
 
 pub mod camera;
+pub mod characterisation;
+pub mod cmyk_chart;
 pub mod lab;
 pub mod noise;
 pub mod photo_files;
@@ -11,6 +13,7 @@ pub mod printer;
 pub mod skin;
 pub mod skin_model;
 pub mod spectral;
+pub mod spectrophotometer;
 
 pub use camera::{Camera, Homography, Placement};
 pub use print_photo::{PrintPhotoOptions, SimError, print_and_photograph};
