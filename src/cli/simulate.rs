@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, Subcommand};
-use skincal::io::write_all_atomic;
+use skincal::io::{utc_timestamp, write_all_atomic};
+use skincal::sim::characterisation::{FILE_STEM, characterise};
 use skincal::sim::photo_files::{print_and_photograph_job, print_photo_files, skin_photo_files};
 use skincal::sim::printer::PrinterDefects;
 use skincal::sim::skin_model::simulate_skin;
@@ -16,7 +17,7 @@ use super::progress::Ui;
 /// The virtual lab: print a chart and photograph it, or make a synthetic skin photo.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal simulate print-photo --target chart/manifest.json --camera-size 2400x1800 -o photos"
+    after_help = "Examples:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal simulate print-photo --target chart/manifest.json --camera-size 2400x1800 -o photos\n  skincal simulate printer-characterisation --printer ujf-like -o characterisation"
 )]
 pub struct SimulateArgs {
     #[command(subcommand)]
@@ -26,7 +27,37 @@ pub struct SimulateArgs {
 #[derive(Debug, Subcommand)]
 enum SimulateCommand {
     PrintPhoto(PrintPhotoArgs),
+    PrinterCharacterisation(CharacterisationArgs),
     Skin(SkinArgs),
+}
+
+/// Characterise the virtual printer as its vendor would: print a CMYK chart
+/// and read it with a spectrophotometer, for an ICC profile.
+///
+/// Prints 1132 CMYK patches (3 mm; a CMY cube at six K levels and the
+/// single-ink ramps, listed in docs/virtual-lab.md) as one CMYK layer on the
+/// white ink, the stack of the conventional one-layer print, Floyd-Steinberg
+/// halftoned at 720 x 1200 dpi with the printer's defects; reads each
+/// patch's mean spectral reflectance over a 2 x 2 mm aperture with a small
+/// seeded instrument noise (0.2 %), and writes the ArgyllCMS pair
+/// printer-characterisation.ti1 (device values) and .ti3 (CMYK, XYZ D50,
+/// spectra) that `colprof` builds a CMYK output profile from.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  skincal simulate printer-characterisation --printer ujf-like -o characterisation\n  cd characterisation && colprof -v -qm -D 'virtual printer' printer-characterisation && profcheck -k printer-characterisation.ti3 printer-characterisation.icc"
+)]
+struct CharacterisationArgs {
+    /// Printer profile: ujf-like or dye-like.
+    #[arg(long, default_value = "ujf-like")]
+    printer: String,
+
+    /// Seed of the print's defects and (plus one) of the instrument's noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+
+    /// Output directory: printer-characterisation.ti1 and printer-characterisation.ti3.
+    #[arg(short, long, value_name = "DIR")]
+    output: PathBuf,
 }
 
 /// A synthetic polarised skin photo (palm-like) from known melanin, hemoglobin
@@ -112,6 +143,7 @@ struct PrintPhotoArgs {
 pub fn run(args: SimulateArgs, ui: &Ui) -> Result<(), Failure> {
     match args.what {
         SimulateCommand::PrintPhoto(a) => print_photo(a, ui),
+        SimulateCommand::PrinterCharacterisation(a) => characterisation(a, ui),
         SimulateCommand::Skin(a) => skin(a, ui),
     }
 }
@@ -134,6 +166,42 @@ fn skin(args: SkinArgs, ui: &Ui) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The printer profile called `name`, or the user's error.
+fn printer_by_name(name: &str) -> Result<VirtualPrinter, Failure> {
+    VirtualPrinter::by_name(name).ok_or_else(|| {
+        Failure::user(anyhow::anyhow!(
+            "unknown printer profile '{name}': use ujf-like or dye-like"
+        ))
+    })
+}
+
+fn characterisation(args: CharacterisationArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = Instant::now();
+    let printer = printer_by_name(&args.printer)?;
+    ui.step("printing the CMYK chart and reading it with the spectrophotometer");
+    let run = characterise(&printer, args.seed);
+    let originator = format!("skincal {}", env!("CARGO_PKG_VERSION"));
+    write_all_atomic(&run.files(&args.output, &originator, &utc_timestamp()))?;
+    ui.clear();
+    let sheet = &run.chart.sheet;
+    ui.say(&format!(
+        "printed the {}-patch CMYK chart ({:.0} x {:.0} mm, one layer on white, {} x {} dpi) on '{}', seed {}, and read it with the spectrophotometer",
+        run.chart.patches.len(),
+        sheet.width_mm,
+        sheet.height_mm,
+        sheet.dpi[0],
+        sheet.dpi[1],
+        printer.name,
+        args.seed
+    ));
+    ui.say(&format!(
+        "wrote {0}/{FILE_STEM}.ti1 and {0}/{FILE_STEM}.ti3 in {1:.1} s; build a profile with: colprof -v -qm {FILE_STEM}",
+        args.output.display(),
+        started.elapsed().as_secs_f64()
+    ));
+    Ok(())
+}
+
 fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
     let mut options = PrintPhotoOptions {
@@ -141,12 +209,7 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
         photo_seed: args.photo_seed,
         ..Default::default()
     };
-    options.printer = VirtualPrinter::by_name(&args.printer).ok_or_else(|| {
-        Failure::user(anyhow::anyhow!(
-            "unknown printer profile '{}': use ujf-like or dye-like",
-            args.printer
-        ))
-    })?;
+    options.printer = printer_by_name(&args.printer)?;
     if args.no_defects {
         options.printer.defects = PrinterDefects::none();
     }
