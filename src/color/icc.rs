@@ -1,6 +1,8 @@
-//! sRGB to printer CMYK, through the printer's ICC output profile with
-//! LittleCMS (`lcms2`), or through a documented approximate fallback when no
-//! profile is given.
+//! sRGB to printer CMYK, through a CMYK ICC output profile with LittleCMS
+//! (`lcms2`): the printer's own profile file, the virtual printer's vendor
+//! profile built into the binary ([`VIRTUAL_PRINTER_PROFILE`], the default
+//! when no profile is given), or a documented approximate fallback
+//! ([`fallback_cmyk`], asked for by name: [`FALLBACK_NAME`]).
 
 use std::path::{Path, PathBuf};
 
@@ -23,16 +25,29 @@ pub enum RenderingIntent {
     RelativeBpc,
 }
 
+/// The virtual printer's vendor profile, `patches/virtual-printer-ujf.icc`:
+/// a CMYK output profile that ArgyllCMS's `colprof` built from `skincal
+/// simulate printer-characterisation --printer ujf-like` (the virtual
+/// lab's `ujf-like` printer, one CMYK layer on white, read with a
+/// spectrophotometer; patches/README.md gives the commands). Data, not
+/// code: production paths use it without the virtual lab.
+pub const VIRTUAL_PRINTER_PROFILE: &[u8] = include_bytes!("../../patches/virtual-printer-ujf.icc");
+
+/// What `--profile` (and a chart spec's `color.profile`) names the
+/// approximate built-in conversion by, instead of a file.
+pub const FALLBACK_NAME: &str = "builtin-fallback";
+
 /// What a profile is, for manifests and calibration files.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProfileInfo {
     /// The profile's description tag, or "built-in fallback".
     pub description: String,
-    /// Where it was read from (`None` for the fallback).
+    /// Where it was read from (`None` for the built-in ones: the fallback
+    /// and the embedded virtual-printer profile, told apart by `sha256`).
     pub path: Option<PathBuf>,
-    /// Hex SHA-256 of the profile file.
+    /// Hex SHA-256 of the profile's bytes (`None` for the fallback).
     pub sha256: Option<String>,
-    /// Hex MD5 of the profile file (as ICC profile IDs use MD5).
+    /// Hex MD5 of the profile's bytes (as ICC profile IDs use MD5).
     pub md5: Option<String>,
     /// The rendering intent used.
     pub intent: RenderingIntent,
@@ -54,14 +69,27 @@ impl CmykConverter {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        let profile = Profile::new_icc(&bytes).map_err(|e| ColorError::Profile {
-            path: path.to_path_buf(),
+        Self::from_profile_bytes(&bytes, path, Some(path.to_path_buf()), intent)
+    }
+
+    /// Builds the transform from sRGB through the ICC profile `bytes`;
+    /// `name` says where they came from in error messages (and is the
+    /// description when the profile has none), `path` is what
+    /// [`ProfileInfo`] records.
+    pub fn from_profile_bytes(
+        bytes: &[u8],
+        name: &Path,
+        path: Option<PathBuf>,
+        intent: RenderingIntent,
+    ) -> Result<Self, ColorError> {
+        let profile = Profile::new_icc(bytes).map_err(|e| ColorError::Profile {
+            path: name.to_path_buf(),
             reason: format!("not a readable ICC profile ({e})"),
         })?;
         let space = profile.color_space();
         if space != lcms2::ColorSpaceSignature::CmykData {
             return Err(ColorError::NotCmyk {
-                path: path.to_path_buf(),
+                path: name.to_path_buf(),
                 space: format!("{space:?}"),
             });
         }
@@ -81,23 +109,64 @@ impl CmykConverter {
             flags,
         )
         .map_err(|e| ColorError::Profile {
-            path: path.to_path_buf(),
+            path: name.to_path_buf(),
             reason: format!("LittleCMS cannot build an sRGB to CMYK transform with it ({e})"),
         })?;
         let description = profile
             .info(InfoType::Description, Locale::none())
             .filter(|d| !d.trim().is_empty())
-            .unwrap_or_else(|| path.display().to_string());
+            .unwrap_or_else(|| name.display().to_string());
         Ok(Self {
             transform: Some(transform),
             info: ProfileInfo {
                 description,
-                path: Some(path.to_path_buf()),
-                sha256: Some(hex(&Sha256::digest(&bytes))),
-                md5: Some(hex(&Md5::digest(&bytes))),
+                path,
+                sha256: Some(hex(&Sha256::digest(bytes))),
+                md5: Some(hex(&Md5::digest(bytes))),
                 intent,
             },
         })
+    }
+
+    /// The virtual printer's vendor profile ([`VIRTUAL_PRINTER_PROFILE`]):
+    /// what a chart, a conventional print and a study use when no profile
+    /// is given.
+    pub fn virtual_printer(intent: RenderingIntent) -> Self {
+        Self::from_profile_bytes(
+            VIRTUAL_PRINTER_PROFILE,
+            Path::new("built-in virtual-printer-ujf.icc"),
+            None,
+            intent,
+        )
+        .expect("the embedded profile builds a transform for every intent (tested)")
+    }
+
+    /// The conversion a chart spec's or `--profile`'s value names: none,
+    /// the virtual printer's vendor profile; [`FALLBACK_NAME`], the
+    /// approximate fallback; anything else, that profile file.
+    pub fn named(profile: Option<&Path>, intent: RenderingIntent) -> Result<Self, ColorError> {
+        match profile {
+            None => Ok(Self::virtual_printer(intent)),
+            Some(p) if p == Path::new(FALLBACK_NAME) => Ok(Self::fallback()),
+            Some(p) => Self::from_profile(p, intent),
+        }
+    }
+
+    /// The built-in conversion that `info` (a manifest's or calibration's
+    /// record) describes, with its intent: the virtual printer's profile
+    /// when the hash is its own, the fallback when there is no hash;
+    /// `None` for a profile read from a file.
+    pub fn builtin(info: &ProfileInfo) -> Option<Self> {
+        if info.path.is_some() {
+            return None;
+        }
+        match &info.sha256 {
+            None => Some(Self::fallback()),
+            Some(h) if *h == hex(&Sha256::digest(VIRTUAL_PRINTER_PROFILE)) => {
+                Some(Self::virtual_printer(info.intent))
+            }
+            Some(_) => None,
+        }
     }
 
     /// The built-in approximate conversion (see [`fallback_cmyk`]).
@@ -248,6 +317,148 @@ mod tests {
         std::fs::write(&junk, b"not a profile").unwrap();
         assert!(matches!(
             CmykConverter::from_profile(&junk, RenderingIntent::Perceptual),
+            Err(ColorError::Profile { .. })
+        ));
+    }
+
+    /// sRGB test colours: paper white, skin tones, saturated primaries,
+    /// greys and black, and a coarse grid over the whole cube.
+    fn test_colours() -> Vec<[u16; 3]> {
+        let mut c: Vec<[u16; 3]> = [
+            [255, 255, 255],
+            [230, 190, 170],
+            [200, 140, 120],
+            [120, 70, 60],
+            [60, 90, 200],
+            [255, 0, 0],
+            [0, 255, 0],
+            [128, 128, 128],
+            [0, 0, 0],
+        ]
+        .iter()
+        .map(|c| c.map(|v: u16| v * 257))
+        .collect();
+        let steps = [0u16, 20000, 45000, 65535];
+        for r in steps {
+            for g in steps {
+                for b in steps {
+                    c.push([r, g, b]);
+                }
+            }
+        }
+        c
+    }
+
+    #[test]
+    fn the_embedded_profile_matches_a_direct_littlecms_transform_of_its_bytes() {
+        let profile = Profile::new_icc(VIRTUAL_PRINTER_PROFILE).unwrap();
+        assert_eq!(profile.color_space(), lcms2::ColorSpaceSignature::CmykData);
+        let colours = test_colours();
+        for (intent, lcms_intent, flags) in [
+            (
+                RenderingIntent::Perceptual,
+                Intent::Perceptual,
+                Flags::default(),
+            ),
+            (
+                RenderingIntent::Relative,
+                Intent::RelativeColorimetric,
+                Flags::default(),
+            ),
+            (
+                RenderingIntent::RelativeBpc,
+                Intent::RelativeColorimetric,
+                Flags::BLACKPOINT_COMPENSATION,
+            ),
+        ] {
+            let direct: Transform<[u16; 3], [u16; 4]> = Transform::new_flags(
+                &Profile::new_srgb(),
+                PixelFormat::RGB_16,
+                &profile,
+                PixelFormat::CMYK_16,
+                lcms_intent,
+                flags,
+            )
+            .unwrap();
+            let mut want = vec![[0u16; 4]; colours.len()];
+            direct.transform_pixels(&colours, &mut want);
+            let ours = CmykConverter::virtual_printer(intent);
+            assert!(!ours.is_fallback());
+            let got = ours.convert(&colours);
+            for ((g, w), c) in got.iter().zip(&want).zip(&colours) {
+                assert_eq!(*g, w.map(|v| v as f32 / 65535.0), "{intent:?} {c:?}");
+            }
+            // A printer's profile, not the complement formula: paper white
+            // takes no ink, black takes K, and skin tones differ.
+            assert!(
+                got[0].iter().all(|&v| v < 0.01),
+                "{intent:?} white {:?}",
+                got[0]
+            );
+            assert!(got[8][3] > 0.5, "{intent:?} black {:?}", got[8]);
+            let skin = fallback_cmyk(colours[1].map(|v| v as f32 / 65535.0));
+            let far = (0..4)
+                .map(|k| (got[1][k] - skin[k]).abs())
+                .fold(0.0, f32::max);
+            assert!(far > 0.02, "{intent:?} {:?} vs fallback {skin:?}", got[1]);
+        }
+    }
+
+    #[test]
+    fn the_embedded_profile_is_recorded_like_a_file_profile() {
+        let ours = CmykConverter::virtual_printer(RenderingIntent::Relative);
+        let info = ours.info();
+        assert!(
+            info.description.contains("virtual ujf-like printer"),
+            "{info:?}"
+        );
+        assert_eq!(info.path, None);
+        assert_eq!(info.intent, RenderingIntent::Relative);
+        assert_eq!(
+            info.sha256.as_deref(),
+            Some(crate::io::sha256_hex(VIRTUAL_PRINTER_PROFILE).as_str())
+        );
+        assert_eq!(info.md5.as_deref().map(str::len), Some(32));
+        // The same bytes read from a file give the same record but the path.
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("v.icc");
+        std::fs::write(&file, VIRTUAL_PRINTER_PROFILE).unwrap();
+        let from_file = CmykConverter::from_profile(&file, RenderingIntent::Relative).unwrap();
+        assert_eq!(
+            ProfileInfo {
+                path: None,
+                ..from_file.info().clone()
+            },
+            *info
+        );
+        // A record names its built-in conversion back; a file's names none.
+        let back = CmykConverter::builtin(info).unwrap();
+        assert_eq!(back.info(), info);
+        assert!(
+            CmykConverter::builtin(CmykConverter::fallback().info())
+                .unwrap()
+                .is_fallback()
+        );
+        assert!(CmykConverter::builtin(from_file.info()).is_none());
+        let other = ProfileInfo {
+            sha256: Some("00".repeat(32)),
+            ..info.clone()
+        };
+        assert!(CmykConverter::builtin(&other).is_none());
+    }
+
+    #[test]
+    fn a_profile_is_named_by_path_by_the_fallback_name_or_by_default() {
+        let i = RenderingIntent::Perceptual;
+        let default = CmykConverter::named(None, i).unwrap();
+        assert_eq!(default.info(), CmykConverter::virtual_printer(i).info());
+        assert!(
+            CmykConverter::named(Some(Path::new(FALLBACK_NAME)), i)
+                .unwrap()
+                .is_fallback()
+        );
+        assert!(matches!(
+            CmykConverter::named(Some(Path::new("/no/such.icc")), i),
             Err(ColorError::Profile { .. })
         ));
     }
