@@ -37,10 +37,27 @@ fn default_chart_at_reduced_dpi_has_every_file_and_patch() {
         path(&out),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("approximate"), "no fallback warning");
+    assert!(
+        stderr(&o).contains("built-in vendor profile"),
+        "no note of the default profile"
+    );
 
     let m = manifest(&out);
     assert_eq!(m["format"], "skincal.target-manifest");
+    // Without --profile: the virtual printer's vendor profile, as a file's
+    // is recorded (description and hashes of the embedded bytes), no path.
+    let embedded = skincal::color::icc::VIRTUAL_PRINTER_PROFILE;
+    assert_eq!(m["profile"]["sha256"], hex(&Sha256::digest(embedded)));
+    assert_eq!(m["profile"]["md5"].as_str().unwrap().len(), 32);
+    assert!(m["profile"]["path"].is_null());
+    assert!(
+        m["profile"]["description"]
+            .as_str()
+            .unwrap()
+            .contains("virtual ujf-like printer"),
+        "{}",
+        m["profile"]
+    );
     let patches = m["patches"].as_array().unwrap();
     assert_eq!(patches.len(), 900);
     let mut ids: Vec<u64> = patches.iter().map(|p| p["id"].as_u64().unwrap()).collect();
@@ -119,6 +136,49 @@ fn real_icc_profile_is_recorded_with_its_hashes() {
     assert_eq!(m["profile"]["sha256"].as_str().unwrap().len(), 64);
     assert_eq!(m["profile"]["md5"].as_str().unwrap().len(), 32);
     assert!(!m["profile"]["description"].as_str().unwrap().is_empty());
+}
+
+/// `builtin-fallback` names the old approximate conversion, on the command
+/// line and in a spec (where it is a name, not a path beside the spec).
+#[test]
+fn the_approximate_fallback_is_asked_for_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = write_basis(dir.path());
+    let spec = dir.path().join("specs").join("fallback.toml");
+    std::fs::create_dir_all(spec.parent().unwrap()).unwrap();
+    std::fs::write(
+        &spec,
+        DEFAULT_SPEC_TOML.replace(
+            "# profile = \"printer.icc\"",
+            "profile = \"builtin-fallback\"",
+        ),
+    )
+    .unwrap();
+    for (name, args) in [
+        ("flag", vec!["--profile", "builtin-fallback"]),
+        ("spec", vec!["--spec", path(&spec)]),
+    ] {
+        let out = dir.path().join(name);
+        let mut all = vec!["target", "--basis", path(&basis), "--dpi", "60,100"];
+        all.extend(args);
+        all.extend(["-o", path(&out)]);
+        let o = skincal(&all);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let m = manifest(&out);
+        assert!(
+            m["profile"]["description"]
+                .as_str()
+                .unwrap()
+                .starts_with("built-in fallback"),
+            "{name}: {}",
+            m["profile"]
+        );
+        assert!(m["profile"]["sha256"].is_null(), "{name}");
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[test]

@@ -94,7 +94,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         &spec,
         &ChartLevels::from_spec(&spec),
         &basis,
-        &CmykConverter::fallback(),
+        &CmykConverter::virtual_printer(spec.color.intent),
         &[],
     )?;
 
@@ -147,12 +147,14 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         r(&maps.shading, &photo.maps.shading)
     ));
     ui.say(&format!(
-        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (the printer's resolution), colours through the built-in approximate CMYK conversion (a real print uses the printer's ICC profile)",
+        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (the printer's resolution), colours through {} ({:?}; the virtual printer's vendor profile, a real print uses the printer's own)",
         chart.manifest.patches.len(),
         chart.manifest.chart.width_mm,
         chart.manifest.chart.height_mm,
         DEMO_CHART_DPI[0],
-        DEMO_CHART_DPI[1]
+        DEMO_CHART_DPI[1],
+        chart.manifest.profile.description,
+        chart.manifest.profile.intent
     ));
     ui.say(&format!(
         "{:<12} {:>5.1} s   synthetic skin, basis, separation and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 720,1200)",

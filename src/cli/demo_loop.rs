@@ -11,6 +11,7 @@ use skincal::closed_loop::{
     CLOSED_LOOP_FORMAT, CLOSED_LOOP_SCHEMA_VERSION, ClosedLoopFile, ComparisonFile,
     MockupComparison, OriginalFiles, record_original, reflectance,
 };
+use skincal::color::{CmykConverter, RenderingIntent};
 use skincal::io::write_all_atomic;
 use skincal::pigment::PigmentBasis;
 use skincal::sim::lab::registration_error_px;
@@ -162,8 +163,10 @@ pub fn calibration_loop(
     )?;
     let calibrated = photograph_and_compare(dir, "mockup", &seed_s, ui)?;
 
-    // The paper's comparison: the skin photo's colour through the ICC
-    // profile into one CMYK layer, no calibration.
+    // The paper's comparison: the skin photo's colour through a printing
+    // ICC profile (the paper's Japan Color 2011 Coated; here the virtual
+    // printer's vendor profile, perceptual) into one CMYK layer, no
+    // calibration.
     ui.step("rendering the conventional single-layer mockup");
     let t = Instant::now();
     let (skin_image, radiometry) = load_photo_set(&skin, "skin.tiff", "skin photo")?;
@@ -174,11 +177,12 @@ pub fn calibration_loop(
         n3: 0,
         ..chart_manifest.spec.stack
     };
+    let converter = CmykConverter::virtual_printer(RenderingIntent::Perceptual);
     let job = skincal::render::render_conventional(
         &reflectance,
         skin_image.width,
         skin_image.height,
-        &skincal::color::CmykConverter::fallback(),
+        &converter,
         *basis,
         chart_manifest.chart.dpi,
         &skincal::render::RenderSettings {
@@ -203,9 +207,10 @@ pub fn calibration_loop(
             .collect::<Vec<_>>(),
     )?;
     ui.say(&format!(
-        "{:<12} {:>5.1} s   the skin photo's sRGB through the built-in approximate CMYK conversion into one CMYK layer (the paper's comparison, which used a printing ICC profile) -> {}",
+        "{:<12} {:>5.1} s   the skin photo's sRGB through '{}' (perceptual) into one CMYK layer (the paper's comparison, through its printing profile) -> {}",
         "conventional",
         t.elapsed().as_secs_f64(),
+        converter.info().description,
         conventional_dir.display()
     ));
     let conventional = photograph_and_compare(dir, "conventional", &seed_s, ui)?;

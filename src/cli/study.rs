@@ -7,7 +7,7 @@ use std::time::Instant;
 use clap::{Args, Subcommand};
 use skincal::calibration::Calibration;
 use skincal::closed_loop::{Original, record_original, reflectance};
-use skincal::color::CmykConverter;
+use skincal::color::{CmykConverter, RenderingIntent};
 use skincal::halftone::Scan;
 use skincal::io::{utc_timestamp, write_all_atomic};
 use skincal::render::{PrintJob, RenderSettings, render, render_conventional, render_edge_test};
@@ -249,17 +249,31 @@ fn study_json(study: &StudyFile) -> Result<Vec<u8>, Failure> {
     serde_json::to_vec_pretty(study).map_err(Failure::internal)
 }
 
-/// The calibration's ICC profile when it is on this machine, else the fallback.
+/// The conventional sample's conversion, the paper's (the photo's sRGB
+/// through the chart's printing profile): the calibration's ICC profile
+/// file when it is on this machine (with its intent), else the virtual
+/// printer's vendor profile, perceptual (with a warning when the
+/// calibration names a file that is not here or cannot be used).
 fn conventional_converter(calibration: &Calibration, ui: &Ui) -> CmykConverter {
     let profile = &calibration.device.profile;
-    match profile.path.as_ref().filter(|p| p.is_file()) {
-        Some(p) => CmykConverter::from_profile(p, profile.intent).unwrap_or_else(|e| {
+    let embedded = || CmykConverter::virtual_printer(RenderingIntent::Perceptual);
+    match &profile.path {
+        Some(p) if p.is_file() => {
+            CmykConverter::from_profile(p, profile.intent).unwrap_or_else(|e| {
+                ui.warn(&format!(
+                    "the conventional sample uses the virtual printer's vendor profile: {e}"
+                ));
+                embedded()
+            })
+        }
+        Some(p) => {
             ui.warn(&format!(
-                "the conventional sample uses the built-in fallback: {e}"
+                "the calibration's ICC profile {} is not on this machine: the conventional sample uses the virtual printer's vendor profile",
+                p.display()
             ));
-            CmykConverter::fallback()
-        }),
-        None => CmykConverter::fallback(),
+            embedded()
+        }
+        None => embedded(),
     }
 }
 

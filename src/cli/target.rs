@@ -10,6 +10,7 @@ use skincal::chart::levels::{levels, range_from_percentiles};
 use skincal::chart::spec::{DEFAULT_SPEC_TOML, FromImage};
 use skincal::chart::stack::parse_clear_series;
 use skincal::chart::{ChartError, ChartLevels, ChartSpec, build_chart};
+use skincal::color::icc::FALLBACK_NAME;
 use skincal::color::{CmykConverter, RenderingIntent, Transfer};
 use skincal::halftone::Scan;
 use skincal::io::{read_text, write_all_atomic};
@@ -28,7 +29,7 @@ use super::separate::load_basis;
 /// Floyd-Steinberg at printer resolution.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal target --spec patches/skin-30x30.toml --basis basis.json --dpi 360,600 --clear-series 2,4,6x2,4,6 -o chart"
+    after_help = "Examples:\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal target --basis basis.json --profile builtin-fallback -o chart-approximate\n  skincal target --spec patches/skin-30x30.toml --basis basis.json --dpi 360,600 --clear-series 2,4,6x2,4,6 -o chart"
 )]
 pub struct TargetArgs {
     /// Chart spec (TOML, see patches/README.md) [default: the built-in patches/skin-30x30.toml].
@@ -39,7 +40,10 @@ pub struct TargetArgs {
     #[arg(long, value_name = "basis.json")]
     pub basis: PathBuf,
 
-    /// The printer's CMYK ICC output profile (overrides the spec's).
+    /// The printer's CMYK ICC output profile (overrides the spec's)
+    /// [default: the built-in vendor profile of skincal's virtual ujf-like
+    /// printer, patches/virtual-printer-ujf.icc]; `builtin-fallback` for
+    /// the approximate complement formula that ignores the inks.
     #[arg(long, value_name = "P.icc")]
     pub profile: Option<PathBuf>,
 
@@ -88,13 +92,13 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
     apply_overrides(&mut spec, &args, &spec_dir);
     spec.validate()?;
     let basis = load_basis(&args.basis)?;
-    let converter = match &spec.color.profile {
-        Some(p) => CmykConverter::from_profile(p, spec.color.intent).map_err(ChartError::from)?,
-        None => {
-            ui.warn("no ICC profile given: using the built-in approximate sRGB-to-CMYK conversion; pass --profile with the printer's CMYK profile for a real print");
-            CmykConverter::fallback()
-        }
-    };
+    let converter = CmykConverter::named(spec.color.profile.as_deref(), spec.color.intent)
+        .map_err(ChartError::from)?;
+    if spec.color.profile.is_none() {
+        ui.warn(&format!(
+            "no ICC profile given: using the built-in vendor profile of skincal's virtual ujf-like printer; pass --profile with your printer's CMYK profile for a real print (or --profile {FALLBACK_NAME} for the old approximate conversion)"
+        ));
+    }
     let chart_levels = match spec.levels.from_image.clone() {
         Some(from) => levels_from_image(&spec, &from, &spec_dir, &basis, ui)?,
         None => ChartLevels::from_spec(&spec),
@@ -165,7 +169,9 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
 fn apply_overrides(spec: &mut ChartSpec, args: &TargetArgs, spec_dir: &Path) {
     if let Some(p) = &args.profile {
         spec.color.profile = Some(p.clone());
-    } else if let Some(p) = &spec.color.profile {
+    } else if let Some(p) = &spec.color.profile
+        && p != Path::new(FALLBACK_NAME)
+    {
         spec.color.profile = Some(spec_dir.join(p));
     }
     if let Some(i) = args.intent {

@@ -43,7 +43,7 @@ pub struct ProfileInfo {
     /// The profile's description tag, or "built-in fallback".
     pub description: String,
     /// Where it was read from (`None` for the built-in ones: the fallback
-    /// and the embedded virtual-printer profile, told apart by `sha256`).
+    /// and the embedded virtual-printer profile, which has a `sha256`).
     pub path: Option<PathBuf>,
     /// Hex SHA-256 of the profile's bytes (`None` for the fallback).
     pub sha256: Option<String>,
@@ -149,23 +149,6 @@ impl CmykConverter {
             None => Ok(Self::virtual_printer(intent)),
             Some(p) if p == Path::new(FALLBACK_NAME) => Ok(Self::fallback()),
             Some(p) => Self::from_profile(p, intent),
-        }
-    }
-
-    /// The built-in conversion that `info` (a manifest's or calibration's
-    /// record) describes, with its intent: the virtual printer's profile
-    /// when the hash is its own, the fallback when there is no hash;
-    /// `None` for a profile read from a file.
-    pub fn builtin(info: &ProfileInfo) -> Option<Self> {
-        if info.path.is_some() {
-            return None;
-        }
-        match &info.sha256 {
-            None => Some(Self::fallback()),
-            Some(h) if *h == hex(&Sha256::digest(VIRTUAL_PRINTER_PROFILE)) => {
-                Some(Self::virtual_printer(info.intent))
-            }
-            Some(_) => None,
         }
     }
 
@@ -431,20 +414,6 @@ mod tests {
             },
             *info
         );
-        // A record names its built-in conversion back; a file's names none.
-        let back = CmykConverter::builtin(info).unwrap();
-        assert_eq!(back.info(), info);
-        assert!(
-            CmykConverter::builtin(CmykConverter::fallback().info())
-                .unwrap()
-                .is_fallback()
-        );
-        assert!(CmykConverter::builtin(from_file.info()).is_none());
-        let other = ProfileInfo {
-            sha256: Some("00".repeat(32)),
-            ..info.clone()
-        };
-        assert!(CmykConverter::builtin(&other).is_none());
     }
 
     #[test]
