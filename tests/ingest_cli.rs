@@ -343,12 +343,7 @@ fn a_saturated_white_reference_is_refused() {
 /// profile from its 30 patches) and `profcheck`, each with exit code 0 and
 /// no warning; colprof's self-check and profcheck agree.
 fn argyll_takes_the_layer_files(meas: &Path) {
-    let has_argyll = std::process::Command::new("colprof")
-        .arg("-?")
-        .output()
-        .is_ok();
-    if !has_argyll {
-        common::missing_tool("ArgyllCMS (Debian's argyll: average, splitti3, colprof, profcheck)");
+    if !common::has_argyll() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -365,16 +360,7 @@ fn argyll_takes_the_layer_files(meas: &Path) {
         let made = run("colprof", &["-v", "-ql", "-D", &name, &name]);
         let checked = run("profcheck", &["-v", &ti3_file, &format!("{name}.icc")]);
         // colprof's self-check and profcheck report the same errors.
-        let figure = |text: &str, key: &str| -> f64 {
-            let at = text.find(key).unwrap_or_else(|| panic!("{key} in {text}")) + key.len();
-            text[at..]
-                .trim_start_matches([' ', '='])
-                .split(|c: char| c == ',' || c.is_whitespace())
-                .next()
-                .unwrap()
-                .parse()
-                .unwrap()
-        };
+        let figure = common::argyll_figure;
         let (peak, average) = (figure(&made, "peak err"), figure(&made, "avg err"));
         assert_eq!(peak, figure(&checked, "max."), "{made}\n{checked}");
         assert_eq!(average, figure(&checked, "avg."), "{made}\n{checked}");

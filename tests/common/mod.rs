@@ -171,3 +171,28 @@ pub fn run_tool(tool: &str, args: &[&str], dir: &Path) -> String {
     assert!(!text.contains("Warning"), "{tool} {args:?}: {text}");
     text
 }
+
+/// The number after `key` (and any `=` or spaces) in an ArgyllCMS tool's
+/// report, e.g. `avg.` in profcheck's "errors: max. = 2.03, avg. = 0.32".
+pub fn argyll_figure(text: &str, key: &str) -> f64 {
+    let at = text
+        .find(key)
+        .unwrap_or_else(|| panic!("no '{key}' in: {text}"))
+        + key.len();
+    text[at..]
+        .trim_start_matches([' ', '='])
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no number after '{key}' in: {text}"))
+}
+
+/// True when ArgyllCMS's tools are on the PATH; else a skip note (or, under
+/// `SKINCAL_REQUIRE_ALL`, a failure).
+pub fn has_argyll() -> bool {
+    let found = Command::new("colprof").arg("-?").output().is_ok();
+    if !found {
+        missing_tool("ArgyllCMS (Debian's argyll: colprof, profcheck, spec2cie, ...)");
+    }
+    found
+}
