@@ -339,6 +339,9 @@ fn inside_convex(q: &[[f64; 2]; 4], p: [f64; 2]) -> bool {
 /// Flags patches whose RGB is far from the mean of their neighbours in level
 /// space (melanin index ± 1, hemoglobin index ± 1): the residual of each
 /// channel, divided by a robust scale of all residuals (1.4826 MAD).
+/// Neighbours already flagged by the patch's own checks (missing, clipped,
+/// dark, dust) predict nothing: a speck of dust on one patch would
+/// otherwise flag its clean neighbours too.
 fn flag_outliers(readings: &mut [PatchReading], patches: &[ManifestPatch], sigmas: f64) {
     use std::collections::HashMap;
     let at: HashMap<(usize, usize), usize> = patches
@@ -356,7 +359,7 @@ fn flag_outliers(readings: &mut [PatchReading], patches: &[ManifestPatch], sigma
                 .iter()
                 .filter(|(a, b)| *a >= 0 && *b >= 0)
                 .filter_map(|(a, b)| at.get(&(*a as usize, *b as usize)).copied())
-                .filter(|&j| !readings[j].flags.missing)
+                .filter(|&j| !readings[j].flags.any())
                 .collect();
             std::array::from_fn(|k| {
                 if neighbours.len() < 2 || readings[i].flags.missing {
