@@ -192,7 +192,7 @@ impl CmykConverter {
     }
 }
 
-/// The approximate conversion used without a profile: the complement of the
+/// The approximate conversion (`--profile builtin-fallback`): the complement of the
 /// encoded sRGB, `C' = 1 - R` (etc.), with half of the grey component moved
 /// to black, `K = min(C', M', Y') / 2`, and the remainder rescaled so that
 /// `1 - C' = (1 - C)(1 - K)` (the multiplicative model of ink over paper).
