@@ -3,7 +3,9 @@
 //! production code paths.
 
 pub mod camera;
+pub mod characterisation;
 pub mod checker_photo;
+pub mod cmyk_chart;
 pub mod lab;
 pub mod noise;
 pub mod photo_files;
@@ -12,6 +14,7 @@ pub mod printer;
 pub mod skin;
 pub mod skin_model;
 pub mod spectral;
+pub mod spectrophotometer;
 
 pub use camera::{Camera, Homography, Placement};
 pub use print_photo::{PrintPhotoOptions, SimError, print_and_photograph};
