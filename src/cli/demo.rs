@@ -90,11 +90,16 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     ui.step("making the chart");
     let mut spec = ChartSpec::default_spec();
     spec.layout.dpi = DEMO_CHART_DPI;
+    // The chart's layer colours through the built-in conversion, not the
+    // vendor profile `target` uses by default: measured, the profile's
+    // black generation puts K into the pigment layers, the chart's
+    // hemoglobin range shrinks below the skin's (0.40 against its p99 of
+    // 0.56) and the mockup prints darker (ΔE00 4.36 against 2.66; README).
     let chart = build_chart(
         &spec,
         &ChartLevels::from_spec(&spec),
         &basis,
-        &CmykConverter::virtual_printer(spec.color.intent),
+        &CmykConverter::fallback(),
         &[],
     )?;
 
@@ -147,7 +152,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         r(&maps.shading, &photo.maps.shading)
     ));
     ui.say(&format!(
-        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (the printer's resolution), colours through {} ({:?}; the virtual printer's vendor profile, a real print uses the printer's own)",
+        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (the printer's resolution), colours through the {} ({:?}; the vendor profile's chart does not span the skin, see the README)",
         chart.manifest.patches.len(),
         chart.manifest.chart.width_mm,
         chart.manifest.chart.height_mm,
@@ -157,7 +162,7 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         chart.manifest.profile.intent
     ));
     ui.say(&format!(
-        "{:<12} {:>5.1} s   synthetic skin, basis, separation and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 720,1200)",
+        "{:<12} {:>5.1} s   synthetic skin, basis, separation and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 720,1200 --profile builtin-fallback)",
         "skin+chart",
         started.elapsed().as_secs_f64()
     ));
