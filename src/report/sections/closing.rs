@@ -78,7 +78,7 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
         crate::report::CLOSED_LOOP_SECTION,
         "8. Closed loop",
         &format!(
-            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed, found by its registration marks and separated again: its melanin and hemoglobin maps against the original's (the rim where the print's averaging box reaches past the image left out), and its appearance against the original without its shading ({}; the rim within the filter's support is left out). Beside it, the conventional single-layer print (the photo's sRGB through a printing ICC profile into one CMYK layer, as the paper's Japan Color 2011 Coated; the demo uses the virtual printer's vendor profile, perceptual), and the metric's floor where the file has one: the mockup's photo against a second photo of the same print, what the figures read for a perfect print.",
+            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed, found by its registration marks and separated again: its melanin and hemoglobin maps against the original's (the rim where the print's averaging box reaches past the image left out), and its appearance against the original without its shading ({}). Beside it, the conventional single-layer print (the photo's sRGB through a printing ICC profile into one CMYK layer, as the paper's Japan Color 2011 Coated; the demo uses the virtual printer's vendor profile, perceptual), and the metric's floor where the file has one: the mockup's photo against a second photo of the same print, what the figures read for a perfect print.",
             f.calibration,
             f.mockup_width_mm,
             f.comparison
