@@ -83,22 +83,50 @@ pub fn write_layer_ti1(
     let descriptor = format!(
         "skincal {layer}-layer target: the patches with the other layer at its first level"
     );
+    cmyk_ti1(&descriptor, originator, created, rows)
+}
+
+/// The data fields of a CMYK target in ArgyllCMS's form.
+pub const CMYK_TARGET_FIELDS: [&str; 6] = [
+    "SAMPLE_ID",
+    "SAMPLE_LOC",
+    "CMYK_C",
+    "CMYK_M",
+    "CMYK_Y",
+    "CMYK_K",
+];
+
+/// The leading data fields of a CMYK → XYZ measurement in ArgyllCMS's
+/// output-device form (`COLOR_REP "CMYK_XYZ"`); further fields may follow.
+pub const CMYK_XYZ_FIELDS: [&str; 9] = [
+    "SAMPLE_ID",
+    "SAMPLE_LOC",
+    "CMYK_C",
+    "CMYK_M",
+    "CMYK_Y",
+    "CMYK_K",
+    "XYZ_X",
+    "XYZ_Y",
+    "XYZ_Z",
+];
+
+/// A CMYK target in ArgyllCMS's form (CTI1, `COLOR_REP "CMYK"`), each row
+/// `ID "LOC" C M Y K` with the inks in percent, as `fakeread` and
+/// `printtarg` take it.
+pub fn cmyk_ti1(
+    descriptor: &str,
+    originator: &str,
+    created: &str,
+    rows: impl Iterator<Item = String>,
+) -> String {
     let header = CgatsHeader {
         kind: "CTI1",
-        descriptor: &descriptor,
+        descriptor,
         originator,
         created,
         extra: &[("COLOR_REP", "CMYK")],
     };
-    let fields = [
-        "SAMPLE_ID",
-        "SAMPLE_LOC",
-        "CMYK_C",
-        "CMYK_M",
-        "CMYK_Y",
-        "CMYK_K",
-    ];
-    cgats_document(&header, &fields, &[], rows)
+    cgats_document(&header, &CMYK_TARGET_FIELDS, &[], rows)
 }
 
 /// True for a patch of levels `(melanin_index, hemoglobin_index)` whose

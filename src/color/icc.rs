@@ -215,6 +215,27 @@ fn hex(bytes: &[u8]) -> String {
 mod tests {
     use super::*;
 
+    /// Each intent with the LittleCMS intent and flags it stands for.
+    fn intents() -> [(RenderingIntent, Intent, Flags); 3] {
+        [
+            (
+                RenderingIntent::Perceptual,
+                Intent::Perceptual,
+                Flags::default(),
+            ),
+            (
+                RenderingIntent::Relative,
+                Intent::RelativeColorimetric,
+                Flags::default(),
+            ),
+            (
+                RenderingIntent::RelativeBpc,
+                Intent::RelativeColorimetric,
+                Flags::BLACKPOINT_COMPENSATION,
+            ),
+        ]
+    }
+
     /// CMYK profiles that Debian packages install (see .ci/run).
     pub(crate) fn installed_cmyk_profile() -> Option<PathBuf> {
         [
@@ -244,23 +265,7 @@ mod tests {
             [0, 0, 0],
         ];
         let profile = Profile::new_file(&path).unwrap();
-        for (intent, lcms_intent, flags) in [
-            (
-                RenderingIntent::Perceptual,
-                Intent::Perceptual,
-                Flags::default(),
-            ),
-            (
-                RenderingIntent::Relative,
-                Intent::RelativeColorimetric,
-                Flags::default(),
-            ),
-            (
-                RenderingIntent::RelativeBpc,
-                Intent::RelativeColorimetric,
-                Flags::BLACKPOINT_COMPENSATION,
-            ),
-        ] {
+        for (intent, lcms_intent, flags) in intents() {
             let direct: Transform<[u8; 3], [u8; 4]> = Transform::new_flags(
                 &Profile::new_srgb(),
                 PixelFormat::RGB_8,
@@ -337,23 +342,7 @@ mod tests {
         let profile = Profile::new_icc(VIRTUAL_PRINTER_PROFILE).unwrap();
         assert_eq!(profile.color_space(), lcms2::ColorSpaceSignature::CmykData);
         let colours = test_colours();
-        for (intent, lcms_intent, flags) in [
-            (
-                RenderingIntent::Perceptual,
-                Intent::Perceptual,
-                Flags::default(),
-            ),
-            (
-                RenderingIntent::Relative,
-                Intent::RelativeColorimetric,
-                Flags::default(),
-            ),
-            (
-                RenderingIntent::RelativeBpc,
-                Intent::RelativeColorimetric,
-                Flags::BLACKPOINT_COMPENSATION,
-            ),
-        ] {
+        for (intent, lcms_intent, flags) in intents() {
             let direct: Transform<[u16; 3], [u16; 4]> = Transform::new_flags(
                 &Profile::new_srgb(),
                 PixelFormat::RGB_16,

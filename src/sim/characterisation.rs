@@ -12,7 +12,7 @@ use super::print_photo::PrintPhotoOptions;
 use super::printer::VirtualPrinter;
 use super::spectral::{BANDS, Spectrum, wavelength};
 use super::spectrophotometer::Spectrophotometer;
-use crate::chart::cgats::{CgatsHeader, cgats_document};
+use crate::chart::cgats::{CMYK_XYZ_FIELDS, CgatsHeader, cgats_document, cmyk_ti1};
 use crate::color::colorimetry::{self, xyz_of_reflectance};
 
 /// File name stem of the pair.
@@ -96,22 +96,7 @@ impl Characterisation {
             self.printer,
             self.chart.patches.len()
         );
-        let header = CgatsHeader {
-            kind: "CTI1",
-            descriptor: &descriptor,
-            originator,
-            created,
-            extra: &[("COLOR_REP", "CMYK")],
-        };
-        let fields = [
-            "SAMPLE_ID",
-            "SAMPLE_LOC",
-            "CMYK_C",
-            "CMYK_M",
-            "CMYK_Y",
-            "CMYK_K",
-        ];
-        cgats_document(&header, &fields, &[], rows)
+        cmyk_ti1(&descriptor, originator, created, rows)
     }
 
     /// `printer-characterisation.ti3`: the measurements as ArgyllCMS's
@@ -165,19 +150,7 @@ impl Characterisation {
                 ("SPECTRAL_END_NM", &last),
             ],
         };
-        let mut fields: Vec<String> = [
-            "SAMPLE_ID",
-            "SAMPLE_LOC",
-            "CMYK_C",
-            "CMYK_M",
-            "CMYK_Y",
-            "CMYK_K",
-            "XYZ_X",
-            "XYZ_Y",
-            "XYZ_Z",
-        ]
-        .map(String::from)
-        .to_vec();
+        let mut fields: Vec<String> = CMYK_XYZ_FIELDS.map(String::from).to_vec();
         fields.extend((0..BANDS).map(|b| format!("SPEC_{:03.0}", wavelength(b))));
         let fields: Vec<&str> = fields.iter().map(String::as_str).collect();
         cgats_document(&header, &fields, &[], rows)

@@ -310,23 +310,10 @@ pub fn write_layer_ti3(
     originator: &str,
     created: &str,
 ) -> String {
-    let fields = [
-        "SAMPLE_ID",
-        "SAMPLE_LOC",
-        "CMYK_C",
-        "CMYK_M",
-        "CMYK_Y",
-        "CMYK_K",
-        "XYZ_X",
-        "XYZ_Y",
-        "XYZ_Z",
-        "RGB_R",
-        "RGB_G",
-        "RGB_B",
-        "STDEV_R",
-        "STDEV_G",
-        "STDEV_B",
-    ];
+    let fields: Vec<&str> = crate::chart::cgats::CMYK_XYZ_FIELDS
+        .into_iter()
+        .chain(["RGB_R", "RGB_G", "RGB_B", "STDEV_R", "STDEV_G", "STDEV_B"])
+        .collect();
     let melanin = layer == "melanin";
     let rows = patches
         .iter()
