@@ -84,27 +84,26 @@ pub fn read_checker(
     reference_lab: &[[f64; 3]; PATCHES],
 ) -> Result<CheckerReading, CheckerError> {
     let expected = reference_rgb(reference_lab);
-    let (corners_px, correlation) = match corners {
-        Some(c) => {
-            let h = chart_to_photo(&c)
-                .ok_or_else(|| CheckerError::NotFound("the given corners are degenerate".into()))?;
-            (
-                c,
-                correlation(&sample_patches(rgb, width, height, &h), &expected),
-            )
-        }
+    let corners_px = match corners {
+        Some(c) => c,
         None => {
             let quad = find_quadrilateral(rgb, width, height)?;
             best_orientation(rgb, width, height, &quad, &expected)?
         }
     };
-    if correlation < MIN_CORRELATION {
-        return Err(CheckerError::NotFound(format!(
-            "the region found does not hold a ColorChecker's colours (correlation {correlation:.2} with the reference, at least {MIN_CORRELATION} needed); give its corners with --corners"
-        )));
-    }
     let h = chart_to_photo(&corners_px)
         .ok_or_else(|| CheckerError::NotFound("the chart's corners are degenerate".into()))?;
+    let correlation = correlation(&sample_patches(rgb, width, height, &h), &expected);
+    if correlation < MIN_CORRELATION {
+        let hint = if corners.is_some() {
+            "check that --corners start at A1 (dark skin) and go clockwise"
+        } else {
+            "give its corners with --corners"
+        };
+        return Err(CheckerError::NotFound(format!(
+            "the region does not hold a ColorChecker's colours (correlation {correlation:.2} with the reference, at least {MIN_CORRELATION} needed); {hint}"
+        )));
+    }
     let back = PlaneHomography::fit(&corners_px, &chart_corners_mm())
         .ok_or_else(|| CheckerError::NotFound("the chart's corners are degenerate".into()))?;
     let patches = (0..PATCHES)
@@ -292,7 +291,7 @@ fn best_orientation(
     height: usize,
     quad: &[[f64; 2]; 4],
     expected: &[[f64; 3]],
-) -> Result<([[f64; 2]; 4], f64), CheckerError> {
+) -> Result<[[f64; 2]; 4], CheckerError> {
     (0..4)
         .filter_map(|turn| {
             let c: [[f64; 2]; 4] = std::array::from_fn(|k| quad[(k + turn) % 4]);
@@ -303,6 +302,7 @@ fn best_orientation(
             ))
         })
         .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(c, _)| c)
         .ok_or_else(|| {
             CheckerError::NotFound("the dark region found is not a quadrilateral".into())
         })

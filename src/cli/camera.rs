@@ -9,7 +9,6 @@ use skincal::capture::characterisation::{CameraFile, CheckerReference};
 use skincal::capture::checker::read_checker;
 use skincal::closed_loop::PhotoLight;
 use skincal::color::camera_model::fit_all;
-use skincal::color::checker::PATCHES;
 use skincal::io::{InputFile, write_all_atomic};
 
 use super::Failure;
@@ -140,7 +139,6 @@ pub fn run(args: CameraArgs, ui: &Ui) -> Result<(), Failure> {
         args.output.join("camera.json").display(),
         started.elapsed().as_secs_f64()
     ));
-    debug_assert_eq!(file.patches.len(), PATCHES);
     Ok(())
 }
 

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::camera::{Camera, Homography, Placement};
 use super::print_photo::REFERENCE_REFLECTANCE;
 use super::spectral::{Spectrum, flat, wavelength};
-use crate::color::checker::{self, PATCHES, SPECTRA, SURROUND_REFLECTANCE};
+use crate::color::checker::{self, SPECTRA, SURROUND_REFLECTANCE};
 
 /// Reflectance of the grey card the chart lies on.
 const CARD_REFLECTANCE: f64 = 0.18;
@@ -122,7 +122,6 @@ pub fn photograph_checker(options: &CheckerPhotoOptions) -> CheckerPhoto {
     let dark = dark_cam.capture(options.seed.wrapping_add(13), |_, _| ([0.0; 3], 0.0));
     let corners_px =
         [[0.0, 0.0], [w_mm, 0.0], [w_mm, h_mm], [0.0, h_mm]].map(|[a, b]| h.apply(a, b));
-    debug_assert_eq!(spectra.len(), PATCHES);
     CheckerPhoto {
         width: cam.width,
         height: cam.height,
