@@ -63,6 +63,7 @@ fn the_files_are_argylls_and_make_a_profile() {
     if !has_argyll() {
         return;
     }
+    common::printtarg_lays_out(&out, stem, patch_set().len());
     let made = run_tool(
         "colprof",
         &["-v", "-ql", "-D", "virtual printer", stem],

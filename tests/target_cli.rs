@@ -347,8 +347,9 @@ fn bad_flag_values_are_user_errors() {
     }
 }
 
-/// ArgyllCMS's `fakeread` "measures" each layer's target through a CMYK
-/// profile (Ghostscript's) into a `.ti3` of its 30 patches.
+/// ArgyllCMS's `printtarg` lays out each layer's target and `fakeread`
+/// "measures" it through a CMYK profile (Ghostscript's) into a `.ti3` of
+/// its 30 patches.
 fn argyll_fakeread_takes_the_layer_targets(chart: &Path) {
     let has_fakeread = std::process::Command::new("fakeread").output().is_ok();
     if !has_fakeread || !Path::new(DEBIAN_CMYK_PROFILE).is_file() {
@@ -361,6 +362,7 @@ fn argyll_fakeread_takes_the_layer_targets(chart: &Path) {
         let ti1 = std::fs::read_to_string(chart.join(format!("{name}.ti1"))).unwrap();
         assert!(ti1.contains("NUMBER_OF_SETS 30") && ti1.contains("COLOR_REP \"CMYK\""));
         std::fs::write(dir.path().join(format!("{name}.ti1")), ti1).unwrap();
+        common::printtarg_lays_out(dir.path(), &name, 30);
         common::run_tool("fakeread", &[DEBIAN_CMYK_PROFILE, &name], dir.path());
         let ti3 = std::fs::read_to_string(dir.path().join(format!("{name}.ti3"))).unwrap();
         assert!(

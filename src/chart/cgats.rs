@@ -5,6 +5,7 @@
 
 use super::inks::LayerInk;
 use super::layout::Layout;
+use crate::color::expected::ExpectedColour;
 
 /// Fields of each data line, in order.
 pub const FIELDS: [&str; 12] = [
@@ -55,20 +56,20 @@ pub fn write_ti1(
 
 /// `target-{layer}.ti1`: one layer's CMYK (%) of the patches where the
 /// other layer is at its first level, in ArgyllCMS's target form
-/// (`COLOR_REP "CMYK"`, `CMYK_C…K`: one device value set per patch, which
-/// a two-layer patch does not have), the patches that
-/// `measurements-{layer}.ti3` holds after ingest. `layer` is `melanin` or
-/// `hemoglobin`.
+/// ([`cmyk_ti1`]: one device value set per patch, which a two-layer patch
+/// does not have), the patches that `measurements-{layer}.ti3` holds after
+/// ingest. `layer` is `melanin` or `hemoglobin`; `expected` is the colour
+/// the layer's inks are expected to print alone on white.
 pub fn write_layer_ti1(
     layout: &Layout,
     melanin: &[LayerInk],
     hemoglobin: &[LayerInk],
     layer: &str,
-    originator: &str,
-    created: &str,
+    expected: &ExpectedColour,
+    stamp: (&str, &str),
 ) -> String {
     let is_melanin = layer == "melanin";
-    let rows = layout
+    let patches: Vec<CmykPatch> = layout
         .patches
         .iter()
         .filter(|p| on_layer_axis(layer, p.melanin_index, p.hemoglobin_index))
@@ -78,26 +79,23 @@ pub fn write_layer_ti1(
             } else {
                 &hemoglobin[p.hemoglobin_index]
             };
-            format!("{} \"{}\" {}", p.id, p.location, percent(&ink.cmyk))
-        });
+            CmykPatch {
+                id: p.id,
+                location: &p.location,
+                cmyk: ink.cmyk.map(f64::from),
+            }
+        })
+        .collect();
     let descriptor = format!(
         "skincal {layer}-layer target: the patches with the other layer at its first level"
     );
-    cmyk_ti1(&descriptor, originator, created, rows)
+    cmyk_ti1(&descriptor, stamp, &patches, expected)
 }
 
-/// The data fields of a CMYK target in ArgyllCMS's form.
-pub const CMYK_TARGET_FIELDS: [&str; 6] = [
-    "SAMPLE_ID",
-    "SAMPLE_LOC",
-    "CMYK_C",
-    "CMYK_M",
-    "CMYK_Y",
-    "CMYK_K",
-];
-
-/// The leading data fields of a CMYK → XYZ measurement in ArgyllCMS's
-/// output-device form (`COLOR_REP "CMYK_XYZ"`); further fields may follow.
+/// The leading data fields of a CMYK target and of a CMYK → XYZ
+/// measurement in ArgyllCMS's form (the target's XYZ expected, the
+/// measurement's measured; `COLOR_REP "CMYK"` and `"CMYK_XYZ"`); further
+/// fields may follow in a measurement.
 pub const CMYK_XYZ_FIELDS: [&str; 9] = [
     "SAMPLE_ID",
     "SAMPLE_LOC",
@@ -110,23 +108,110 @@ pub const CMYK_XYZ_FIELDS: [&str; 9] = [
     "XYZ_Z",
 ];
 
-/// A CMYK target in ArgyllCMS's form (CTI1, `COLOR_REP "CMYK"`), each row
-/// `ID "LOC" C M Y K` with the inks in percent, as `fakeread` and
-/// `printtarg` take it.
+/// One patch of a CMYK target.
+pub struct CmykPatch<'a> {
+    /// `SAMPLE_ID`.
+    pub id: usize,
+    /// `SAMPLE_LOC`, e.g. `A1`.
+    pub location: &'a str,
+    /// Ink coverages, 0..1.
+    pub cmyk: [f64; 4],
+}
+
+/// The device values of a CMYK target's second table (ArgyllCMS's
+/// `DENSITY_EXTREME_VALUES`, 8 rows): paper, each ink solid and the three
+/// two-colour overprints. `targen` searches its device model for these;
+/// the solids and overprints are the extremes of a four-ink printer.
+const DENSITY_EXTREMES: [[f64; 4]; 8] = [
+    [0.0, 0.0, 0.0, 0.0],
+    [100.0, 0.0, 0.0, 0.0],
+    [0.0, 100.0, 0.0, 0.0],
+    [0.0, 0.0, 100.0, 0.0],
+    [0.0, 0.0, 0.0, 100.0],
+    [100.0, 100.0, 0.0, 0.0],
+    [0.0, 100.0, 100.0, 0.0],
+    [100.0, 0.0, 100.0, 0.0],
+];
+
+/// The device values of a CMYK target's third table (ArgyllCMS's
+/// `DEVICE_COMBINATION_VALUES`, 9 rows), as `targen -d 4` writes them:
+/// paper, the CMY combinations, all four inks solid and a 50 % CMY grey.
+const DEVICE_COMBINATIONS: [[f64; 4]; 9] = [
+    [0.0, 0.0, 0.0, 0.0],
+    [100.0, 0.0, 0.0, 0.0],
+    [0.0, 100.0, 0.0, 0.0],
+    [100.0, 100.0, 0.0, 0.0],
+    [0.0, 0.0, 100.0, 0.0],
+    [100.0, 0.0, 100.0, 0.0],
+    [0.0, 100.0, 100.0, 0.0],
+    [100.0, 100.0, 100.0, 100.0],
+    [50.0, 50.0, 50.0, 0.0],
+];
+
+/// A CMYK target in ArgyllCMS's form, as `targen` writes it and
+/// `printtarg` and `fakeread` take it: a CTI1 of `COLOR_REP "CMYK"` with
+/// `APPROX_WHITE_POINT`, each row `ID "LOC" C M Y K X Y Z` (inks in
+/// percent, the XYZ `expected` of them, D50 with paper white at Y = 100),
+/// followed by the density-extreme and device-combination tables.
+/// `stamp` is `(originator, created)`.
 pub fn cmyk_ti1(
     descriptor: &str,
-    originator: &str,
-    created: &str,
-    rows: impl Iterator<Item = String>,
+    (originator, created): (&str, &str),
+    patches: &[CmykPatch],
+    expected: &ExpectedColour,
 ) -> String {
+    let percent_of = |cmyk: &[f64; 4]| cmyk.map(|v| 100.0 * v);
+    let device: Vec<[f64; 4]> = patches.iter().map(|p| percent_of(&p.cmyk)).collect();
+    let xyz = expected.xyz_of_percent(&device);
+    let white = expected.xyz_of_percent(&[[0.0; 4]])[0];
+    let white = format!("{:.6} {:.6} {:.6}", white[0], white[1], white[2]);
+    let rows =
+        patches.iter().zip(&device).zip(&xyz).map(|((p, d), x)| {
+            format!("{} \"{}\" {} {}", p.id, p.location, numbers(d), numbers(x))
+        });
     let header = CgatsHeader {
         kind: "CTI1",
         descriptor,
         originator,
         created,
-        extra: &[("COLOR_REP", "CMYK")],
+        extra: &[
+            ("APPROX_WHITE_POINT", white.as_str()),
+            ("COLOR_REP", "CMYK"),
+        ],
     };
-    cgats_document(&header, &CMYK_TARGET_FIELDS, &[], rows)
+    let mut out = cgats_document(&header, &CMYK_XYZ_FIELDS, &[], rows);
+    for (keyword, values) in [
+        ("DENSITY_EXTREME_VALUES", &DENSITY_EXTREMES[..]),
+        ("DEVICE_COMBINATION_VALUES", &DEVICE_COMBINATIONS[..]),
+    ] {
+        let xyz = expected.xyz_of_percent(values);
+        let rows = values
+            .iter()
+            .zip(&xyz)
+            .enumerate()
+            .map(|(i, (d, x))| format!("{i} {} {}", numbers(d), numbers(x)));
+        let count = values.len().to_string();
+        let header = CgatsHeader {
+            kind: "CTI1",
+            descriptor,
+            originator,
+            created,
+            extra: &[(keyword, count.as_str())],
+        };
+        let mut fields = vec!["INDEX"];
+        fields.extend_from_slice(&CMYK_XYZ_FIELDS[2..]);
+        out.push_str(&cgats_document(&header, &fields, &[], rows));
+    }
+    out
+}
+
+/// Values to 4 decimals, space-separated.
+fn numbers(values: &[f64]) -> String {
+    values
+        .iter()
+        .map(|v| format!("{v:.4}"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// True for a patch of levels `(melanin_index, hemoglobin_index)` whose
@@ -282,5 +367,36 @@ pub(crate) mod tests {
         );
         let mel_y: f64 = row[4].parse().unwrap();
         assert!((mel_y - 100.0 * mel[29].cmyk[2] as f64).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_layer_target_has_argylls_three_tables_and_expected_colours() {
+        use crate::chart::inks::layer_inks;
+        use crate::chart::spec::ChartSpec;
+        use crate::color::CmykConverter;
+        let spec = ChartSpec::default_spec();
+        let layout = Layout::new(&spec.layout, 30, 30).unwrap();
+        let levels: Vec<f64> = (0..30).map(|i| i as f64 * 0.03).collect();
+        let conv = CmykConverter::fallback();
+        let mel = layer_inks(&levels, [0.4143, 0.357, 0.8372], &conv);
+        let hem = layer_inks(&levels, [0.2988, 0.6838, 0.6657], &conv);
+        let stamp = ("skincal test", "2026-12-12T00:00:00Z");
+        let text = write_layer_ti1(&layout, &mel, &hem, "melanin", conv.expected(), stamp);
+        assert_eq!(text.matches("CTI1\n").count(), 3, "{text}");
+        for key in [
+            "APPROX_WHITE_POINT \"96.4",
+            "DENSITY_EXTREME_VALUES \"8\"",
+            "DEVICE_COMBINATION_VALUES \"9\"",
+            "NUMBER_OF_SETS 30\n",
+        ] {
+            assert!(text.contains(key), "{key}");
+        }
+        let first = read_cgats(text.split("END_DATA\n").next().unwrap());
+        assert_eq!(first.fields, CMYK_XYZ_FIELDS);
+        // The first level prints no ink: paper, the white point; darker after.
+        let y = |row: &Vec<String>| row[7].parse::<f64>().unwrap();
+        let by_id = |id: usize| first.rows.iter().find(|r| r[0] == id.to_string()).unwrap();
+        assert!((y(by_id(1)) - 100.0).abs() < 0.5);
+        assert!(y(by_id(29 * 30 + 1)) < y(by_id(1)) - 10.0);
     }
 }

@@ -161,8 +161,15 @@ pub fn build_chart(
     for layer in ["melanin", "hemoglobin"] {
         files.push((
             format!("target-{layer}.ti1"),
-            cgats::write_layer_ti1(&layout, &melanin, &hemoglobin, layer, &producer, &created)
-                .into_bytes(),
+            cgats::write_layer_ti1(
+                &layout,
+                &melanin,
+                &hemoglobin,
+                layer,
+                converter.expected(),
+                (&producer, &created),
+            )
+            .into_bytes(),
         ));
     }
     files.push((

@@ -11,6 +11,7 @@ use md5::Md5;
 use sha2::{Digest, Sha256};
 
 use super::ColorError;
+use super::expected::ExpectedColour;
 
 /// Rendering intent of the sRGB → CMYK conversion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -56,6 +57,9 @@ pub struct ProfileInfo {
 /// Converts 16-bit sRGB colours to CMYK coverages (0..1 per ink).
 pub struct CmykConverter {
     transform: Option<Transform<[u16; 3], [u16; 4]>>,
+    /// The colour its CMYK is expected to print (the profile's forward
+    /// table; the virtual printer's for the fallback).
+    expected: ExpectedColour,
     info: ProfileInfo,
 }
 
@@ -116,8 +120,14 @@ impl CmykConverter {
             .info(InfoType::Description, Locale::none())
             .filter(|d| !d.trim().is_empty())
             .unwrap_or_else(|| name.display().to_string());
+        let expected =
+            ExpectedColour::from_profile_bytes(bytes).ok_or_else(|| ColorError::Profile {
+                path: name.to_path_buf(),
+                reason: "LittleCMS cannot build its CMYK to XYZ (forward) transform".into(),
+            })?;
         Ok(Self {
             transform: Some(transform),
+            expected,
             info: ProfileInfo {
                 description,
                 path,
@@ -156,6 +166,7 @@ impl CmykConverter {
     pub fn fallback() -> Self {
         Self {
             transform: None,
+            expected: ExpectedColour::virtual_printer(),
             info: ProfileInfo {
                 description: "built-in fallback (complement with 50 % grey-component replacement; approximate)".into(),
                 path: None,
@@ -174,6 +185,13 @@ impl CmykConverter {
     /// The profile's description, hashes and intent.
     pub fn info(&self) -> &ProfileInfo {
         &self.info
+    }
+
+    /// The colour CMYK is expected to print: the profile's forward table,
+    /// or for the fallback (which has none) the virtual printer's vendor
+    /// profile, the printer skincal's defaults describe.
+    pub fn expected(&self) -> &ExpectedColour {
+        &self.expected
     }
 
     /// CMYK coverages (0..1: 0 = no ink, 1 = full ink) of 16-bit sRGB colours.

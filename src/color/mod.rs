@@ -8,6 +8,7 @@ pub mod camera_model;
 pub mod checker;
 pub mod colorimetry;
 pub mod density;
+pub mod expected;
 pub mod icc;
 pub mod scielab;
 pub mod transfer;

@@ -12,8 +12,9 @@ use super::print_photo::PrintPhotoOptions;
 use super::printer::VirtualPrinter;
 use super::spectral::{BANDS, Spectrum, wavelength};
 use super::spectrophotometer::Spectrophotometer;
-use crate::chart::cgats::{CMYK_XYZ_FIELDS, CgatsHeader, cgats_document, cmyk_ti1};
+use crate::chart::cgats::{CMYK_XYZ_FIELDS, CgatsHeader, CmykPatch, cgats_document, cmyk_ti1};
 use crate::color::colorimetry::{self, xyz_of_reflectance};
+use crate::color::expected::ExpectedColour;
 
 /// File name stem of the pair.
 pub const FILE_STEM: &str = "printer-characterisation";
@@ -86,17 +87,30 @@ impl Characterisation {
     /// `printer-characterisation.ti1`: the chart's device values in
     /// ArgyllCMS's target form (CTI1, `COLOR_REP "CMYK"`, `CMYK_C…K` in %).
     pub fn ti1(&self, originator: &str, created: &str) -> String {
-        let rows = self
+        let patches: Vec<CmykPatch> = self
             .chart
             .patches
             .iter()
-            .map(|p| format!("{} \"{}\" {}", p.id, p.location, percent(&p.cmyk)));
+            .map(|p| CmykPatch {
+                id: p.id,
+                location: &p.location,
+                cmyk: p.cmyk,
+            })
+            .collect();
         let descriptor = format!(
             "skincal virtual printer '{}' CMYK characterisation chart: {} patches, one CMYK layer on white",
             self.printer,
             self.chart.patches.len()
         );
-        cmyk_ti1(&descriptor, originator, created, rows)
+        // The expected colours printtarg lays the chart out with: the
+        // virtual ujf-like printer's vendor profile (for another printer an
+        // approximation, as targen's built-in model is).
+        cmyk_ti1(
+            &descriptor,
+            (originator, created),
+            &patches,
+            &ExpectedColour::virtual_printer(),
+        )
     }
 
     /// `printer-characterisation.ti3`: the measurements as ArgyllCMS's

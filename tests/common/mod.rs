@@ -172,6 +172,18 @@ pub fn run_tool(tool: &str, args: &[&str], dir: &Path) -> String {
     text
 }
 
+/// ArgyllCMS's `printtarg` lays out `dir/stem.ti1` for a spectrophotometer
+/// strip reader on A4 (its default instrument): exit 0, no warning, and a
+/// `.ti2` with every one of its `sets` patches placed.
+pub fn printtarg_lays_out(dir: &Path, stem: &str, sets: usize) {
+    run_tool("printtarg", &["-i", "SS", "-p", "A4", stem], dir);
+    let ti2 = std::fs::read_to_string(dir.join(format!("{stem}.ti2"))).unwrap();
+    assert!(
+        ti2.starts_with("CTI2") && ti2.contains(&format!("NUMBER_OF_SETS {sets}")),
+        "{ti2}"
+    );
+}
+
 /// The number after `key` (and any `=` or spaces) in an ArgyllCMS tool's
 /// report, e.g. `avg.` in profcheck's "errors: max. = 2.03, avg. = 0.32".
 pub fn argyll_figure(text: &str, key: &str) -> f64 {
