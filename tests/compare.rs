@@ -238,7 +238,21 @@ fn a_print_against_a_second_photo_of_itself_is_the_metric_floor() {
         );
         assert!(f.correlation > 0.8, "{f:?}");
     }
-    assert!(appearance.mean < measured.appearance.unwrap().mean / 5.0);
+    let against_original = measured.appearance.unwrap();
+    assert!(appearance.mean < against_original.mean / 5.0);
+    // The area-mean regions: all 24 read; a print against itself agrees
+    // within the noise of a region's mean, far closer than the original.
+    for a in [appearance, &against_original] {
+        assert_eq!(
+            a.regions.len(),
+            skincal::closed_loop::REGION_COLUMNS * skincal::closed_loop::REGION_ROWS
+        );
+    }
+    let worst = |a: &skincal::closed_loop::AppearanceDifference| {
+        a.regions.iter().map(|r| r.delta_e00).fold(0.0, f64::max)
+    };
+    assert!(worst(appearance) < 0.3, "{:?}", appearance.regions);
+    assert!(worst(appearance) < worst(&against_original) / 5.0);
 }
 
 #[test]

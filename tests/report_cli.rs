@@ -31,6 +31,25 @@ fn reported() -> &'static Path {
             "-o",
             path(&d.join("fit")),
         ]);
+        // A characterised camera: its checker is verified in the report.
+        run(&[
+            "simulate",
+            "checker-photo",
+            "--camera-size",
+            "1200x900",
+            "-o",
+            path(&d.join("checker")),
+        ]);
+        let checker = |f: &str| d.join("checker").join(f);
+        run(&[
+            "camera",
+            "--photo",
+            path(&checker("checker.tiff")),
+            "--white",
+            path(&checker("white.tiff")),
+            "-o",
+            path(&d.join("camera")),
+        ]);
         let reg = d.join("reg");
         run(&[
             "publish",
@@ -52,6 +71,8 @@ fn reported() -> &'static Path {
                 "lab",
                 "--registry",
                 path(&reg),
+                "--camera",
+                path(&d.join("camera/camera.json")),
                 "-o",
                 path(&d.join("out/report.html")),
             ])
@@ -120,6 +141,59 @@ fn every_section_is_present_and_self_contained() {
     );
 }
 
+/// The verification section lists the camera's checker patches worst
+/// first with camera.json's ΔE00, and passes or fails the set as its
+/// figures and the default tolerances (mean 1.5, max 4) say.
+#[test]
+fn the_camera_checker_is_verified_worst_first() {
+    let html = html();
+    let id = skincal::report::VERIFICATION_SECTION;
+    assert!(html.contains(&format!("<section id=\"{id}\">")));
+    let camera: Value = serde_json::from_str(
+        &std::fs::read_to_string(reported().join("camera/camera.json")).unwrap(),
+    )
+    .unwrap();
+    let mut expected: Vec<f64> = camera["patches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["delta_e00"].as_f64().unwrap())
+        .collect();
+    let n = numbers(&html);
+    let table = &html[html.find("id=\"verification-camera\"").unwrap()..];
+    let table = &table[..table.find("</table>").unwrap()];
+    let shown: Vec<f64> = numbers(table).values().map(|v| v.0).collect();
+    // In the table's order (numbers() sorts by key): read the rows in turn.
+    let in_order: Vec<f64> = table
+        .split("data-value=\"")
+        .skip(1)
+        .map(|c| c[..c.find('"').unwrap()].parse().unwrap())
+        .collect();
+    assert_eq!(in_order.len(), 24);
+    assert!(
+        in_order.windows(2).all(|w| w[0] >= w[1]),
+        "worst first: {in_order:?}"
+    );
+    expected.sort_by(|a, b| b.total_cmp(a));
+    assert_eq!(in_order, expected);
+    assert_eq!(shown.len(), 24);
+    assert_eq!(table.matches("class=\"swatch\"").count(), 48);
+    let mean = expected.iter().sum::<f64>() / 24.0;
+    assert!((n["verification/camera/mean"].0 - mean).abs() < 1e-12);
+    assert_eq!(n["verification/camera/max"].0, expected[0]);
+    let summary = &html[html.find("id=\"verification-summary\"").unwrap()..];
+    let verdict = if mean <= 1.5 && expected[0] <= 4.0 {
+        "pass"
+    } else {
+        "fail"
+    };
+    assert!(
+        summary[..summary.find("</table>").unwrap()].contains(&format!("class=\"{verdict}\"")),
+        "mean {mean}, max {}",
+        expected[0]
+    );
+}
+
 #[test]
 fn every_plot_is_inline_and_a_separate_svg() {
     let html = html();
@@ -154,7 +228,19 @@ fn numbers_in_the_report_equal_summary_json() {
             .unwrap_or_else(|| panic!("{key} not in the report"));
         assert_eq!(*value, expected, "{key}");
         let digits = shown.split('.').nth(1).map_or(0, |d| d.len());
-        if !shown.contains('e') {
+        if shown == "&lt; 0.0001" {
+            assert!(expected < 1e-4, "{key} shown {shown} for {expected}");
+        } else if shown
+            .trim_start_matches('-')
+            .chars()
+            .all(|c| c == '0' || c == '.')
+        {
+            assert_eq!(
+                format!("{:.digits$}", expected.abs()),
+                *shown,
+                "{key} shown"
+            );
+        } else {
             assert_eq!(shown, &format!("{expected:.digits$}"), "{key} shown");
         }
         checked += 1;
@@ -259,7 +345,7 @@ fn report_renders_in_headless_chromium() {
     std::fs::write(
         &probe,
         r#"<!DOCTYPE html><html><body><pre id="result">pending</pre>
-<iframe id="r" src="report.html" style="width:1200px;height:900px"></iframe>
+<iframe id="r" src="report.html" style="width:1000px;height:900px;border:0"></iframe>
 <script>
 document.getElementById('r').addEventListener('load', () => {
   const d = document.getElementById('r').contentDocument;
@@ -268,9 +354,37 @@ document.getElementById('r').addEventListener('load', () => {
   const drawn = svgs.filter(s => { const b = s.getBBox(); return b.width > 10 && b.height > 10; });
   const imgs = [...d.querySelectorAll('img')];
   const decoded = imgs.filter(i => i.complete && i.naturalWidth > 0);
+  // Every piece of text: its rendered size (an SVG's font size times the
+  // SVG's scale on the page) and whether it stays inside its box.
+  const small = [], overflowing = [];
+  let texts = 0, smallest = 1e9;
+  const walker = d.createTreeWalker(d.body, NodeFilter.SHOW_TEXT);
+  while (walker.nextNode()) {
+    const node = walker.currentNode;
+    if (!node.textContent.trim()) continue;
+    const el = node.parentElement;
+    if (el.closest('style,script,title')) continue;
+    texts++;
+    let px = parseFloat(d.defaultView.getComputedStyle(el).fontSize);
+    const svg = el.closest('svg');
+    if (svg) {
+      const vb = svg.viewBox.baseVal;
+      if (vb && vb.width) px *= svg.getBoundingClientRect().width / vb.width;
+      const t = el.getBoundingClientRect(), s = svg.getBoundingClientRect();
+      if (t.left < s.left - 1 || t.right > s.right + 1 || t.top < s.top - 1 || t.bottom > s.bottom + 1)
+        overflowing.push('svg: ' + node.textContent.trim().slice(0, 40));
+    } else if (el.scrollWidth > el.clientWidth + 1 && d.defaultView.getComputedStyle(el).display !== 'inline') {
+      overflowing.push(el.tagName + ': ' + node.textContent.trim().slice(0, 40));
+    }
+    smallest = Math.min(smallest, px);
+    if (px < 11) small.push(px.toFixed(1) + 'px: ' + node.textContent.trim().slice(0, 40));
+  }
+  const pageWidth = d.documentElement.scrollWidth;
   document.getElementById('result').textContent =
     'RESULT ' + JSON.stringify({sections, svgs: svgs.length, drawn: drawn.length,
-                                imgs: imgs.length, decoded: decoded.length});
+                                imgs: imgs.length, decoded: decoded.length, texts, smallest,
+                                small: small.slice(0, 10), overflowing: overflowing.slice(0, 10),
+                                pageWidth});
 });
 </script></body></html>"#,
     )
@@ -292,7 +406,14 @@ document.getElementById('r').addEventListener('load', () => {
             .output()
             .expect("chromium runs")
     };
-    let o = run(&["--virtual-time-budget=10000", "--dump-dom"], &probe);
+    let o = run(
+        &[
+            "--virtual-time-budget=10000",
+            "--hide-scrollbars",
+            "--dump-dom",
+        ],
+        &probe,
+    );
     let dom = String::from_utf8_lossy(&o.stdout);
     let log = String::from_utf8_lossy(&o.stderr);
     let json = dom
@@ -307,7 +428,9 @@ document.getElementById('r').addEventListener('load', () => {
         .iter()
         .map(|s| s.as_str().unwrap())
         .collect();
-    assert_eq!(sections, skincal::report::SECTIONS, "{result}");
+    let mut expected = skincal::report::SECTIONS.to_vec();
+    expected.push(skincal::report::VERIFICATION_SECTION);
+    assert_eq!(sections, expected, "{result}");
     assert!(result["svgs"].as_u64().unwrap() >= 8, "{result}");
     assert_eq!(
         result["drawn"], result["svgs"],
@@ -317,6 +440,13 @@ document.getElementById('r').addEventListener('load', () => {
         result["decoded"], result["imgs"],
         "every image decoded: {result}"
     );
+    // Readable at a 1000 px window: no text under 11 px, none outside its
+    // box, nothing wider than the window.
+    assert!(result["texts"].as_u64().unwrap() > 500, "{result}");
+    assert!(result["smallest"].as_f64().unwrap() >= 11.0, "{result}");
+    assert_eq!(result["small"], serde_json::json!([]), "{result}");
+    assert_eq!(result["overflowing"], serde_json::json!([]), "{result}");
+    assert!(result["pageWidth"].as_u64().unwrap() <= 1000, "{result}");
     eprintln!("rendered in chromium: {result}");
     let console_errors: Vec<&str> = log
         .lines()
@@ -327,7 +457,7 @@ document.getElementById('r').addEventListener('load', () => {
     let shot = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report-screenshot.png");
     let arg = format!("--screenshot={}", shot.display());
     let o = run(
-        &[&arg, "--window-size=1200,2400", "--hide-scrollbars"],
+        &[&arg, "--window-size=1000,2400", "--hide-scrollbars"],
         &dir.join("report.html"),
     );
     assert!(shot.is_file(), "no screenshot: {}", stderr(&o));

@@ -246,6 +246,8 @@ pub fn calibration_loop(
             &s(&registry),
             "--closed-loop",
             &s(&dir.join("closed-loop.json")),
+            "--camera",
+            &s(&camera_file(&dir.join("camera"))),
             "-o",
             &s(&dir.join("report.html")),
         ]),

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use skincal::io::write_all_atomic;
-use skincal::report::{Locations, Sources, build};
+use skincal::report::{Locations, Sources, Tolerances, build};
 
 use super::Failure;
 use super::progress::Ui;
@@ -16,13 +16,16 @@ use super::render::load_calibration;
 /// concentrations), 3 separation (the density-plane figure), 4 methods (RMSE
 /// bars with the paper's figures, per-channel table, predicted vs target,
 /// per-patch error maps, error distributions), 5 the network's curves, 6 the
-/// t-tests, 7 the calibration, and 8 the closed loop when --closed-loop is
-/// given. The measurement and target directories are found from the fit's
+/// t-tests, 7 the calibration, 8 the closed loop when --closed-loop is
+/// given, 9 a printed job with --comparison, and 10 the verification (per
+/// region or checker patch the reference and reproduced colour with ΔE00,
+/// worst first, pass or fail against --tolerance-mean/--tolerance-max)
+/// when there is one of those or --camera. The measurement and target directories are found from the fit's
 /// records; pass --meas / --target when they have moved. Every plot is also
 /// written as its own SVG into `<report name>-plots/` next to the HTML.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal report fit -o report.html\n  skincal report fit --meas meas --target chart/manifest.json --calibration ujf-skin --registry cal -o report.html\n  skincal report demo-out/fit --closed-loop demo-out/closed-loop.json -o demo-out/report.html\n  skincal report fit --comparison cmp/comparison.json -o report.html"
+    after_help = "Examples:\n  skincal report fit -o report.html\n  skincal report fit --meas meas --target chart/manifest.json --calibration ujf-skin --registry cal -o report.html\n  skincal report demo-out/fit --closed-loop demo-out/closed-loop.json -o demo-out/report.html\n  skincal report fit --comparison cmp/comparison.json --camera camera/camera.json -o report.html"
 )]
 pub struct ReportArgs {
     /// Fit directory written by `skincal fit` (summary.json, loo.parquet).
@@ -55,9 +58,30 @@ pub struct ReportArgs {
     #[arg(long, value_name = "comparison.json")]
     pub comparison: Option<PathBuf>,
 
+    /// camera.json written by `skincal camera`: adds its checker's patches
+    /// to the verification section.
+    #[arg(long, value_name = "camera.json")]
+    pub camera: Option<PathBuf>,
+
+    /// Verification: the largest mean CIEDE2000 of a set that passes.
+    #[arg(long, value_name = "DE00", default_value_t = Tolerances::default().mean_delta_e00, value_parser = positive)]
+    pub tolerance_mean: f64,
+
+    /// Verification: the largest single CIEDE2000 of a set that passes.
+    #[arg(long, value_name = "DE00", default_value_t = Tolerances::default().max_delta_e00, value_parser = positive)]
+    pub tolerance_max: f64,
+
     /// The HTML file to write.
     #[arg(short, long, value_name = "REPORT.html")]
     pub output: PathBuf,
+}
+
+/// A tolerance: a finite number > 0.
+fn positive(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{text}' is not a ΔE00 > 0, e.g. 1.5")),
+    }
 }
 
 /// The directory the separate SVGs go to: `report.html` -> `report-plots/`.
@@ -96,8 +120,13 @@ pub fn run(args: ReportArgs, ui: &Ui) -> Result<(), Failure> {
         }),
         closed_loop: args.closed_loop.clone(),
         comparison: args.comparison.clone(),
+        camera: args.camera.clone(),
     };
-    let sources = Sources::load(&args.fit_dir, &locations, calibration)?;
+    let mut sources = Sources::load(&args.fit_dir, &locations, calibration)?;
+    sources.tolerances = Tolerances {
+        mean_delta_e00: args.tolerance_mean,
+        max_delta_e00: args.tolerance_max,
+    };
     for m in &sources.missing {
         ui.warn(&format!("not found: {m}"));
     }

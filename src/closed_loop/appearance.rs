@@ -8,7 +8,8 @@
 //! (4 × 4 samples) into the original's geometry, and both images go
 //! through the same filter there; pixels whose filter support reaches the
 //! image's edge, the print's edge or a masked pixel are left out, so the
-//! backdrop never mixes into the rim.
+//! backdrop never mixes into the rim. The interior is also read as a grid
+//! of area-mean colours ([`super::regions`]), for a verification table.
 
 use crate::color::appearance::delta_e00;
 use crate::color::camera_model::CameraColorimetry;
@@ -16,6 +17,7 @@ use crate::color::scielab::{Scielab, mm_per_degree};
 use crate::stats::percentile;
 
 use super::maps::{AppearanceDifference, sample_with};
+use super::regions::region_colours;
 
 /// The viewing distance the closed loop judges a print at, mm (a hand-held
 /// print; the compare issue's default).
@@ -131,6 +133,7 @@ pub fn compare_appearance(
         })
         .collect();
     let valid: Vec<f32> = delta.iter().copied().filter(|v| v.is_finite()).collect();
+    let interior: Vec<bool> = delta.iter().map(|v| v.is_finite()).collect();
     let summary = (!valid.is_empty()).then(|| AppearanceDifference {
         mean: valid.iter().map(|&v| v as f64).sum::<f64>() / valid.len() as f64,
         p95: percentile(&valid, 95.0).unwrap_or(f64::NAN),
@@ -138,6 +141,7 @@ pub fn compare_appearance(
         pixels: valid.len(),
         method: Some(settings.method()),
         viewing_distance_mm: Some(viewing_distance_mm),
+        regions: region_colours(reference, print, &interior, width, colorimetry),
     });
     (delta, summary)
 }

@@ -17,7 +17,7 @@ use crate::io::InputFile;
 /// The format name of `comparison.json`.
 pub const COMPARISON_FORMAT: &str = "skincal.comparison";
 /// Version of the `comparison.json` schema.
-pub const COMPARISON_SCHEMA_VERSION: &str = "1.0.0";
+pub const COMPARISON_SCHEMA_VERSION: &str = "1.1.0";
 /// `comparison.json`'s format, for [`crate::format`]'s check.
 pub const COMPARISON: FileFormat = FileFormat {
     name: COMPARISON_FORMAT,

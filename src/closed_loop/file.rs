@@ -14,7 +14,7 @@ pub const CLOSED_LOOP_FORMAT: &str = "skincal.closed-loop";
 /// 1.1.0 adds `appearance.method` and `appearance.viewing_distance_mm`
 /// (S-CIELAB); 1.2.0 `maps.rim_px` (the rim left out of the map figures),
 /// `maps.*.decile_rmse_percent` and `floor`.
-pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.2.0";
+pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.3.0";
 /// `closed-loop.json`'s format, for [`crate::format`]'s check.
 pub const CLOSED_LOOP: FileFormat = FileFormat {
     name: CLOSED_LOOP_FORMAT,

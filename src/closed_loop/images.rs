@@ -26,6 +26,15 @@ fn delta_e_colour(delta_e: f32) -> [u8; 3] {
     [c.0, c.1, c.2]
 }
 
+/// `n` (≥ 2) evenly spaced colours of the ΔE00 maps' scale, from 0 to
+/// [`DELTA_E_SCALE_MAX`]: the stops of its colour bar.
+pub fn delta_e_scale(n: usize) -> Vec<[u8; 3]> {
+    let n = n.max(2);
+    (0..n)
+        .map(|i| delta_e_colour((DELTA_E_SCALE_MAX * i as f64 / (n - 1) as f64) as f32))
+        .collect()
+}
+
 /// A `width × height` ΔE00 map as a PNG in viridis (0 dark purple,
 /// [`DELTA_E_SCALE_MAX`] and more yellow, grey outside the interior).
 pub fn delta_e_png(

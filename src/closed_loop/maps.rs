@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::regions::RegionColour;
 use crate::pigment::PigmentMaps;
 use crate::stats::{pearson, percentile};
 
@@ -54,6 +55,11 @@ pub struct AppearanceDifference {
     /// The viewing distance the S-CIELAB filter was made for, mm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viewing_distance_mm: Option<f64>,
+    /// Area-mean colours of the original and the print in a grid of
+    /// regions of the interior (absent in files of comparison schema
+    /// 1.0.0 and closed-loop schema 1.2.0 and before).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<RegionColour>,
 }
 
 /// One printed mockup against the original: pigment maps and appearance.
@@ -114,6 +120,16 @@ impl MockupComparison {
             {
                 return Err(format!(
                     "appearance viewing_distance_mm {d}: expected a distance > 0"
+                ));
+            }
+            if let Some(r) = a
+                .regions
+                .iter()
+                .find(|r| !(r.delta_e00.is_finite() && r.delta_e00 >= 0.0))
+            {
+                return Err(format!(
+                    "appearance region {} ΔE00 {}: expected a finite value >= 0",
+                    r.label, r.delta_e00
                 ));
             }
         }

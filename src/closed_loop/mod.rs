@@ -17,6 +17,7 @@ pub mod job;
 pub mod maps;
 pub mod original;
 pub mod photo;
+pub mod regions;
 
 pub use appearance::{AppearanceSettings, VIEWING_DISTANCE_MM, compare_appearance};
 pub use comparison::{COMPARISON, COMPARISON_FORMAT, COMPARISON_SCHEMA_VERSION, ComparisonFile};
@@ -30,3 +31,4 @@ pub use photo::{
     ClosedLoopError, ComparedPrint, ORIGINAL_SMOOTH_PX, Original, PhotoLight, compare_print,
     print_smooth_px, reflectance,
 };
+pub use regions::{REGION_COLUMNS, REGION_ROWS, RegionColour};

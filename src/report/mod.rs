@@ -69,6 +69,29 @@ pub use sections::COMPARISON_SECTION;
 /// The id of the closed-loop section.
 pub const CLOSED_LOOP_SECTION: &str = "closed-loop";
 
+/// The id of the verification section (with a closed loop, a comparison or a camera).
+pub use sections::VERIFICATION_SECTION;
+
+/// What a verification set must meet: DisplayCAL's default tolerances for
+/// a profile verification.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerances {
+    /// The largest mean CIEDE2000 that passes.
+    pub mean_delta_e00: f64,
+    /// The largest single CIEDE2000 that passes.
+    pub max_delta_e00: f64,
+}
+
+impl Default for Tolerances {
+    /// Mean ΔE00 ≤ 1.5, max ≤ 4.
+    fn default() -> Self {
+        Self {
+            mean_delta_e00: 1.5,
+            max_delta_e00: 4.0,
+        }
+    }
+}
+
 /// Builds the report of `sources`.
 pub fn build(sources: &Sources) -> Result<Report, ReportError> {
     sections::build(sources)

@@ -1,7 +1,9 @@
 //! The report's plots, drawn with plotters into SVG strings.
 //!
 //! Every function returns a complete `<svg>` document. Sizes are in CSS
-//! pixels; the HTML scales them to the page width.
+//! pixels and at most [`MAX_WIDTH`] wide, so that at a 1000 px window the
+//! report shows them unscaled and their text at [`TICK_PT`]'s size or more
+//! (the HTML only scales them down in a narrower window).
 
 use std::ops::Range;
 
@@ -12,6 +14,23 @@ use plotters::prelude::*;
 
 use super::ReportError;
 use super::font::{FAMILY, ensure_registered};
+
+/// The widest plot, CSS px: the report's text column in a 1000 px window
+/// (1000 px less the body's 1.5 em padding on each side is 952 px).
+pub const MAX_WIDTH: u32 = 940;
+
+/// Text sizes in plotters' points. plotters writes an SVG `font-size` of
+/// the size / 1.24 (in px), so tick labels at 15 are 12.1 px: above the
+/// 11 px the report's readability asks at a 1000 px window.
+pub const TICK_PT: u32 = 15;
+/// Axis titles and legend entries.
+const AXIS_PT: u32 = 16;
+/// A panel's title.
+const PANEL_PT: u32 = 17;
+/// A plot's title.
+const TITLE_PT: u32 = 19;
+/// Tick labels per axis at most (plotters picks round values up to this many).
+const TICKS: usize = 6;
 
 /// Series colours (colour-blind-safe Okabe–Ito palette).
 pub const PALETTE: [RGBColor; 7] = [
@@ -34,18 +53,67 @@ type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 /// A chart on f64 axes, as every plot here draws.
 type Chart<'a, 's> = ChartContext<'a, SVGBackend<'s>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// The chart's mesh in the report's style (light grid lines, tick labels at
-/// `text_pt` and axis titles a point larger), for the caller to finish and
-/// draw.
+/// The chart's mesh in the report's style (light grid lines, at most
+/// [`TICKS`] tick labels an axis at [`TICK_PT`], axis titles at
+/// [`AXIS_PT`]), its labels drawn by `ticks` ([`TickLabels::of`] the same
+/// chart), for the caller to finish and draw.
 fn styled_mesh<'a, 'b, 's>(
     chart: &'b mut Chart<'a, 's>,
-    text_pt: u32,
+    ticks: &'b TickLabels,
 ) -> MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, SVGBackend<'s>> {
     let mut mesh = chart.configure_mesh();
     mesh.light_line_style(RGBColor(242, 242, 242))
-        .label_style(font(text_pt))
-        .axis_desc_style(font(text_pt + 1));
+        .label_style(font(TICK_PT))
+        .axis_desc_style(font(AXIS_PT))
+        .x_labels(TICKS)
+        .y_labels(TICKS)
+        .x_label_formatter(&ticks.x)
+        .y_label_formatter(&ticks.y);
     mesh
+}
+
+/// Tick label formatters of a chart's two axes: every label of an axis
+/// with the same number of decimals, the fewest that show its ticks
+/// exactly (0, 5, 10 for epochs and counts; 0.000, 0.005, 0.010 for RMSE).
+struct TickLabels {
+    x: Box<dyn Fn(&f64) -> String>,
+    y: Box<dyn Fn(&f64) -> String>,
+}
+
+impl TickLabels {
+    fn of(chart: &Chart) -> Self {
+        let formatter = |range: Range<f64>| -> Box<dyn Fn(&f64) -> String> {
+            let decimals = tick_decimals(range, TICKS);
+            Box::new(move |v: &f64| {
+                // -0.000 reads as a sign without a number.
+                let v = if v.abs() < 0.5 * 10f64.powi(-(decimals as i32)) {
+                    0.0
+                } else {
+                    *v
+                };
+                format!("{v:.decimals$}")
+            })
+        };
+        Self {
+            x: formatter(chart.x_range()),
+            y: formatter(chart.y_range()),
+        }
+    }
+}
+
+/// The fewest decimals (up to 6) that show every tick plotters puts on
+/// `range` (at most `ticks` of them) exactly.
+fn tick_decimals(range: Range<f64>, ticks: usize) -> usize {
+    use plotters::coord::ranged1d::Ranged;
+    let points = RangedCoordf64::from(range).key_points(ticks);
+    (0..=6)
+        .find(|&d| {
+            let scale = 10f64.powi(d as i32);
+            points
+                .iter()
+                .all(|t| ((t * scale) - (t * scale).round()).abs() < 1e-6)
+        })
+        .unwrap_or(6)
 }
 
 impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for ReportError {
@@ -54,11 +122,13 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for Repor
     }
 }
 
-/// Draws into a fresh white SVG of `size` and returns its text.
+/// Draws into a fresh white SVG of `size` (at most [`MAX_WIDTH`] wide) and
+/// returns its text.
 fn svg(
     size: (u32, u32),
     draw: impl FnOnce(&Area) -> Result<(), ReportError>,
 ) -> Result<String, ReportError> {
+    debug_assert!(size.0 <= MAX_WIDTH, "a plot {} px wide", size.0);
     ensure_registered()?;
     let mut text = String::new();
     {
@@ -68,6 +138,13 @@ fn svg(
         root.present()?;
     }
     Ok(without_default_attributes(&text))
+}
+
+/// `svg` drawn without anti-aliasing at shape edges: cells of a heatmap
+/// then meet without the light seams a browser draws between adjacent
+/// anti-aliased rectangles at fractional scales.
+fn crisp(svg: String) -> String {
+    svg.replacen("<svg ", "<svg shape-rendering=\"crispEdges\" ", 1)
 }
 
 /// The SVG without the attributes plotters writes at their SVG default
@@ -128,13 +205,14 @@ pub fn grouped_bars(
         * 1.15;
     let n = categories.len() as f64;
     let width = 0.8 / series.len().max(1) as f64;
-    svg((760, 380), |root| {
+    svg((900, 440), |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption(title, font(16))
+            .caption(title, font(TITLE_PT))
             .margin(10)
-            .x_label_area_size(36)
-            .y_label_area_size(60)
+            .x_label_area_size(44)
+            .y_label_area_size(84)
             .build_cartesian_2d(0.0..n, 0.0..top.max(1e-9))?;
+        let ticks = TickLabels::of(&chart);
         let label = |x: &f64| {
             let i = x.floor() as usize;
             if (x - i as f64 - 0.5).abs() < 1e-9 {
@@ -143,7 +221,7 @@ pub fn grouped_bars(
                 String::new()
             }
         };
-        styled_mesh(&mut chart, 12)
+        styled_mesh(&mut chart, &ticks)
             .disable_x_mesh()
             .x_labels(2 * categories.len() + 1)
             .x_label_formatter(&label)
@@ -179,7 +257,7 @@ pub fn grouped_bars(
         }
         chart
             .configure_series_labels()
-            .label_font(font(12))
+            .label_font(font(AXIS_PT))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperRight)
@@ -204,12 +282,12 @@ pub struct ScatterPanel {
     pub diagonal: bool,
 }
 
-/// Scatter panels side by side, sharing nothing but the legend labels.
+/// Scatter panels, two to a row, sharing nothing but the legend labels.
 pub fn scatter_panels(title: &str, panels: &[ScatterPanel]) -> Result<String, ReportError> {
-    let columns = panels.len().clamp(1, 4) as u32;
+    let columns = panels.len().clamp(1, 2) as u32;
     let rows = (panels.len() as u32).div_ceil(columns);
-    svg((250 * columns + 20, 280 * rows + 30), |root| {
-        let root = root.titled(title, font(16))?;
+    svg((460 * columns + 20, 340 * rows + 36), |root| {
+        let root = root.titled(title, font(TITLE_PT))?;
         let areas = root.split_evenly((rows as usize, columns as usize));
         for (panel, area) in panels.iter().zip(areas.iter()) {
             draw_scatter(area, panel)?;
@@ -227,16 +305,15 @@ fn draw_scatter(area: &Area, panel: &ScatterPanel) -> Result<(), ReportError> {
         (x, y) = (r.clone(), r);
     }
     let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, font(14))
-        .margin(6)
-        .x_label_area_size(34)
-        .y_label_area_size(44)
+        .caption(&panel.title, font(PANEL_PT))
+        .margin(8)
+        .x_label_area_size(46)
+        .y_label_area_size(70)
         .build_cartesian_2d(x.clone(), y)?;
-    styled_mesh(&mut chart, 11)
+    let ticks = TickLabels::of(&chart);
+    styled_mesh(&mut chart, &ticks)
         .x_desc(panel.x_desc.as_str())
         .y_desc(panel.y_desc.as_str())
-        .x_labels(5)
-        .y_labels(5)
         .draw()?;
     if panel.diagonal {
         chart.draw_series(LineSeries::new(
@@ -258,7 +335,7 @@ fn draw_scatter(area: &Area, panel: &ScatterPanel) -> Result<(), ReportError> {
     if panel.groups.len() > 1 {
         chart
             .configure_series_labels()
-            .label_font(font(11))
+            .label_font(font(AXIS_PT))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperLeft)
@@ -280,7 +357,9 @@ pub struct Arrow {
     pub tip: (f64, f64),
 }
 
-/// Points in their own colours with arrows from the origin: the density-plane figure.
+/// Points in their own colours with arrows from the origin: the
+/// density-plane figure, both axes at the same scale so that the angle
+/// between the arrows is the angle between the vectors.
 pub fn coloured_scatter_with_arrows(
     title: &str,
     x_desc: &str,
@@ -299,14 +378,26 @@ pub fn coloured_scatter_with_arrows(
         .chain(arrows.iter().map(|a| a.tip.1))
         .chain([0.0]);
     let (x, y) = (padded(xs), padded(ys));
-    svg((620, 520), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, font(16))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x, y)?;
-        styled_mesh(&mut chart, 12)
+    // Tall enough for the data at one scale on both axes (the plotting
+    // area is about 790 px wide), between 320 and 560 px in all.
+    let data_px = 790.0 * (y.end - y.start) / (x.end - x.start);
+    let height = (data_px + 130.0).clamp(320.0, 560.0) as u32;
+    svg((900, height), |root| {
+        let root = root.titled(title, font(TITLE_PT))?;
+        let builder = || {
+            let mut b = ChartBuilder::on(&root);
+            b.margin(10).x_label_area_size(50).y_label_area_size(84);
+            b
+        };
+        // The plotting area's size in pixels, from a chart that draws nothing.
+        let plot_px = builder()
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)?
+            .plotting_area()
+            .dim_in_pixel();
+        let (x, y) = equal_scale(x, y, plot_px);
+        let mut chart = builder().build_cartesian_2d(x, y)?;
+        let ticks = TickLabels::of(&chart);
+        styled_mesh(&mut chart, &ticks)
             .x_desc(x_desc)
             .y_desc(y_desc)
             .draw()?;
@@ -318,10 +409,30 @@ pub fn coloured_scatter_with_arrows(
             let colour = series_colour(k);
             chart.draw_series(LineSeries::new([(0.0, 0.0), a.tip], colour.stroke_width(3)))?;
             chart.draw_series([Circle::new(a.tip, 5, colour.filled())])?;
-            chart.draw_series([Text::new(a.label.clone(), a.tip, font(13).color(&colour))])?;
+            chart.draw_series([Text::new(
+                a.label.clone(),
+                a.tip,
+                font(AXIS_PT).color(&colour),
+            )])?;
         }
         Ok(())
     })
+}
+
+/// `x` and `y` widened about their centres to the same data units per
+/// pixel on a plotting area of `(width, height)` px.
+fn equal_scale(
+    x: Range<f64>,
+    y: Range<f64>,
+    (width, height): (u32, u32),
+) -> (Range<f64>, Range<f64>) {
+    let per_px =
+        ((x.end - x.start) / width.max(1) as f64).max((y.end - y.start) / height.max(1) as f64);
+    let around = |r: Range<f64>, px: u32| {
+        let (centre, half) = ((r.start + r.end) / 2.0, per_px * px as f64 / 2.0);
+        (centre - half)..(centre + half)
+    };
+    (around(x, width), around(y, height))
 }
 
 /// A value per cell of a grid (`None` = no data), row-major.
@@ -345,15 +456,16 @@ pub fn heatmaps(
     scale_desc: &str,
 ) -> Result<String, ReportError> {
     let panels = grids.len().max(1) as u32;
-    svg((300 * panels + 90, 330), |root| {
-        let root = root.titled(title, font(16))?;
-        let (maps, bar) = root.split_horizontally(300 * panels);
+    let svg = svg((270 * panels + 120, 360), |root| {
+        let root = root.titled(title, font(TITLE_PT))?;
+        let (maps, bar) = root.split_horizontally(270 * panels);
         let areas = maps.split_evenly((1, panels as usize));
         for (grid, area) in grids.iter().zip(areas.iter()) {
             draw_heatmap(area, grid, x_desc, y_desc, range)?;
         }
         draw_colour_bar(&bar, range, scale_desc)
-    })
+    })?;
+    Ok(crisp(svg))
 }
 
 fn heat_colour(v: f64, (lo, hi): (f64, f64)) -> RGBColor {
@@ -369,19 +481,16 @@ fn draw_heatmap(
     range: (f64, f64),
 ) -> Result<(), ReportError> {
     let mut chart = ChartBuilder::on(area)
-        .caption(&grid.title, font(13))
+        .caption(&grid.title, font(PANEL_PT))
         .margin(6)
-        .x_label_area_size(32)
-        .y_label_area_size(40)
+        .x_label_area_size(44)
+        .y_label_area_size(56)
         .build_cartesian_2d(0.0..grid.columns as f64, 0.0..grid.rows as f64)?;
-    styled_mesh(&mut chart, 11)
+    let ticks = TickLabels::of(&chart);
+    styled_mesh(&mut chart, &ticks)
         .disable_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .x_labels(6)
-        .y_labels(6)
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
         .draw()?;
     chart.draw_series(grid.values.iter().enumerate().map(|(i, v)| {
         let (c, r) = ((i % grid.columns) as f64, (i / grid.columns) as f64);
@@ -399,14 +508,14 @@ fn draw_colour_bar(area: &Area, (lo, hi): (f64, f64), desc: &str) -> Result<(), 
     };
     let mut chart = ChartBuilder::on(area)
         .margin_top(30)
-        .margin_bottom(38)
+        .margin_bottom(50)
         .margin_right(6)
-        .y_label_area_size(50)
+        .y_label_area_size(70)
         .build_cartesian_2d(0.0..1.0, lo..hi)?;
-    styled_mesh(&mut chart, 11)
+    let ticks = TickLabels::of(&chart);
+    styled_mesh(&mut chart, &ticks)
         .disable_mesh()
         .disable_x_axis()
-        .y_labels(6)
         .y_desc(desc)
         .draw()?;
     let steps = 64;
@@ -435,8 +544,8 @@ pub fn line_panels(
     panels: &[(String, Vec<Line>)],
 ) -> Result<String, ReportError> {
     let n = panels.len().max(1) as u32;
-    svg((380 * n + 20, 340), |root| {
-        let root = root.titled(title, font(16))?;
+    svg((460 * n + 20, 380), |root| {
+        let root = root.titled(title, font(TITLE_PT))?;
         let areas = root.split_evenly((1, n as usize));
         for ((panel_title, lines), area) in panels.iter().zip(areas.iter()) {
             draw_lines(area, panel_title, x_desc, y_desc, lines)?;
@@ -456,12 +565,13 @@ fn draw_lines(
     let x = padded(all().map(|p| p.0));
     let y = padded(all().map(|p| p.1).chain([0.0]));
     let mut chart = ChartBuilder::on(area)
-        .caption(title, font(14))
+        .caption(title, font(PANEL_PT))
         .margin(8)
-        .x_label_area_size(34)
-        .y_label_area_size(54)
+        .x_label_area_size(46)
+        .y_label_area_size(80)
         .build_cartesian_2d(x, y)?;
-    styled_mesh(&mut chart, 11)
+    let ticks = TickLabels::of(&chart);
+    styled_mesh(&mut chart, &ticks)
         .x_desc(x_desc)
         .y_desc(y_desc)
         .draw()?;
@@ -485,7 +595,7 @@ fn draw_lines(
     }
     chart
         .configure_series_labels()
-        .label_font(font(11))
+        .label_font(font(AXIS_PT))
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
@@ -539,6 +649,64 @@ mod tests {
         assert_eq!(total, values.len() as f64);
         assert_eq!(outline[1].1, 2.0, "0.0 and 0.05 share the first bin");
         assert_eq!(outline[outline.len() - 2].1, 2.0, "0.99 and 5.0 (clamped)");
+    }
+
+    #[test]
+    fn ticks_of_an_axis_share_the_fewest_exact_decimals() {
+        assert_eq!(tick_decimals(0.0..500.0, TICKS), 0);
+        assert_eq!(tick_decimals(0.0..30.0, TICKS), 0);
+        assert_eq!(tick_decimals(0.0..0.046, TICKS), 2);
+        assert_eq!(tick_decimals(0.0..0.027, TICKS), 3);
+        assert_eq!(tick_decimals(-0.3..0.9, TICKS), 1);
+    }
+
+    #[test]
+    fn equal_scale_gives_both_axes_the_same_units_per_pixel() {
+        let (x, y) = equal_scale(-0.5..1.3, -0.06..0.17, (800, 400));
+        let per_px = |r: &Range<f64>, px: f64| (r.end - r.start) / px;
+        assert!((per_px(&x, 800.0) - per_px(&y, 400.0)).abs() < 1e-12);
+        assert!(x.start <= -0.5 && x.end >= 1.3 && y.start <= -0.06 && y.end >= 0.17);
+        assert!((x.start + 0.5).abs() < 1e-12, "the wider axis is kept");
+    }
+
+    #[test]
+    fn plots_fit_the_text_column_and_heatmaps_are_crisp() {
+        let grid = |title: &str| Grid {
+            title: title.into(),
+            columns: 2,
+            rows: 2,
+            values: vec![Some(0.0), Some(1.0), None, Some(0.5)],
+        };
+        let svg = heatmaps(
+            "t",
+            "x",
+            "y",
+            &[grid("a"), grid("b"), grid("c")],
+            (0.0, 1.0),
+            "u",
+        )
+        .unwrap();
+        assert!(
+            svg.contains("<svg shape-rendering=\"crispEdges\" "),
+            "{}",
+            &svg[..200]
+        );
+        let width: u32 = svg
+            .split("width=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(width <= MAX_WIDTH);
+        let smallest = svg
+            .split("font-size=\"")
+            .skip(1)
+            .map(|t| t.split('"').next().unwrap().parse::<f64>().unwrap())
+            .fold(f64::INFINITY, f64::min);
+        assert!(smallest >= 12.0, "{smallest} px");
     }
 
     #[test]

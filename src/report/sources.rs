@@ -19,7 +19,8 @@ use crate::table::columns::{bools, floats, ints, strings};
 use crate::table::read_measurements;
 use crate::table::schema::{FLAGS, INKS};
 
-use super::ReportError;
+use super::{ReportError, Tolerances};
+use crate::capture::characterisation::CameraFile;
 
 /// One row of `loo.parquet`: a held-out prediction.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,6 +106,10 @@ pub struct Sources {
     pub closed_loop: Option<ClosedLoop>,
     /// `--comparison`: one `skincal compare` run.
     pub comparison: Option<ComparisonSource>,
+    /// `--camera`: a camera characterisation and where it was read from.
+    pub camera: Option<(CameraFile, PathBuf)>,
+    /// What the verification section checks its sets against.
+    pub tolerances: Tolerances,
     /// What could not be found, for the report to say.
     pub missing: Vec<String>,
 }
@@ -116,6 +121,8 @@ pub struct Locations {
     pub target_dir: Option<PathBuf>,
     pub closed_loop: Option<PathBuf>,
     pub comparison: Option<PathBuf>,
+    /// A `camera.json`, for the verification of its checker.
+    pub camera: Option<PathBuf>,
 }
 
 impl Sources {
@@ -167,6 +174,13 @@ impl Sources {
             }),
             None => None,
         };
+        let camera = match &locations.camera {
+            Some(p) => Some((
+                CameraFile::read(p).map_err(|e| ReportError::Input(e.to_string()))?,
+                p.clone(),
+            )),
+            None => None,
+        };
         Ok(Self {
             fit_dir: fit_dir.to_path_buf(),
             summary,
@@ -177,6 +191,8 @@ impl Sources {
             calibration,
             closed_loop,
             comparison,
+            camera,
+            tolerances: Tolerances::default(),
             missing,
         })
     }

@@ -560,6 +560,7 @@ fn closed_loop_seed() -> Vec<u8> {
             pixels: 1000,
             method: Some(skincal::closed_loop::appearance::APPEARANCE_METHOD.into()),
             viewing_distance_mm: Some(400.0),
+            regions: Vec::new(),
         }),
     };
     let file = ClosedLoopFile {

@@ -128,7 +128,7 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
             ("mockup.png", "calibrated mockup, as photographed"),
             (
                 "mockup-delta-e00.png",
-                "its S-CIELAB CIEDE2000 (viridis: dark purple 0, yellow ≥ 10; grey outside the compared interior; the .svg beside it has the colour bar)",
+                "its S-CIELAB CIEDE2000 (colour bar below; grey: outside the compared interior)",
             ),
         ],
         [
@@ -136,7 +136,7 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
             ("conventional.png", "conventional print, as photographed"),
             (
                 "conventional-delta-e00.png",
-                "its S-CIELAB CIEDE2000 (viridis: dark purple 0, yellow ≥ 10; grey outside the compared interior; the .svg beside it has the colour bar)",
+                "its S-CIELAB CIEDE2000 (colour bar below; grey: outside the compared interior)",
             ),
         ],
     ];
@@ -156,8 +156,31 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
             .map(|(p, c)| (p.as_slice(), c.clone()))
             .collect();
         w.page.images(&refs);
+        delta_e_colour_bar(w);
     }
     Ok(())
+}
+
+/// The colour bar of the ΔE00 maps' PNGs, under the row that shows one.
+pub(super) fn delta_e_colour_bar(w: &mut Writer) {
+    use crate::closed_loop::images::{DELTA_E_SCALE_MAX, delta_e_scale};
+    let ticks: Vec<(String, f64)> = (0..=5)
+        .map(|i| {
+            let v = DELTA_E_SCALE_MAX * i as f64 / 5.0;
+            let text = if i == 5 {
+                format!("≥ {v}")
+            } else {
+                format!("{v}")
+            };
+            (text, v)
+        })
+        .collect();
+    w.page.colour_bar(
+        &delta_e_scale(11),
+        (0.0, DELTA_E_SCALE_MAX),
+        &ticks,
+        "S-CIELAB CIEDE2000 (viridis)",
+    );
 }
 
 /// A print's appearance figures as a table row (`None` without an interior).

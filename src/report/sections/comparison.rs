@@ -5,7 +5,7 @@
 use crate::report::html::Cell;
 use crate::report::{ReportError, Sources};
 
-use super::closing::{appearance_row, mockup_rows};
+use super::closing::{appearance_row, delta_e_colour_bar, mockup_rows};
 use super::{Writer, thumbnail};
 
 /// The id of the comparison section.
@@ -83,7 +83,7 @@ pub(super) fn comparison(w: &mut Writer, sources: &Sources) -> Result<(), Report
         ),
         (
             "print-delta-e00.png",
-            "its S-CIELAB CIEDE2000 (viridis: dark purple 0, yellow ≥ 10; grey outside the compared interior; print-delta-e00.svg has the colour bar)",
+            "its S-CIELAB CIEDE2000 (colour bar below; grey: outside the compared interior)",
         ),
     ];
     let images: Vec<(Vec<u8>, String)> = wanted
@@ -101,5 +101,6 @@ pub(super) fn comparison(w: &mut Writer, sources: &Sources) -> Result<(), Report
         .map(|(p, s)| (p.as_slice(), s.clone()))
         .collect();
     w.page.images(&refs);
+    delta_e_colour_bar(w);
     Ok(())
 }

@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 
 use crate::fit::{Layer, MethodName};
-use crate::report::html::Cell;
+use crate::report::html::{Cell, Format};
 use crate::report::plots::{
     BarSeries, Grid, Line, PointGroup, Reference, ScatterPanel, grouped_bars, heatmaps,
     histogram_outline, line_panels, scatter_panels,
@@ -95,8 +95,8 @@ pub(super) fn methods(w: &mut Writer, sources: &Sources) -> Result<(), ReportErr
     let panels: Vec<ScatterPanel> = (0..4)
         .map(|c| ScatterPanel {
             title: format!("{} channel", CHANNELS[c]),
-            x_desc: "target".into(),
-            y_desc: "held-out prediction".into(),
+            x_desc: "target (CMYK 0..1)".into(),
+            y_desc: "held-out prediction (CMYK 0..1)".into(),
             groups: Layer::BOTH
                 .iter()
                 .map(|&l| PointGroup {
@@ -154,7 +154,7 @@ pub(super) fn methods(w: &mut Writer, sources: &Sources) -> Result<(), ReportErr
             "hemoglobin level index",
             chunk,
             (0.0, max_error),
-            "patch RMSE",
+            "patch RMSE (CMYK 0..1)",
         )?;
         w.plot(
             &format!("error-maps-{}", i + 1),
@@ -226,8 +226,9 @@ fn score_rows(sources: &Sources) -> Vec<Vec<Cell>> {
             }
             match figures {
                 Some(f) => {
-                    row.push(Cell::number(key("fit_seconds"), f.fit_seconds, 3));
-                    row.push(Cell::number(key("cv_seconds"), f.cv_seconds, 3));
+                    let seconds = Format::Significant(3);
+                    row.push(Cell::formatted(key("fit_seconds"), f.fit_seconds, seconds));
+                    row.push(Cell::formatted(key("cv_seconds"), f.cv_seconds, seconds));
                 }
                 None => row.extend([Cell::text(""), Cell::text("")]),
             }
@@ -249,19 +250,24 @@ fn regression_diagnostics(w: &mut Writer, sources: &Sources) {
             rows.push(vec![
                 Cell::text(method.to_string()),
                 Cell::text(layer.name()),
-                Cell::number(key("features"), diag.features as f64, 0),
-                Cell::number(key("effective_rank"), diag.effective_rank as f64, 0),
-                match diag.condition_number {
-                    Some(c) => Cell::number(key("condition_number"), c, 1),
-                    None => Cell::text("∞"),
-                },
-                Cell::number(key("lambda"), diag.lambda, 6),
+                Cell::formatted(key("features"), diag.features as f64, Format::Integer),
+                Cell::formatted(
+                    key("effective_rank"),
+                    diag.effective_rank as f64,
+                    Format::Integer,
+                ),
+                Cell::formatted(
+                    key("condition_number"),
+                    diag.condition_number.unwrap_or(f64::INFINITY),
+                    Format::Scientific(2),
+                ),
+                Cell::formatted(key("lambda"), diag.lambda, Format::Scientific(2)),
             ]);
         }
     }
     w.page.heading("What the regressions saw");
     w.page.paragraph(
-        "The log features of one pigment layer are collinear by construction (they are multiples of one concentration), so the design has effective rank 1 and the ridge term decides the split between them.",
+        "The log features of one pigment layer are collinear by construction (they are multiples of one concentration), so the design has effective rank 1 and the ridge term decides the split between them. A condition number near 1e15 or above (1/ε of double precision) is singular in floating point, ∞ exactly singular.",
     );
     w.page.table(
         "regression-table",
@@ -440,13 +446,21 @@ pub(super) fn statistics(w: &mut Writer, sources: &Sources) {
                 Some(test) => row.extend([
                     Cell::number(key("mean_difference"), test.mean_difference, 5),
                     Cell::number(key("t"), test.t, 2),
-                    Cell::number(key("df"), test.df, 1),
-                    Cell::number(key("p"), test.p, 4),
+                    Cell::formatted(
+                        key("df"),
+                        test.df,
+                        if test.df.fract() == 0.0 {
+                            Format::Integer
+                        } else {
+                            Format::Fixed(1)
+                        },
+                    ),
+                    Cell::formatted(key("p"), test.p, Format::PValue),
                 ]),
                 None => row.extend((0..4).map(|_| Cell::text("—"))),
             }
             row.push(match c.p_holm {
-                Some(p) => Cell::number(key("p_holm"), p, 4),
+                Some(p) => Cell::formatted(key("p_holm"), p, Format::PValue),
                 None => Cell::text("—"),
             });
             let verdict = match (&c.better, c.significant) {

@@ -5,6 +5,8 @@ mod comparison;
 pub use comparison::COMPARISON_SECTION;
 mod inputs;
 mod methods;
+mod verification;
+pub use verification::VERIFICATION_SECTION;
 
 use std::path::Path;
 
@@ -42,6 +44,7 @@ pub(super) fn build(sources: &Sources) -> Result<Report, ReportError> {
         closing::closed_loop(&mut w, sources)?;
     }
     comparison::comparison(&mut w, sources)?;
+    verification::verification(&mut w, sources);
     let s = &sources.summary;
     let subtitle = format!(
         "{} · fit of {} patches on {} by {} · best method: {}",
