@@ -340,17 +340,28 @@ pub(crate) mod tests {
         }
     }
 
-    #[test]
-    fn parses_back_with_the_right_counts() {
+    /// The default 30 × 30 layout with both layers' inks through the
+    /// fallback conversion (levels 0 to 0.87 density units).
+    fn test_chart() -> (
+        Layout,
+        Vec<LayerInk>,
+        Vec<LayerInk>,
+        crate::color::CmykConverter,
+    ) {
         use crate::chart::inks::layer_inks;
         use crate::chart::spec::ChartSpec;
-        use crate::color::CmykConverter;
         let spec = ChartSpec::default_spec();
         let layout = Layout::new(&spec.layout, 30, 30).unwrap();
         let levels: Vec<f64> = (0..30).map(|i| i as f64 * 0.03).collect();
-        let conv = CmykConverter::fallback();
+        let conv = crate::color::CmykConverter::fallback();
         let mel = layer_inks(&levels, [0.4143, 0.357, 0.8372], &conv);
         let hem = layer_inks(&levels, [0.2988, 0.6838, 0.6657], &conv);
+        (layout, mel, hem, conv)
+    }
+
+    #[test]
+    fn parses_back_with_the_right_counts() {
+        let (layout, mel, hem, _) = test_chart();
         let text = write_ti1(&layout, &mel, &hem, "skincal test", "2026-12-12T00:00:00Z");
         let c = read_cgats(&text);
         assert_eq!(c.header["NUMBER_OF_SETS"], "900");
@@ -371,15 +382,7 @@ pub(crate) mod tests {
 
     #[test]
     fn a_layer_target_has_argylls_three_tables_and_expected_colours() {
-        use crate::chart::inks::layer_inks;
-        use crate::chart::spec::ChartSpec;
-        use crate::color::CmykConverter;
-        let spec = ChartSpec::default_spec();
-        let layout = Layout::new(&spec.layout, 30, 30).unwrap();
-        let levels: Vec<f64> = (0..30).map(|i| i as f64 * 0.03).collect();
-        let conv = CmykConverter::fallback();
-        let mel = layer_inks(&levels, [0.4143, 0.357, 0.8372], &conv);
-        let hem = layer_inks(&levels, [0.2988, 0.6838, 0.6657], &conv);
+        let (layout, mel, hem, conv) = test_chart();
         let stamp = ("skincal test", "2026-12-12T00:00:00Z");
         let text = write_layer_ti1(&layout, &mel, &hem, "melanin", conv.expected(), stamp);
         assert_eq!(text.matches("CTI1\n").count(), 3, "{text}");

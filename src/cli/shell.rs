@@ -23,8 +23,14 @@ pub struct CompletionsArgs {
 /// Runs `skincal completions`.
 pub fn run_completions(args: CompletionsArgs, _ui: &Ui) -> Result<(), Failure> {
     let mut cmd = super::Cli::command();
-    clap_complete::generate(args.shell, &mut cmd, "skincal", &mut std::io::stdout());
-    Ok(())
+    // Generated into memory first: clap_complete panics on a failed write,
+    // and a reader that stops early (`| head`) is no error of ours.
+    let mut script = Vec::new();
+    clap_complete::generate(args.shell, &mut cmd, "skincal", &mut script);
+    match std::io::Write::write_all(&mut std::io::stdout().lock(), &script) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure::internal(e)),
+        _ => Ok(()),
+    }
 }
 
 /// Write the manual pages: skincal.1 and one page per command

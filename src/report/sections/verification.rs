@@ -11,7 +11,7 @@
 use crate::closed_loop::regions::srgb_of_lab;
 use crate::closed_loop::{MockupComparison, RegionColour};
 use crate::color::colorimetry::LabWhite;
-use crate::report::html::{Cell, Format};
+use crate::report::html::{Cell, Format, shown};
 use crate::report::{Sources, Tolerances};
 
 use super::Writer;
@@ -174,7 +174,7 @@ pub(super) fn verification(w: &mut Writer, sources: &Sources) {
         w.page.heading(&s.title);
         let mut readings: Vec<&Reading> = s.readings.iter().collect();
         readings.sort_by(|a, b| b.delta_e00.total_cmp(&a.delta_e00));
-        let lab = |l: &[f64; 3]| format!("{:.1}, {:.1}, {:.1}", l[0], l[1], l[2]);
+        let lab = |l: &[f64; 3]| l.map(|v| shown(v, Format::Fixed(1))).join(", ");
         let rows: Vec<Vec<Cell>> = readings
             .iter()
             .map(|r| {
