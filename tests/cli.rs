@@ -244,6 +244,36 @@ fn demo_runs_on_the_embedded_default() {
         assert!(html.contains(&key), "{key}");
     }
     assert!(out.join("report-plots/04-loo-rmse.svg").is_file());
+    // The verification: every print's 24 regions and the camera's checker,
+    // the mockup's mean region ΔE00 as closed-loop.json's regions give it.
+    for table in [
+        "verification-closed_loop-comparison",
+        "verification-closed_loop-conventional",
+        "verification-closed_loop-floor",
+        "verification-camera",
+    ] {
+        let at = html.find(&format!("id=\"{table}\"")).expect(table);
+        let rows = html[at..html[at..].find("</table>").unwrap() + at]
+            .matches("<tr>")
+            .count();
+        assert_eq!(rows, 1 + 24, "{table}");
+    }
+    let regions = closed["comparison"]["appearance"]["regions"]
+        .as_array()
+        .unwrap();
+    let mean = regions
+        .iter()
+        .map(|r| r["delta_e00"].as_f64().unwrap())
+        .sum::<f64>()
+        / regions.len() as f64;
+    let key = "data-key=\"verification/closed_loop/comparison/mean\" data-value=\"";
+    let shown: f64 = html[html.find(key).unwrap() + key.len()..]
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((shown - mean).abs() < 1e-12, "{shown} vs {mean}");
     // One `compare` run as a section of its own, with its images.
     let page = dir.path().join("compare-report.html");
     let o = skincal(&[
@@ -258,6 +288,10 @@ fn demo_runs_on_the_embedded_default() {
     let html = std::fs::read_to_string(&page).unwrap();
     let id = skincal::report::COMPARISON_SECTION;
     assert!(html.contains(&format!("<section id=\"{id}\">")), "{id}");
+    assert!(
+        html.contains("id=\"verification-comparison\""),
+        "its regions verified"
+    );
     let mockup =
         skincal::closed_loop::ComparisonFile::read(&out.join("mockup-compare/comparison.json"))
             .unwrap();
