@@ -92,7 +92,12 @@ pub fn load_rgb(path: &Path, what: &'static str) -> Result<RgbImage, CaptureErro
                 .collect(),
             file_bits: 8,
         },
-        DynamicImage::ImageRgb16(_) | DynamicImage::ImageRgba16(_) => Samples::U16 {
+        // Moved, not copied (`to_rgb16` clones: 120 MB for a 20 Mpx photo).
+        DynamicImage::ImageRgb16(buffer) => Samples::U16 {
+            data: buffer.into_raw(),
+            file_bits: 16,
+        },
+        DynamicImage::ImageRgba16(_) => Samples::U16 {
             data: img.to_rgb16().into_raw(),
             file_bits: 16,
         },

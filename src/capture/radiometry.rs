@@ -71,24 +71,23 @@ pub fn box_filter_rgb(
     let norm = 1.0 / (2 * r + 1) as f64;
     let ri = r as isize;
     let clamp = |k: isize, n: usize| k.clamp(0, n as isize - 1) as usize;
-    // Along x, row by row in parallel: a running sum per channel.
-    let mut along_x = vec![0.0f32; w * h * 3];
-    along_x
-        .par_chunks_mut(w * 3)
-        .enumerate()
-        .for_each(|(y, out)| {
-            let at = |x: isize, c: usize| value((y * w + clamp(x, w)) * 3 + c) as f64;
-            for c in 0..3 {
-                let mut sum: f64 = (-ri..=ri).map(|k| at(k, c)).sum();
-                for x in 0..w {
-                    out[x * 3 + c] = (sum * norm) as f32;
-                    let x = x as isize;
-                    sum += at(x + ri + 1, c) - at(x - ri, c);
-                }
+    // Along x, one row: a running sum per channel.
+    let along_x = |y: usize, out: &mut [f32]| {
+        let at = |x: isize, c: usize| value((y * w + clamp(x, w)) * 3 + c) as f64;
+        for c in 0..3 {
+            let mut sum: f64 = (-ri..=ri).map(|k| at(k, c)).sum();
+            for x in 0..w {
+                out[x * 3 + c] = (sum * norm) as f32;
+                let x = x as isize;
+                sum += at(x + ri + 1, c) - at(x - ri, c);
             }
-        });
-    // Along y, in bands of rows in parallel: each band starts its running
-    // sums over the 2r + 1 rows around its first row.
+        }
+    };
+    // Along y, in bands of rows in parallel: each band filters along x the
+    // rows it reaches (its own and r on either side, edges clamped) into a
+    // buffer of its own, then starts its running sums over the 2r + 1 rows
+    // around its first row. No image-sized intermediate: a 20 Mpx white
+    // reference used to need a 240 MB one.
     let band = (8 * r).max(64);
     let mut smoothed = vec![0.0f32; w * h * 3];
     smoothed
@@ -96,7 +95,17 @@ pub fn box_filter_rgb(
         .enumerate()
         .for_each(|(b, out)| {
             let y0 = b * band;
-            let row = |y: isize| &along_x[clamp(y, h) * w * 3..(clamp(y, h) + 1) * w * 3];
+            let rows = out.len() / (w * 3);
+            // Rows y0 - r ..= y0 + rows + r, clamped to the image.
+            let reach = rows + 2 * r + 1;
+            let mut filtered = vec![0.0f32; reach * w * 3];
+            for (k, line) in filtered.chunks_mut(w * 3).enumerate() {
+                along_x(clamp(y0 as isize - ri + k as isize, h), line);
+            }
+            let row = |y: isize| {
+                let k = (y - (y0 as isize - ri)) as usize;
+                &filtered[k * w * 3..(k + 1) * w * 3]
+            };
             let mut sum = vec![0.0f64; w * 3];
             for k in -ri..=ri {
                 for (s, v) in sum.iter_mut().zip(row(y0 as isize + k)) {
@@ -126,9 +135,12 @@ pub fn box_filter(image: &RgbImage, r: usize) -> RgbImage {
     let smoothed = box_filter_rgb(w, h, r, |i| image.normalised(i));
     let samples = match &image.samples {
         Samples::U16 { file_bits, .. } => Samples::U16 {
+            // Rounded half up (what `round` does for these non-negative
+            // values) without a libm call per sample, in parallel: 60 M
+            // samples for a 20 Mpx white reference.
             data: smoothed
-                .iter()
-                .map(|v| (v * 65535.0).round().clamp(0.0, 65535.0) as u16)
+                .par_iter()
+                .map(|v| (v * 65535.0 + 0.5).clamp(0.0, 65535.0) as u16)
                 .collect(),
             file_bits: *file_bits,
         },
@@ -139,6 +151,46 @@ pub fn box_filter(image: &RgbImage, r: usize) -> RgbImage {
         height: h,
         samples,
     }
+}
+
+/// [`linear_light`] of 16-bit codes with a 16-bit white reference and
+/// dark frame (or none), the camera's usual files: the same arithmetic,
+/// with the per-sample choices of file kind taken once, so that the
+/// 60 M samples of a 20 Mpx photo take a third of the time.
+/// `table[code]` is a code's decoded level and whether it is saturated.
+fn linear_light_u16(
+    image: &[u16],
+    white: &[u16],
+    dark: Option<&[u16]>,
+    table: &[(f32, bool)],
+    r: &Radiometry,
+) -> Vec<[f32; 3]> {
+    let mut out = vec![[0.0f32; 3]; image.len() / 3];
+    const CHUNK: usize = 1 << 14;
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(chunk, pixels)| {
+            let first = 3 * chunk * CHUNK;
+            for (p, pixel) in pixels.iter_mut().enumerate() {
+                for (c, v) in pixel.iter_mut().enumerate() {
+                    let i = first + 3 * p + c;
+                    let (level, saturated) = table[image[i] as usize];
+                    let (w, white_saturated) = table[white[i] as usize];
+                    let d = dark.map_or(0.0, |d| table[d[i] as usize].0);
+                    *v = if saturated || white_saturated || w - d <= 0.0 {
+                        f32::NAN
+                    } else {
+                        let v = r.white_reflectance * (level - d) / (w - d);
+                        if v > r.eps && v.is_finite() {
+                            v
+                        } else {
+                            f32::NAN
+                        }
+                    };
+                }
+            }
+        });
+    out
 }
 
 /// Densities of every pixel of an image, NaN where masked.
@@ -502,6 +554,18 @@ pub fn linear_light(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, C
             (r.transfer.to_linear(x), x >= r.saturation)
         })
         .collect();
+    if let (Samples::U16 { data, .. }, WhiteReference::Image(w)) = (&image.samples, &r.white)
+        && let Samples::U16 { data: white, .. } = &w.samples
+    {
+        let dark = match r.dark.as_ref().map(|d| &d.samples) {
+            None => Some(None),
+            Some(Samples::U16 { data, .. }) => Some(Some(data.as_slice())),
+            Some(Samples::F32(_)) => None,
+        };
+        if let Some(dark) = dark {
+            return Ok(linear_light_u16(data, white, dark, &table, r));
+        }
+    }
     let sample = |img: &RgbImage, i: usize| -> (f32, bool) {
         match &img.samples {
             Samples::U16 { data, .. } => table[data[i] as usize],
@@ -633,6 +697,35 @@ mod tests {
 
     /// The direct flat field is `exp(-density)` on every path, masked where
     /// the densities are.
+    /// Over several bands of rows, the separable running sums equal the
+    /// direct mean over each clamped box.
+    #[test]
+    fn the_box_filter_is_the_mean_over_each_clamped_box() {
+        let (w, h, r) = (9usize, 150usize, 2usize);
+        let value = |i: usize| ((i * 7919) % 1009) as f32 / 1009.0;
+        let out = box_filter_rgb(w, h, r, value);
+        let clamp = |k: isize, n: usize| k.clamp(0, n as isize - 1) as usize;
+        for y in 0..h {
+            for x in 0..w {
+                for c in 0..3 {
+                    let mut sum = 0.0f64;
+                    for dy in -(r as isize)..=r as isize {
+                        for dx in -(r as isize)..=r as isize {
+                            let (u, v) = (clamp(x as isize + dx, w), clamp(y as isize + dy, h));
+                            sum += value((v * w + u) * 3 + c) as f64;
+                        }
+                    }
+                    let direct = sum / ((2 * r + 1) * (2 * r + 1)) as f64;
+                    let got = out[(y * w + x) * 3 + c] as f64;
+                    assert!(
+                        (got - direct).abs() < 1e-5,
+                        "({x}, {y}, {c}): {got} vs {direct}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn linear_light_is_the_light_of_the_densities() {
         let (w, h) = (61, 40);

@@ -5,6 +5,8 @@
 //! over each original pixel's footprint and compared with the original
 //! without its shading through S-CIELAB ([`super::appearance`]).
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 
 use crate::capture::radiometry::{box_filter, box_filter_rgb, densities, linear_light};
@@ -105,40 +107,30 @@ impl PhotoLight {
         })
     }
 
-    /// Columns `x0..x1` and rows `y0..y1` (within the photo) as a photo of their own.
-    /// `None` when that is the whole photo.
-    fn crop(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> Option<PhotoLight> {
-        if (x0, y0, x1, y1) == (0, 0, self.width, self.height) {
-            return None;
-        }
-        let rgb = (y0..y1)
-            .flat_map(|y| {
-                self.rgb[y * self.width + x0..y * self.width + x1]
-                    .iter()
-                    .copied()
-            })
-            .collect();
-        Some(PhotoLight {
-            width: x1 - x0,
-            height: y1 - y0,
-            rgb,
-        })
-    }
-
-    /// The light box-filtered over `(2 r + 1)²` pixels, interleaved RGB;
-    /// NaN wherever the box holds a masked pixel.
-    fn box_mean(&self, r: usize) -> Vec<f32> {
-        let (w, h) = (self.width, self.height);
+    /// The light of columns `xs` and rows `ys` (within the photo)
+    /// box-filtered over `(2 r + 1)²` pixels, edges of that window clamped,
+    /// interleaved RGB, row-major over the window; NaN wherever the box
+    /// holds a masked pixel. Read in place: no copy of the window.
+    fn box_mean(&self, xs: Range<usize>, ys: Range<usize>, r: usize) -> Vec<f32> {
+        let (w, h) = (xs.len(), ys.len());
+        let at =
+            |i: usize| self.rgb[(ys.start + i / 3 / w) * self.width + xs.start + i / 3 % w][i % 3];
         if r == 0 || w == 0 || h == 0 {
-            return self.rgb.iter().flatten().copied().collect();
+            return (0..3 * w * h).map(at).collect();
         }
         let mut mean = box_filter_rgb(w, h, r, |i| {
-            let v = self.rgb[i / 3][i % 3];
+            let v = at(i);
             if v.is_nan() { 0.0 } else { v }
         });
-        if self.rgb.par_iter().any(|p| p.iter().any(|v| v.is_nan())) {
+        let any_masked = ys.clone().into_par_iter().any(|y| {
+            self.rgb[y * self.width + xs.start..y * self.width + xs.end]
+                .iter()
+                .flatten()
+                .any(|v| v.is_nan())
+        });
+        if any_masked {
             // Where the box reaches a masked pixel, the mean is not the print's.
-            let holes = box_filter_rgb(w, h, r, |i| f32::from(self.rgb[i / 3][i % 3].is_nan()));
+            let holes = box_filter_rgb(w, h, r, |i| f32::from(at(i).is_nan()));
             for (m, n) in mean.iter_mut().zip(holes) {
                 if n > 0.0 {
                     *m = f32::NAN;
@@ -170,12 +162,15 @@ fn print_maps_on_grid(
     // neighbour to spare, so every value sampled is what averaging the
     // whole photo gives.
     let [x0, y0, x1, y1] = footprint(&to_photo, [w, h], smooth_px + 2, light);
-    let cropped = light.crop(x0, y0, x1, y1);
-    let crop = cropped.as_ref().unwrap_or(light);
-    let mean = crop.box_mean(smooth_px);
+    let (crop_width, crop_height) = (x1 - x0, y1 - y0);
+    let mean = light.box_mean(x0..x1, y0..y1, smooth_px);
     let decomposer = Decomposer::new(basis);
     let concentrations = |j: usize| {
         let v = [mean[3 * j], mean[3 * j + 1], mean[3 * j + 2]];
+        // A box that met a masked pixel has no colour (`max` would turn NaN into eps).
+        if v.iter().any(|v| v.is_nan()) {
+            return [f32::NAN; 3];
+        }
         decomposer.concentrations(v.map(|v| -v.max(DEFAULT_DENSITY_EPS).ln()))
     };
     let at: Vec<[f32; 3]> = (0..w * h)
@@ -183,7 +178,7 @@ fn print_maps_on_grid(
         .map(|i| {
             let [u, v] = to_photo((i % w) as f64, (i / w) as f64);
             let (u, v) = (u - x0 as f64, v - y0 as f64);
-            sample_n(crop.width, crop.height, concentrations, u, v)
+            sample_n(crop_width, crop_height, concentrations, u, v)
                 .map_or([f32::NAN; 3], |c| c.map(|x| x as f32))
         })
         .collect();

@@ -155,28 +155,41 @@ fn gaussian(fwhm_px: f64, radius: usize) -> Vec<f64> {
 /// interior anyway).
 fn convolve_separable(plane: &[f64], width: usize, height: usize, kernel: &[f64]) -> Vec<f64> {
     let r = kernel.len() / 2;
+    let width = width.max(1);
+    // Along x: each tap adds its weight times the line shifted by it, over
+    // the outputs whose tap falls inside the line (taps past an edge are
+    // left out). Contiguous multiply-adds, which the compiler vectorises.
     let mut rows = vec![0.0; plane.len()];
-    rows.par_chunks_mut(width.max(1))
-        .zip(plane.par_chunks(width.max(1)))
+    rows.par_chunks_mut(width)
+        .zip(plane.par_chunks(width))
         .for_each(|(out, line)| {
-            for (x, o) in out.iter_mut().enumerate() {
-                let lo = x.saturating_sub(r);
-                let hi = (x + r).min(width - 1);
-                *o = (lo..=hi).map(|k| line[k] * kernel[k + r - x]).sum();
+            for (t, &weight) in kernel.iter().enumerate() {
+                // out[x] += weight · line[x + t − r]
+                let (lo, hi) = (
+                    r.saturating_sub(t),
+                    (width + r).saturating_sub(t).min(width),
+                );
+                if lo >= hi {
+                    continue;
+                }
+                let from = lo + t - r;
+                for (o, v) in out[lo..hi].iter_mut().zip(&line[from..from + hi - lo]) {
+                    *o += weight * v;
+                }
             }
         });
+    // Along y: each output row adds the weighted rows within the kernel.
     let mut out = vec![0.0; plane.len()];
-    out.par_chunks_mut(width.max(1))
-        .enumerate()
-        .for_each(|(y, line)| {
-            let lo = y.saturating_sub(r);
-            let hi = (y + r).min(height - 1);
-            for (x, o) in line.iter_mut().enumerate() {
-                *o = (lo..=hi)
-                    .map(|k| rows[k * width + x] * kernel[k + r - y])
-                    .sum();
+    out.par_chunks_mut(width).enumerate().for_each(|(y, line)| {
+        let lo = y.saturating_sub(r);
+        let hi = (y + r).min(height - 1);
+        for k in lo..=hi {
+            let weight = kernel[k + r - y];
+            for (o, v) in line.iter_mut().zip(&rows[k * width..(k + 1) * width]) {
+                *o += weight * v;
             }
-        });
+        }
+    });
     out
 }
 
@@ -221,6 +234,35 @@ fn inverse(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
 mod tests {
     use super::*;
     use crate::color::appearance::{delta_e00, lab_of_linear_rgb};
+
+    #[test]
+    fn the_separable_convolution_is_the_direct_sum_with_edges_left_out() {
+        let (w, h) = (13, 9);
+        let plane: Vec<f64> = (0..w * h).map(|i| ((i * 37 % 23) as f64).sin()).collect();
+        let kernel = [0.1, 0.2, 0.4, 0.2, 0.1];
+        let r = 2isize;
+        let out = convolve_separable(&plane, w, h, &kernel);
+        for y in 0..h as isize {
+            for x in 0..w as isize {
+                let mut direct = 0.0;
+                for dy in -r..=r {
+                    for dx in -r..=r {
+                        let (u, v) = (x + dx, y + dy);
+                        if (0..w as isize).contains(&u) && (0..h as isize).contains(&v) {
+                            direct += kernel[(dx + r) as usize]
+                                * kernel[(dy + r) as usize]
+                                * plane[v as usize * w + u as usize];
+                        }
+                    }
+                }
+                let got = out[y as usize * w + x as usize];
+                assert!(
+                    (got - direct).abs() < 1e-12,
+                    "({x}, {y}): {got} vs {direct}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn every_channel_kernel_sums_to_one() {
