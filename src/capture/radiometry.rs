@@ -59,21 +59,21 @@ impl Radiometry {
     }
 }
 
-/// The box filter of [`box_filter`] over any interleaved RGB source:
-/// `value(i)` is sample `i` (pixel `i / 3`, channel `i % 3`) of a `w × h`
-/// image (`w`, `h` ≥ 1); returns the filtered samples, interleaved.
+/// The box filter of [`box_filter`] over any RGB source: `value(x, y, c)`
+/// is channel `c` of pixel `(x, y)` of a `w × h` image (`w`, `h` ≥ 1);
+/// returns the filtered samples, interleaved.
 pub fn box_filter_rgb(
     w: usize,
     h: usize,
     r: usize,
-    value: impl Fn(usize) -> f32 + Sync,
+    value: impl Fn(usize, usize, usize) -> f32 + Sync,
 ) -> Vec<f32> {
     let norm = 1.0 / (2 * r + 1) as f64;
     let ri = r as isize;
     let clamp = |k: isize, n: usize| k.clamp(0, n as isize - 1) as usize;
     // Along x, one row: a running sum per channel.
     let along_x = |y: usize, out: &mut [f32]| {
-        let at = |x: isize, c: usize| value((y * w + clamp(x, w)) * 3 + c) as f64;
+        let at = |x: isize, c: usize| value(clamp(x, w), y, c) as f64;
         for c in 0..3 {
             let mut sum: f64 = (-ri..=ri).map(|k| at(k, c)).sum();
             for x in 0..w {
@@ -132,7 +132,7 @@ pub fn box_filter(image: &RgbImage, r: usize) -> RgbImage {
     if r == 0 || w == 0 || h == 0 {
         return image.clone();
     }
-    let smoothed = box_filter_rgb(w, h, r, |i| image.normalised(i));
+    let smoothed = box_filter_rgb(w, h, r, |x, y, c| image.normalised((y * w + x) * 3 + c));
     let samples = match &image.samples {
         Samples::U16 { file_bits, .. } => Samples::U16 {
             // Rounded half up (what `round` does for these non-negative
@@ -703,7 +703,7 @@ mod tests {
     fn the_box_filter_is_the_mean_over_each_clamped_box() {
         let (w, h, r) = (9usize, 150usize, 2usize);
         let value = |i: usize| ((i * 7919) % 1009) as f32 / 1009.0;
-        let out = box_filter_rgb(w, h, r, value);
+        let out = box_filter_rgb(w, h, r, |x, y, c| value((y * w + x) * 3 + c));
         let clamp = |k: isize, n: usize| k.clamp(0, n as isize - 1) as usize;
         for y in 0..h {
             for x in 0..w {

@@ -114,12 +114,14 @@ impl PhotoLight {
     fn box_mean(&self, xs: Range<usize>, ys: Range<usize>, r: usize) -> Vec<f32> {
         let (w, h) = (xs.len(), ys.len());
         let at =
-            |i: usize| self.rgb[(ys.start + i / 3 / w) * self.width + xs.start + i / 3 % w][i % 3];
+            |x: usize, y: usize, c: usize| self.rgb[(ys.start + y) * self.width + xs.start + x][c];
         if r == 0 || w == 0 || h == 0 {
-            return (0..3 * w * h).map(at).collect();
+            return (0..3 * w * h)
+                .map(|i| at(i / 3 % w, i / 3 / w, i % 3))
+                .collect();
         }
-        let mut mean = box_filter_rgb(w, h, r, |i| {
-            let v = at(i);
+        let mut mean = box_filter_rgb(w, h, r, |x, y, c| {
+            let v = at(x, y, c);
             if v.is_nan() { 0.0 } else { v }
         });
         let any_masked = ys.clone().into_par_iter().any(|y| {
@@ -130,7 +132,7 @@ impl PhotoLight {
         });
         if any_masked {
             // Where the box reaches a masked pixel, the mean is not the print's.
-            let holes = box_filter_rgb(w, h, r, |i| f32::from(at(i).is_nan()));
+            let holes = box_filter_rgb(w, h, r, |x, y, c| f32::from(at(x, y, c).is_nan()));
             for (m, n) in mean.iter_mut().zip(holes) {
                 if n > 0.0 {
                     *m = f32::NAN;
