@@ -228,6 +228,23 @@ fn demo_runs_on_the_embedded_default() {
             "{pigment}: {closed}"
         );
     }
+    // The metric's floor (the mockup against a second photo of itself, as
+    // the demo photographs its prints): ΔE00 mean < 0.3 and both maps
+    // within 1 % of the original's range, well below the mockup's errors.
+    let floor = &closed["floor"];
+    assert!(
+        floor["appearance"]["mean"].as_f64().unwrap() < 0.3,
+        "{floor}"
+    );
+    for pigment in ["melanin", "hemoglobin"] {
+        let rmse = |m: &serde_json::Value| m["maps"][pigment]["rmse_percent_of_range"].as_f64();
+        let floor_rmse = rmse(floor).unwrap();
+        assert!(floor_rmse < 1.0, "{pigment}: {floor}");
+        assert!(
+            floor_rmse < rmse(&closed["comparison"]).unwrap() / 3.0,
+            "{pigment}"
+        );
+    }
     // The report has every section, the closed loop included, with its figures.
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     for id in skincal::report::SECTIONS

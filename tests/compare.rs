@@ -172,8 +172,10 @@ fn finds_a_print_job_by_its_marks_at_any_rotation() {
 /// Its appearance floor is far below a just-noticeable difference, and its
 /// map floor below what it measures of the print against its original (so
 /// that figure is the print's, not the metric's noise). The map floor of
-/// this 1600 × 1200 camera is not below 1 % of range (the compare issue's
-/// aim; see the README for the figures measured).
+/// this small job at half the printer's resolution, photographed with the
+/// industrial sensor at 1600 × 1200, is not below 1 % of range; the demo's
+/// prints, photographed with the studio sensor at 2400 × 1800, are (the
+/// demo test asserts it; the README gives the figures).
 #[test]
 fn a_print_against_a_second_photo_of_itself_is_the_metric_floor() {
     let dir = tempfile::tempdir().unwrap();

@@ -366,7 +366,10 @@ fn characterise_camera(dir: &Path, seed: &str, ui: &Ui) -> Result<(), Failure> {
 }
 
 /// `simulate print-photo` of the job in `print` into `photo` as the demo
-/// photographs its prints (1600 × 1200, 90 % of the frame), with `extra`.
+/// photographs its prints (2400 × 1800, 90 % of the frame, the studio
+/// sensor the skin photo is taken with: with the 12-bit industrial one at
+/// 1600 × 1200 the metric's own floor was 2.2 % of the maps' range, above
+/// the 1 % the comparison needs), with `extra`.
 fn print_photo_args(print: &Path, photo: &Path, seed: &str, extra: &[&str]) -> Vec<String> {
     let mut args = vec![
         "simulate",
@@ -374,7 +377,9 @@ fn print_photo_args(print: &Path, photo: &Path, seed: &str, extra: &[&str]) -> V
         "--target",
         &s(&print.join("manifest.json")),
         "--camera-size",
-        "1600x1200",
+        "2400x1800",
+        "--sensor",
+        "studio",
         "--fill",
         "0.9",
         "--seed",

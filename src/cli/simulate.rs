@@ -7,6 +7,7 @@ use clap::{Args, Subcommand};
 use skincal::io::{utc_timestamp, write_all_atomic};
 use skincal::sim::characterisation::{FILE_STEM, characterise};
 use skincal::sim::checker_photo::{CheckerPhotoOptions, photograph_checker};
+use skincal::sim::noise::SensorNoise;
 use skincal::sim::photo_files::{
     checker_photo_files, print_and_photograph_job, print_photo_files, skin_photo_files,
 };
@@ -85,12 +86,22 @@ struct SkinArgs {
     output: PathBuf,
 }
 
+/// The virtual camera's sensor model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Sensor {
+    /// 12-bit, 20 000 e⁻ full well, one exposure (the default).
+    Industrial,
+    /// 14-bit, 100 000 e⁻ effective full well (four averaged exposures).
+    Studio,
+}
+
 /// Print a target on the virtual printer and photograph it (chart, white reference, dark frame).
 ///
 /// Reads the target's real 1-bit plates, mixes the inks spectrally (Demichel /
 /// Yule-Nielsen within a layer, double pass over the white ink, lateral blur
 /// under clear layers, banding, missing-nozzle streaks, registration error)
-/// and photographs the print with a 12-bit camera under D65-like light
+/// and photographs the print with a 12-bit camera (`--sensor studio`: the
+/// 14-bit one the virtual skin photos are taken with) under D65-like light
 /// (vignetting, uneven light, noise, rotation and perspective).
 #[derive(Debug, Args)]
 #[command(
@@ -129,6 +140,12 @@ struct PrintPhotoArgs {
     /// Photograph without cross-polarisers (specular glare appears).
     #[arg(long)]
     no_polariser: bool,
+
+    /// The camera's sensor: industrial (12-bit, 20 000 e⁻ full well, one
+    /// exposure) or studio (14-bit, 100 000 e⁻: four averaged exposures of
+    /// a 25 000 e⁻ sensor, as the virtual skin photos are taken).
+    #[arg(long, value_enum, default_value_t = Sensor::Industrial)]
+    sensor: Sensor,
 
     /// Seed of the defects and the noise.
     #[arg(long, default_value_t = 1)]
@@ -289,6 +306,10 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
         options.placement.offset = o;
     }
     options.camera.cross_polarised = !args.no_polariser;
+    options.camera.noise = match args.sensor {
+        Sensor::Industrial => SensorNoise::industrial_12bit(),
+        Sensor::Studio => SensorNoise::studio_14bit(),
+    };
 
     ui.step("printing and photographing");
     let (manifest, photo) = print_and_photograph_job(&args.target, &options)?;
