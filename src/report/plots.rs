@@ -409,11 +409,12 @@ pub fn coloured_scatter_with_arrows(
             let colour = series_colour(k);
             chart.draw_series(LineSeries::new([(0.0, 0.0), a.tip], colour.stroke_width(3)))?;
             chart.draw_series([Circle::new(a.tip, 5, colour.filled())])?;
-            chart.draw_series([Text::new(
-                a.label.clone(),
-                a.tip,
-                font(AXIS_PT).color(&colour),
-            )])?;
+            // Labelled beside the tip on the side away from the origin's
+            // horizontal (above an arrow that rises, below one that does
+            // not), where the patches' fan is not.
+            let offset = if a.tip.1 > 0.0 { (-24, -28) } else { (6, 10) };
+            chart.draw_series([EmptyElement::at(a.tip)
+                + Text::new(a.label.clone(), offset, font(AXIS_PT).color(&colour))])?;
         }
         Ok(())
     })
