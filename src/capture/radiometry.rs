@@ -153,6 +153,24 @@ pub fn box_filter(image: &RgbImage, r: usize) -> RgbImage {
     }
 }
 
+/// One sample of [`linear_light`]: `white_reflectance · (level − dark) /
+/// (white − dark)` of a decoded `level`, NaN where it or the white
+/// (`None`) is saturated, where the white is not above the dark, and where
+/// the result is not above `eps`.
+fn flat_field(level: f32, saturated: bool, white: Option<f32>, dark: f32, r: &Radiometry) -> f32 {
+    match white {
+        Some(w) if !saturated && w - dark > 0.0 => {
+            let v = r.white_reflectance * (level - dark) / (w - dark);
+            if v > r.eps && v.is_finite() {
+                v
+            } else {
+                f32::NAN
+            }
+        }
+        _ => f32::NAN,
+    }
+}
+
 /// [`linear_light`] of 16-bit codes with a 16-bit white reference and
 /// dark frame (or none), the camera's usual files: the same arithmetic,
 /// with the per-sample choices of file kind taken once, so that the
@@ -177,16 +195,7 @@ fn linear_light_u16(
                     let (level, saturated) = table[image[i] as usize];
                     let (w, white_saturated) = table[white[i] as usize];
                     let d = dark.map_or(0.0, |d| table[d[i] as usize].0);
-                    *v = if saturated || white_saturated || w - d <= 0.0 {
-                        f32::NAN
-                    } else {
-                        let v = r.white_reflectance * (level - d) / (w - d);
-                        if v > r.eps && v.is_finite() {
-                            v
-                        } else {
-                            f32::NAN
-                        }
-                    };
+                    *v = flat_field(level, saturated, (!white_saturated).then_some(w), d, r);
                 }
             }
         });
@@ -588,21 +597,7 @@ pub fn linear_light(image: &RgbImage, r: &Radiometry) -> Result<Vec<[f32; 3]>, C
             [0, 1, 2].map(|c| {
                 let i = 3 * p + c;
                 let (level, saturated) = sample(image, i);
-                if saturated {
-                    return f32::NAN;
-                }
-                let d = dark(i);
-                match white(i) {
-                    Some(w) if w - d > 0.0 => {
-                        let v = r.white_reflectance * (level - d) / (w - d);
-                        if v > r.eps && v.is_finite() {
-                            v
-                        } else {
-                            f32::NAN
-                        }
-                    }
-                    _ => f32::NAN,
-                }
+                flat_field(level, saturated, white(i), dark(i), r)
             })
         })
         .collect())

@@ -57,6 +57,8 @@ pub fn region_colours(
         (0..=parts).map(|i| lo + (hi - lo) * i / parts).collect()
     };
     let (xs, ys) = (edges(x0, x1, REGION_COLUMNS), edges(y0, y1, REGION_ROWS));
+    let white = colorimetry.white();
+    let lab = |rgb: [f32; 3]| lab_of_xyz(colorimetry.xyz(rgb), white);
     let mut out = Vec::new();
     for row in 0..REGION_ROWS {
         for column in 0..REGION_COLUMNS {
@@ -81,10 +83,7 @@ pub fn region_colours(
                 continue;
             }
             let mean = |s: [f64; 3]| s.map(|v| (v / pixels as f64) as f32);
-            let (reference, print) = (mean(sums[0]), mean(sums[1]));
-            let white = colorimetry.white();
-            let lab = |rgb: [f32; 3]| lab_of_xyz(colorimetry.xyz(rgb), white);
-            let (reference_lab, print_lab) = (lab(reference), lab(print));
+            let (reference_lab, print_lab) = (lab(mean(sums[0])), lab(mean(sums[1])));
             out.push(RegionColour {
                 label: format!("{}{}", (b'A' + row as u8) as char, column + 1),
                 bounds_px: bounds,
