@@ -194,7 +194,7 @@ fn more_clear_layers_blur_the_lower_layer_with_a_small_optical_dot_gain() {
     let mut options = PrintPhotoOptions::default();
     options.printer.defects = skincal::sim::printer::PrinterDefects::none();
     options.printer.clear_absorbance = [0.0; 31];
-    options.grid_mm = 0.1;
+    options.printer.cell_mm = 0.1;
     let printed = |n2: u32| {
         let mut m = manifest.clone();
         m.spec.stack.n2 = n2;

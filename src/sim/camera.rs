@@ -36,6 +36,16 @@ pub struct Camera {
     pub black_level: f64,
     /// Sensor noise and bit depth.
     pub noise: SensorNoise,
+    /// The lens's point spread: Gaussian standard deviation, pixels (a
+    /// sharp lens stopped down with the demosaicing's own blur, about half
+    /// a pixel). Each pixel also integrates the image over its whole
+    /// footprint (fill factor 1).
+    #[serde(default = "default_lens_blur_px")]
+    pub lens_blur_px: f64,
+}
+
+fn default_lens_blur_px() -> f64 {
+    0.5
 }
 
 impl Camera {
@@ -59,25 +69,25 @@ impl Camera {
             glare_strength: 0.04,
             black_level: 0.004,
             noise: SensorNoise::industrial_12bit(),
+            lens_blur_px: default_lens_blur_px(),
         }
     }
 
     /// Camera RGB of a spectral reflectance relative to a perfect white
     /// reflector: `Σ E S_c R / Σ E S_c` per channel (0..1).
     pub fn rgb_of(&self, reflectance: &Spectrum) -> [f64; 3] {
-        std::array::from_fn(|c| {
-            let (mut num, mut den) = (0.0, 0.0);
-            for ((e, s), r) in self
-                .illuminant
-                .iter()
-                .zip(&self.sensitivities[c])
-                .zip(reflectance)
-            {
-                num += e * s * r;
-                den += e * s;
-            }
-            num / den
-        })
+        self.band_weights().rgb_of(reflectance)
+    }
+
+    /// The weights `E S_c / Σ E S_c` of [`Self::rgb_of`], computed once for
+    /// many spectra.
+    pub fn band_weights(&self) -> BandWeights {
+        BandWeights(std::array::from_fn(|c| {
+            let w: Spectrum =
+                std::array::from_fn(|b| self.illuminant[b] * self.sensitivities[c][b]);
+            let sum: f64 = w.iter().sum();
+            w.map(|v| v / sum)
+        }))
     }
 
     /// Relative irradiance at pixel (x, y): vignetting and the lighting gradient.
@@ -120,6 +130,17 @@ impl Camera {
                 }
             });
         out
+    }
+}
+
+/// Per channel, each band's share of a camera's response to a perfect white.
+#[derive(Debug, Clone, Copy)]
+pub struct BandWeights(pub [Spectrum; 3]);
+
+impl BandWeights {
+    /// Camera RGB relative to a perfect white (0..1).
+    pub fn rgb_of(&self, reflectance: &Spectrum) -> [f64; 3] {
+        std::array::from_fn(|c| self.0[c].iter().zip(reflectance).map(|(w, r)| w * r).sum())
     }
 }
 

@@ -38,8 +38,7 @@ pub struct Characterisation {
 }
 
 /// Prints the chart on `printer` (its defects seeded with `seed`), on the
-/// print grid the lab photographs a mockup with (`PrintPhotoOptions`'s
-/// default, 0.05 mm), and reads every patch with the default instrument
+/// printer's grid (as every print), and reads every patch with the default instrument
 /// (its noise seeded with `seed + 1`).
 pub fn characterise(printer: &VirtualPrinter, seed: u64) -> Characterisation {
     let chart = CmykChart::new(&patch_set());

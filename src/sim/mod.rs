@@ -8,6 +8,7 @@ pub mod checker_photo;
 pub mod cmyk_chart;
 pub mod lab;
 pub mod noise;
+pub mod optics;
 pub mod photo_files;
 pub mod print_photo;
 pub mod printer;

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::camera::{Camera, Homography, Placement};
+use super::optics::{self, Kernel};
 use super::printer::VirtualPrinter;
 use super::spectral::{BANDS, Spectrum, flat};
 use crate::chart::Manifest;
@@ -51,9 +52,6 @@ pub struct PrintPhotoOptions {
     pub camera: Camera,
     /// Where the chart lands in the frame.
     pub placement: Placement,
-    /// Finest cell side of the print grid, mm (default 0.05). The grid is
-    /// coarsened to 1.5 cells per camera pixel when the camera is coarser.
-    pub grid_mm: f64,
     /// Seed of the defects and the noise.
     pub seed: u64,
     /// Seed of the camera's noise alone, when it differs from `seed`: a
@@ -68,7 +66,6 @@ impl Default for PrintPhotoOptions {
             printer: VirtualPrinter::ujf_like(),
             camera: Camera::industrial_20mp(),
             placement: Placement::default(),
-            grid_mm: 0.05,
             seed: 1,
             photo_seed: None,
         }
@@ -271,58 +268,96 @@ pub struct PrintGrid {
     pub height: usize,
     /// Cell side, mm.
     pub cell_mm: f64,
-    /// Sideways spread of the light coming back up through the n1 clear
-    /// layers on top: Gaussian sigma, cells (see [`print_reflectance`]).
-    pub top_sigma_cells: f64,
 }
 
-/// Prints the chart: coverage from the dots, defects, depth blur, spectral mixing.
+/// Prints the chart: coverage from the dots, defects, light transport,
+/// spectral mixing; as camera RGB relative to a perfect white, noise-free.
 pub fn print(manifest: &Manifest, planes: &LayerPlanes, options: &PrintPhotoOptions) -> PrintImage {
-    let camera = &options.camera;
+    let camera = options.camera.band_weights();
     let (grid, rows) = print_reflectance(&Sheet::of(manifest), planes, options, |_, row| {
         row.iter()
             .map(|r| camera.rgb_of(r).map(|v| v as f32))
             .collect::<Vec<_>>()
     });
-    let mut rgb: Vec<[f32; 3]> = rows.into_iter().flatten().collect();
-    // The n1 layers' spread of the returning light commutes with the
-    // camera's band integration (both linear), so it is applied to the RGB.
-    for ch in 0..3 {
-        let mut plane: Vec<f32> = rgb.iter().map(|v| v[ch]).collect();
-        gaussian_blur(&mut plane, grid.width, grid.height, grid.top_sigma_cells);
-        for (v, b) in rgb.iter_mut().zip(plane) {
-            v[ch] = b;
-        }
-    }
     PrintImage {
         width: grid.width,
         height: grid.height,
         cell_mm: grid.cell_mm,
-        rgb,
+        rgb: rows.into_iter().flatten().collect(),
     }
 }
 
-/// Prints `planes` on `sheet` on a grid of `options.grid_mm` cells —
-/// coverage from the dots, the printer's defects, the blur of the light in
-/// the n2 and n3 clear layers, spectral mixing — and hands the reflectance
-/// spectra (0..1 per band) of each grid row, top to bottom, to `row(y,
-/// spectra)`; returns the grid and what `row` returned, in row order.
+/// The lateral spreads of one stack on one printer's grid (see
+/// [`super::optics`] and the module docs of [`super::printer`]).
+pub struct StackOptics {
+    /// Down and up the n2 clear layers between the pigment layers.
+    pub between: Kernel,
+    /// Down the n3 clear layers, in the white ink and back up: their convolution.
+    pub base: Kernel,
+    /// Up the n1 clear layers on top.
+    pub top: Kernel,
+    /// The light trapped by internal reflection at the top surface, on the
+    /// grid of [`TRAPPED_POOL`] × [`TRAPPED_POOL`] cells.
+    pub trapped: Kernel,
+}
+
+/// Share of the base's composed spread (clear, white, clear) left out of
+/// its far tail (see [`optics::trimmed`]).
+const COMPOSED_TAIL_LEFT_OUT: f64 = 0.01;
+
+/// Cells per side of the coarse grid on which the light trapped by
+/// internal reflection is spread: its spread is a few tenths of a
+/// millimetre, so a 0.2 mm grid resolves it.
+pub const TRAPPED_POOL: usize = 4;
+
+impl StackOptics {
+    /// The spreads of `stack` printed by `printer`.
+    pub fn new(printer: &VirtualPrinter, stack: &crate::chart::spec::StackSpec) -> Self {
+        let cell = printer.cell_mm;
+        let slab = |n: u32| optics::slab_kernel(n as f64 * printer.clear_layer_mm, cell);
+        let white = optics::gaussian_kernel_mm(printer.white_ink.scatter_sigma_mm, cell);
+        let below = slab(stack.n3);
+        // Trapped light goes down the whole stack to the white and back up.
+        let depth = (stack.n1 + stack.n2 + stack.n3) as f64 * printer.clear_layer_mm
+            + 2.0 * optics::INK_LAYER_MM;
+        Self {
+            between: slab(stack.n2),
+            base: optics::trimmed(
+                &optics::convolve(&optics::convolve(&below, &white), &below),
+                COMPOSED_TAIL_LEFT_OUT,
+            ),
+            top: slab(stack.n1),
+            trapped: optics::slab_kernel(2.0 * depth, cell * TRAPPED_POOL as f64),
+        }
+    }
+
+    /// Rows a tile needs beyond its own so that its spreads are exact.
+    fn halo(&self) -> usize {
+        2 * optics::radius(&self.between) + optics::radius(&self.base) + optics::radius(&self.top)
+    }
+}
+
+/// Prints `planes` on `sheet` on the printer's grid (`printer.cell_mm`) —
+/// coverage from the dots, the printer's defects, the light's lateral
+/// transport in the clear layers and the white ink, spectral mixing, the
+/// light trapped by internal reflection at the top surface — and hands the
+/// reflectance spectra (0..1 per band, as seen from above) of each grid
+/// row, top to bottom, to `row(y, spectra)`; returns the grid and what
+/// `row` returned, in row order.
 ///
-/// The spectra are those before the n1 clear layers on top spread the
-/// returning light sideways (Gaussian, `grid.top_sigma_cells`): light from
-/// above is uniform, so that spread is a blur of the reflected light alone,
-/// linear, and whoever observes the print applies it (a camera to its RGB,
-/// a spectrophotometer to its aperture).
+/// The grid is the printer's: every print is the same whatever observes
+/// it (a camera integrates it over its pixels, a spectrophotometer over
+/// its aperture).
 pub fn print_reflectance<R: Send>(
     sheet: &Sheet,
     planes: &LayerPlanes,
     options: &PrintPhotoOptions,
     row: impl Fn(usize, &[Spectrum]) -> R + Sync,
 ) -> (PrintGrid, Vec<R>) {
-    let cell = options.grid_mm;
+    let p = &options.printer;
+    let cell = p.cell_mm;
     let gw = (sheet.width_mm / cell).ceil() as usize;
     let gh = (sheet.height_mm / cell).ceil() as usize;
-    let p = &options.printer;
     let d = &p.defects;
     let dpi = sheet.dpi;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
@@ -358,78 +393,263 @@ pub fn print_reflectance<R: Send>(
         })
         .collect();
     let primaries = p.primaries();
-    // Light spreads sideways in clear layers on its way down and on its way
-    // back up (see the module docs of `printer`): the n2 layers blur both
-    // passes between the ink layers and the n3 layers the round trip
-    // between the hemoglobin layer and the white ink; the n1 layers on top
-    // only the way up (left to the observer, see above).
-    let spread = |n: f64| p.blur_per_clear_mm * n.sqrt() / cell;
-    let between = gaussian_kernel(spread(spec.n2 as f64));
-    let base = gaussian_kernel(spread(2.0 * spec.n3 as f64));
+    let optics = StackOptics::new(p, spec);
     let clear_pass = |n: u32| -> Spectrum {
         std::array::from_fn(|b| (-2.0 * p.clear_absorbance[b] * n as f64).exp())
     };
     let (above, below) = (clear_pass(spec.n1 + spec.n2), clear_pass(spec.n3));
-    let white: Spectrum = std::array::from_fn(|b| {
-        if spec.white {
-            p.white_reflectance[b]
-        } else {
-            0.05
-        }
-    });
+    let white = p.base_under_the_surface(spec.white);
     // What the white and the n3 clear layers return, per band.
     let base_return: [f32; BANDS] = std::array::from_fn(|b| (white[b] * below[b]) as f32);
+    let above: [f32; BANDS] = above.map(|v| v as f32);
     let cov_at =
         |l: usize, i: usize| -> [f64; 4] { std::array::from_fn(|k| coverage[l][k][i] as f64) };
     let transmittance = |l: usize, i: usize| -> [f32; BANDS] {
         p.layer_transmittance(&primaries, cov_at(l, i))
             .map(|t| t as f32)
     };
-    // Rows a tile needs beyond its own so that its three blurs are exact.
-    let halo = 2 * (between.len() / 2) + base.len() / 2;
+    let halo = optics.halo();
+    // The reflectance under the top surface of rows y0..y1 (one tile).
+    let under_the_surface = |y0: usize| -> Vec<[f32; BANDS]> {
+        let y1 = (y0 + TILE_ROWS).min(gh);
+        let (h0, h1) = (y0.saturating_sub(halo), (y1 + halo).min(gh));
+        let rows = h1 - h0;
+        let melanin: Vec<[f32; BANDS]> = (h0 * gw..h1 * gw).map(|i| transmittance(0, i)).collect();
+        let hemoglobin: Vec<[f32; BANDS]> =
+            (h0 * gw..h1 * gw).map(|i| transmittance(1, i)).collect();
+        // Down: through the melanin layer, spread by the n2 clear layers.
+        let mut light = melanin.clone();
+        blur_bands(&mut light, gw, rows, &optics.between);
+        // Through the hemoglobin layer, down the n3 clear layers, into the
+        // white and back up, through the hemoglobin layer again.
+        multiply_bands(&mut light, &hemoglobin, Some(&base_return));
+        blur_bands(&mut light, gw, rows, &optics.base);
+        multiply_bands(&mut light, &hemoglobin, None);
+        // Up the n2 clear layers, through the melanin layer, up the n1.
+        blur_bands(&mut light, gw, rows, &optics.between);
+        multiply_bands(&mut light, &melanin, Some(&above));
+        blur_bands(&mut light, gw, rows, &optics.top);
+        light.drain(..(y0 - h0) * gw);
+        light.truncate((y1 - y0) * gw);
+        light
+    };
+    let mut trapped = TrappedLight::new(gw, gh, &optics.trapped, p.surface);
+    let mut out: Vec<R> = Vec::with_capacity(gh);
     let tiles: Vec<usize> = (0..gh).step_by(TILE_ROWS).collect();
-    let rows: Vec<R> = tiles
-        .par_iter()
-        .flat_map_iter(|&y0| {
-            let y1 = (y0 + TILE_ROWS).min(gh);
-            let (h0, h1) = (y0.saturating_sub(halo), (y1 + halo).min(gh));
-            let rows = h1 - h0;
-            let melanin: Vec<[f32; BANDS]> =
-                (h0 * gw..h1 * gw).map(|i| transmittance(0, i)).collect();
-            let hemoglobin: Vec<[f32; BANDS]> =
-                (h0 * gw..h1 * gw).map(|i| transmittance(1, i)).collect();
-            // Down: through the melanin layer, spread by the n2 clear layers.
-            let mut light = melanin.clone();
-            blur_bands(&mut light, gw, rows, &between);
-            // Through the hemoglobin layer, down to the white and back up
-            // the n3 clear layers, through the hemoglobin layer again.
-            multiply_bands(&mut light, &hemoglobin, Some(&base_return));
-            blur_bands(&mut light, gw, rows, &base);
-            multiply_bands(&mut light, &hemoglobin, None);
-            // Up the n2 clear layers to the melanin layer.
-            blur_bands(&mut light, gw, rows, &between);
-            let row = &row;
-            (y0..y1)
-                .map(|y| {
-                    let spectra: Vec<Spectrum> = (0..gw)
-                        .map(|x| {
-                            let i = (y - h0) * gw + x;
-                            let (t, u) = (&melanin[i], &light[i]);
-                            std::array::from_fn(|b| t[b] as f64 * above[b] * u[b] as f64)
-                        })
-                        .collect();
-                    row(y, &spectra)
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect();
+    let batch = rayon::current_num_threads().max(1);
+    for starts in tiles.chunks(batch) {
+        let fields: Vec<Vec<[f32; BANDS]>> =
+            starts.par_iter().map(|&y0| under_the_surface(y0)).collect();
+        for (&y0, field) in starts.iter().zip(fields) {
+            trapped.add_rows(y0, field);
+        }
+        out.extend(trapped.finish_ready_rows(&row));
+    }
+    debug_assert_eq!(out.len(), gh);
     let grid = PrintGrid {
         width: gw,
         height: gh,
         cell_mm: cell,
-        top_sigma_cells: spread(spec.n1 as f64),
     };
-    (grid, rows)
+    (grid, out)
+}
+
+/// The light trapped under the top surface by internal reflection, across
+/// the print: receives the reflectance under the surface row by row (in
+/// order), keeps the rows until the spread of the trapped light over them
+/// is known, and gives them out as seen from above (see [`super::optics`]:
+/// `R = (1 - r_s)(1 - r_i) R_b / (1 - r_i R̄_b)`, `R̄_b` the mean of `R_b`
+/// under the trapped light's spread, on a grid of [`TRAPPED_POOL`] cells).
+struct TrappedLight<'k> {
+    gw: usize,
+    gh: usize,
+    kernel: &'k [f32],
+    surface: optics::Surface,
+    /// Coarse grid width and height.
+    cw: usize,
+    ch: usize,
+    /// Sum of the reflectance under the surface per coarse cell, and its
+    /// cell count.
+    coarse_sum: Vec<[f32; BANDS]>,
+    coarse_count: Vec<u32>,
+    /// Coarse rows spread along x, once complete (`None` before, and
+    /// again once no row still to come needs them); the first
+    /// `spread_x_done` have been computed.
+    spread_x: Vec<Option<Vec<[f32; BANDS]>>>,
+    spread_x_done: usize,
+    /// Coarse rows spread along x and y, once their neighbours are
+    /// complete; the first `spread_done` have been computed.
+    spread: Vec<Option<Vec<[f32; BANDS]>>>,
+    spread_done: usize,
+    /// Fine rows received and not yet given out: first row, rows.
+    pending_first: usize,
+    pending: std::collections::VecDeque<Vec<[f32; BANDS]>>,
+    received: usize,
+}
+
+impl<'k> TrappedLight<'k> {
+    fn new(gw: usize, gh: usize, kernel: &'k [f32], surface: optics::Surface) -> Self {
+        let (cw, ch) = (gw.div_ceil(TRAPPED_POOL), gh.div_ceil(TRAPPED_POOL));
+        Self {
+            gw,
+            gh,
+            kernel,
+            surface,
+            cw,
+            ch,
+            coarse_sum: vec![[0.0; BANDS]; cw * ch],
+            coarse_count: vec![0; cw * ch],
+            spread_x: vec![None; ch],
+            spread_x_done: 0,
+            spread: vec![None; ch],
+            spread_done: 0,
+            pending_first: 0,
+            pending: Default::default(),
+            received: 0,
+        }
+    }
+
+    /// Takes fine rows `y0..` (the next ones in order), `gw` spectra each.
+    fn add_rows(&mut self, y0: usize, field: Vec<[f32; BANDS]>) {
+        debug_assert_eq!(y0, self.received);
+        let rows = field.len() / self.gw;
+        // Each coarse row sums its own fine rows, in parallel.
+        let (gw, cw) = (self.gw, self.cw);
+        let (first, last) = (y0 / TRAPPED_POOL, (y0 + rows - 1) / TRAPPED_POOL);
+        let sums = &mut self.coarse_sum[first * cw..(last + 1) * cw];
+        let counts = &mut self.coarse_count[first * cw..(last + 1) * cw];
+        sums.par_chunks_mut(cw)
+            .zip(counts.par_chunks_mut(cw))
+            .enumerate()
+            .for_each(|(k, (sum, count))| {
+                let cy = first + k;
+                let fine = (cy * TRAPPED_POOL).max(y0)..((cy + 1) * TRAPPED_POOL).min(y0 + rows);
+                for y in fine {
+                    let row = &field[(y - y0) * gw..(y - y0 + 1) * gw];
+                    for (x, s) in row.iter().enumerate() {
+                        let c = x / TRAPPED_POOL;
+                        for b in 0..BANDS {
+                            sum[c][b] += s[b];
+                        }
+                        count[c] += 1;
+                    }
+                }
+            });
+        self.pending.extend(field.chunks(gw).map(<[_]>::to_vec));
+        self.received = y0 + field.len() / self.gw;
+        let complete = if self.received == self.gh {
+            self.ch
+        } else {
+            self.received / TRAPPED_POOL
+        };
+        let r = optics::radius(self.kernel);
+        while self.spread_x_done < complete {
+            let cy = self.spread_x_done;
+            let mut row: Vec<[f32; BANDS]> = (0..self.cw)
+                .map(|cx| {
+                    let c = cy * self.cw + cx;
+                    let n = self.coarse_count[c].max(1) as f32;
+                    self.coarse_sum[c].map(|v| v / n)
+                })
+                .collect();
+            blur_bands(&mut row, self.cw, 1, self.kernel);
+            self.spread_x[cy] = Some(row);
+            self.spread_x_done += 1;
+        }
+        // Coarse row cy spread along y needs rows up to cy + r (clamped).
+        while self.spread_done < self.ch && (self.spread_done + r + 1).min(self.ch) <= complete {
+            let cy = self.spread_done;
+            let mut acc = vec![[0.0f32; BANDS]; self.cw];
+            for (j, &k) in self.kernel.iter().enumerate() {
+                let sy = (cy as isize + j as isize - r as isize).clamp(0, self.ch as isize - 1);
+                let src = self.spread_x[sy as usize]
+                    .as_ref()
+                    .expect("rows up to cy + r are spread along x and kept");
+                for (a, s) in acc.iter_mut().zip(src) {
+                    for b in 0..BANDS {
+                        a[b] += k * s[b];
+                    }
+                }
+            }
+            self.spread[cy] = Some(acc);
+            self.spread_done += 1;
+        }
+    }
+
+    /// Hands the fine rows whose trapped light is known, as seen from
+    /// above, to `row(y, spectra)`, in parallel; returns what it returned, in
+    /// row order.
+    fn finish_ready_rows<R: Send>(
+        &mut self,
+        row: &(impl Fn(usize, &[Spectrum]) -> R + Sync),
+    ) -> Vec<R> {
+        // The coarse rows a fine row interpolates between, and its weight.
+        let ch = self.ch;
+        let coarse_rows = |y: usize| -> (usize, usize, f32) {
+            let fy = ((y as f64 + 0.5) / TRAPPED_POOL as f64 - 0.5).max(0.0);
+            let c0 = fy.floor() as usize;
+            (c0, (c0 + 1).min(ch - 1), (fy - c0 as f64) as f32)
+        };
+        let mut count = 0;
+        while count < self.pending.len()
+            && coarse_rows(self.pending_first + count).1 < self.spread_done
+        {
+            count += 1;
+        }
+        let ready: Vec<(usize, Vec<[f32; BANDS]>)> = (0..count)
+            .map(|k| {
+                (
+                    self.pending_first + k,
+                    self.pending.pop_front().expect("counted"),
+                )
+            })
+            .collect();
+        let (rs, ri) = (self.surface.specular as f32, self.surface.internal as f32);
+        let gain = (1.0 - rs) * (1.0 - ri);
+        let (spread, cw) = (&self.spread, self.cw);
+        let out: Vec<R> = ready
+            .into_par_iter()
+            .map(|(y, under)| {
+                let (c0, c1, ty) = coarse_rows(y);
+                let (a, b) = (
+                    spread[c0].as_ref().expect("known"),
+                    spread[c1].as_ref().expect("known"),
+                );
+                let spectra: Vec<Spectrum> = under
+                    .iter()
+                    .enumerate()
+                    .map(|(x, under)| {
+                        let fx = ((x as f64 + 0.5) / TRAPPED_POOL as f64 - 0.5).max(0.0);
+                        let x0 = fx.floor() as usize;
+                        let x1 = (x0 + 1).min(cw - 1);
+                        let tx = (fx - x0 as f64) as f32;
+                        std::array::from_fn(|k| {
+                            let top = a[x0][k] * (1.0 - tx) + a[x1][k] * tx;
+                            let bottom = b[x0][k] * (1.0 - tx) + b[x1][k] * tx;
+                            let mean = top * (1.0 - ty) + bottom * ty;
+                            (gain * under[k] / (1.0 - ri * mean)) as f64
+                        })
+                    })
+                    .collect();
+                row(y, &spectra)
+            })
+            .collect();
+        self.pending_first += count;
+        // Coarse rows no row still to come needs are dropped: the next
+        // fine row reads coarse rows from `first` on, and the coarse rows
+        // not yet spread along y read from `first - r` on.
+        let first = ((self.pending_first as f64 + 0.5) / TRAPPED_POOL as f64 - 0.5)
+            .max(0.0)
+            .floor() as usize;
+        let r = optics::radius(self.kernel);
+        for cy in 0..first.min(self.spread_done) {
+            self.spread[cy] = None;
+        }
+        for cy in 0..first.saturating_sub(r + 1) {
+            self.spread_x[cy] = None;
+        }
+        out
+    }
 }
 
 /// Share of inked dots per grid cell, with the layer shifted by `offset_mm`
@@ -504,20 +724,7 @@ fn apply_banding(map: &mut [f32], gw: usize, cell_mm: f64, amplitude: f64, perio
 }
 
 /// Rows of the print grid handled per parallel tile.
-const TILE_ROWS: usize = 64;
-
-/// A normalised Gaussian kernel (radius 3 sigma); `[1]` for sigma < 0.05 cells.
-pub(crate) fn gaussian_kernel(sigma: f64) -> Vec<f32> {
-    if sigma < 0.05 {
-        return vec![1.0];
-    }
-    let r = (3.0 * sigma).ceil() as isize;
-    let k: Vec<f64> = (-r..=r)
-        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp())
-        .collect();
-    let sum: f64 = k.iter().sum();
-    k.iter().map(|v| (v / sum) as f32).collect()
-}
+const TILE_ROWS: usize = 128;
 
 /// `field *= by` per band, and by `and` too when given.
 fn multiply_bands(field: &mut [[f32; BANDS]], by: &[[f32; BANDS]], and: Option<&[f32; BANDS]>) {
@@ -669,8 +876,7 @@ pub fn print_and_photograph(
         frame,
         &options.placement,
     );
-    // Millimetres per camera pixel at the chart centre; the print grid needs
-    // no more than 1.5 cells per camera pixel.
+    // Millimetres per camera pixel at the chart centre.
     let (cx, cy) = (
         manifest.chart.width_mm / 2.0,
         manifest.chart.height_mm / 2.0,
@@ -678,10 +884,34 @@ pub fn print_and_photograph(
     let [u0, v0] = h.apply(cx, cy);
     let [u1, v1] = h.apply(cx + 1.0, cy);
     let mm_per_px = 1.0 / (u1 - u0).hypot(v1 - v0);
-    let mut effective = options.clone();
-    effective.grid_mm = options.grid_mm.max(mm_per_px / 1.5);
-    let options = &effective;
-    let printed = print(manifest, planes, options);
+    let mut printed = print(manifest, planes, options);
+    // The truth: each patch's inner 60 % as printed, before the camera.
+    let patch_means: Vec<[f64; 3]> = manifest
+        .patches
+        .iter()
+        .map(|p| {
+            let inset = 0.2 * p.size_mm;
+            printed.mean(
+                p.x_mm + inset,
+                p.y_mm + inset,
+                p.x_mm + p.size_mm - inset,
+                p.y_mm + p.size_mm - inset,
+            )
+        })
+        .collect();
+    // The lens's point spread, on the print (its scale in mm at the chart
+    // centre); the pixel aperture is integrated in the capture below.
+    let lens_sigma_cells = cam.lens_blur_px * mm_per_px / printed.cell_mm;
+    for ch in 0..3 {
+        let mut plane: Vec<f32> = printed.rgb.iter().map(|v| v[ch]).collect();
+        gaussian_blur(&mut plane, printed.width, printed.height, lens_sigma_cells);
+        for (v, b) in printed.rgb.iter_mut().zip(plane) {
+            v[ch] = b;
+        }
+    }
+    // Sub-samples per pixel side: enough that each print cell in the
+    // pixel's footprint is met (the footprint is a box, fill factor 1).
+    let sub = ((mm_per_px / printed.cell_mm).ceil() as usize).clamp(1, 6);
     let inv = h.inverse().expect("a placement homography is invertible");
     let backdrop = cam.rgb_of(&flat(BACKDROP_REFLECTANCE)).map(|v| v as f32);
     let (hot_x, hot_y, hot_r) = (
@@ -691,8 +921,21 @@ pub fn print_and_photograph(
     );
     let noise_seed = options.photo_seed.unwrap_or(options.seed);
     let chart = cam.capture(noise_seed.wrapping_add(1), |x, y| {
-        let [mx, my] = inv.apply(x, y);
-        let rgb = printed.sample(mx, my).unwrap_or(backdrop);
+        let mut rgb = [0.0f32; 3];
+        for j in 0..sub {
+            for i in 0..sub {
+                let (sx, sy) = (
+                    x + (i as f64 + 0.5) / sub as f64 - 0.5,
+                    y + (j as f64 + 0.5) / sub as f64 - 0.5,
+                );
+                let [mx, my] = inv.apply(sx, sy);
+                let v = printed.sample(mx, my).unwrap_or(backdrop);
+                for k in 0..3 {
+                    rgb[k] += v[k];
+                }
+            }
+        }
+        let rgb = rgb.map(|v| v / (sub * sub) as f32);
         let specular = (-((x - hot_x).powi(2) + (y - hot_y).powi(2)) / (2.0 * hot_r * hot_r)).exp();
         (rgb.map(f64::from), specular)
     });
@@ -719,19 +962,11 @@ pub fn print_and_photograph(
     let patches = manifest
         .patches
         .iter()
-        .map(|p| {
-            let inset = 0.2 * p.size_mm;
-            let rgb = printed.mean(
-                p.x_mm + inset,
-                p.y_mm + inset,
-                p.x_mm + p.size_mm - inset,
-                p.y_mm + p.size_mm - inset,
-            );
-            PatchTruth {
-                id: p.id,
-                placed: place(p.id.to_string(), p.x_mm, p.y_mm, p.size_mm),
-                linear_rgb: std::array::from_fn(|k| rgb[k] / reference[k]),
-            }
+        .zip(&patch_means)
+        .map(|(p, rgb)| PatchTruth {
+            id: p.id,
+            placed: place(p.id.to_string(), p.x_mm, p.y_mm, p.size_mm),
+            linear_rgb: std::array::from_fn(|k| rgb[k] / reference[k]),
         })
         .collect();
     PrintPhoto {
@@ -771,5 +1006,293 @@ mod tests {
         );
         // The edge is now a ramp.
         assert!(map[19] < 0.9 && map[20] > 0.1);
+    }
+
+    use crate::chart::spec::StackSpec;
+    use crate::halftone::{Scan, diffuse_f32};
+    use crate::sim::printer::{PRINT_CELL_MM, PrinterDefects};
+
+    const DPI: [u32; 2] = [720, 1200];
+
+    fn stack(n1: u32, n2: u32, n3: u32) -> StackSpec {
+        StackSpec {
+            n1,
+            n2,
+            n3,
+            ..crate::chart::ChartSpec::default_spec().stack
+        }
+    }
+
+    /// Plates of a `w_mm × h_mm` sheet at the printer's resolution: each
+    /// plate's dots from `dots(layer, ink, x, y)` (dot indices).
+    fn plates(
+        w_mm: f64,
+        h_mm: f64,
+        dots: impl Fn(usize, usize, usize, usize) -> u8,
+    ) -> LayerPlanes {
+        let (w, h) = (
+            (w_mm * DPI[0] as f64 / 25.4).round() as usize,
+            (h_mm * DPI[1] as f64 / 25.4).round() as usize,
+        );
+        let plate = |l: usize, k: usize| -> Vec<u8> {
+            (0..w * h).map(|i| dots(l, k, i % w, i / w)).collect()
+        };
+        LayerPlanes {
+            width: w,
+            height: h,
+            dots: std::array::from_fn(|l| std::array::from_fn(|k| plate(l, k))),
+        }
+    }
+
+    /// An error-diffused (serpentine Floyd–Steinberg) plate of `coverage`.
+    fn halftone(w: usize, h: usize, coverage: f32) -> Vec<u8> {
+        let b = diffuse_f32(&vec![coverage; w * h], w, h, Scan::Serpentine);
+        (0..w * h).map(|i| b.get(i % w, i / w) as u8).collect()
+    }
+
+    fn options(cell_mm: f64) -> PrintPhotoOptions {
+        let mut o = PrintPhotoOptions::default();
+        o.printer.defects = PrinterDefects::none();
+        o.printer.cell_mm = cell_mm;
+        o
+    }
+
+    /// The printed reflectance spectra, row-major, and the grid.
+    fn printed(
+        sheet: &Sheet,
+        planes: &LayerPlanes,
+        o: &PrintPhotoOptions,
+    ) -> (PrintGrid, Vec<Spectrum>) {
+        let (grid, rows) = print_reflectance(sheet, planes, o, |_, r| r.to_vec());
+        (grid, rows.into_iter().flatten().collect())
+    }
+
+    /// Mean of band `b` over cells at least `border_mm` inside the sheet.
+    fn inner_mean(grid: &PrintGrid, r: &[Spectrum], border_mm: f64, b: usize) -> f64 {
+        let k = (border_mm / grid.cell_mm).round() as usize;
+        let (mut sum, mut n) = (0.0, 0usize);
+        for y in k..grid.height - k {
+            for x in k..grid.width - k {
+                sum += r[y * grid.width + x][b];
+                n += 1;
+            }
+        }
+        sum / n as f64
+    }
+
+    #[test]
+    fn a_uniform_print_is_the_stack_model_and_blank_white_is_the_white_ink() {
+        // Spreading light keeps a uniform area's mean, and the trapped
+        // light's correction is Williams–Clapper's exactly: the print of a
+        // solid or of nothing is the printer's uniform model, and a blank
+        // sheet without clear layers is the white ink's measured reflectance.
+        let o = options(PRINT_CELL_MM);
+        let p = &o.printer;
+        let prim = p.primaries();
+        for (st, ink) in [
+            (stack(0, 0, 0), None),
+            (stack(1, 2, 4), None),
+            (stack(1, 2, 4), Some(1)),
+        ] {
+            let planes = plates(3.0, 3.0, |l, k, _, _| (Some(k) == ink && l == 0) as u8);
+            let sheet = Sheet {
+                width_mm: 3.0,
+                height_mm: 3.0,
+                dpi: DPI,
+                stack: st,
+            };
+            let (grid, r) = printed(&sheet, &planes, &o);
+            let mut cov = [0.0; 4];
+            if let Some(k) = ink {
+                cov[k] = 1.0;
+            }
+            let model = p.stack_reflectance(
+                &p.layer_transmittance(&prim, cov),
+                &p.layer_transmittance(&prim, [0.0; 4]),
+                st.n1 + st.n2 + st.n3,
+                true,
+            );
+            for b in [0, 14, 30] {
+                let got = inner_mean(&grid, &r, 1.0, b);
+                assert!(
+                    (got - model[b]).abs() < 2e-4,
+                    "{st:?} ink {ink:?} band {b}: {got} vs {}",
+                    model[b]
+                );
+                if st.n1 + st.n2 + st.n3 == 0 && ink.is_none() {
+                    assert!((got - p.white_reflectance[b]).abs() < 2e-4);
+                }
+            }
+        }
+    }
+
+    /// 10–90 % width, mm, of the reflectance (band 14, 540 nm) across a
+    /// vertical edge of magenta in `layer` (left half inked) under `st`.
+    fn edge_width_mm(st: StackSpec, layer: usize) -> f64 {
+        let o = options(PRINT_CELL_MM);
+        let (w_mm, h_mm) = (8.0, 2.0);
+        let half = (w_mm / 2.0 * DPI[0] as f64 / 25.4) as usize;
+        let planes = plates(w_mm, h_mm, |l, k, x, _| {
+            (l == layer && k == 1 && x < half) as u8
+        });
+        let sheet = Sheet {
+            width_mm: w_mm,
+            height_mm: h_mm,
+            dpi: DPI,
+            stack: st,
+        };
+        let (grid, r) = printed(&sheet, &planes, &o);
+        let y = grid.height / 2;
+        let profile: Vec<f64> = (0..grid.width).map(|x| r[y * grid.width + x][14]).collect();
+        let (dark, light) = (profile[10], profile[grid.width - 11]);
+        let at = |level: f64| -> f64 {
+            let v = dark + level * (light - dark);
+            let i = profile
+                .iter()
+                .position(|&p| p >= v)
+                .expect("the edge rises");
+            let (a, b) = (profile[i - 1], profile[i]);
+            (i as f64 - 1.0 + (v - a) / (b - a)) * grid.cell_mm
+        };
+        at(0.9) - at(0.1)
+    }
+
+    #[test]
+    fn more_clear_layers_never_sharpen_an_edge_and_the_edge_widens_with_n2_and_n3() {
+        let mut last = 0.0;
+        for n3 in [0, 2, 4, 8, 12] {
+            let w = edge_width_mm(stack(1, 2, n3), 1);
+            assert!(w >= last - 1e-4, "n3 {n3}: {w} < {last}");
+            last = w;
+        }
+        assert!(
+            last > edge_width_mm(stack(1, 2, 0), 1) + 0.02,
+            "n3 widens the hemoglobin layer's edge"
+        );
+        let mut last = 0.0;
+        for n2 in [0, 2, 4, 8, 12] {
+            let w = edge_width_mm(stack(1, n2, 4), 1);
+            assert!(w >= last - 1e-4, "n2 {n2}: {w} < {last}");
+            last = w;
+        }
+        assert!(
+            last > edge_width_mm(stack(1, 0, 4), 1) + 0.02,
+            "n2 widens the hemoglobin layer's edge"
+        );
+    }
+
+    #[test]
+    fn white_ink_alone_is_the_brightest_print() {
+        let o = options(PRINT_CELL_MM);
+        let sheet = Sheet {
+            width_mm: 3.0,
+            height_mm: 3.0,
+            dpi: DPI,
+            stack: stack(1, 2, 4),
+        };
+        let (w, h) = (
+            plates(3.0, 3.0, |_, _, _, _| 0).width,
+            plates(3.0, 3.0, |_, _, _, _| 0).height,
+        );
+        let (grid, blank) = printed(&sheet, &plates(3.0, 3.0, |_, _, _, _| 0), &o);
+        for (layer, ink) in [(0, 0), (0, 1), (1, 2), (1, 3)] {
+            let dots = halftone(w, h, 0.1);
+            let planes = plates(3.0, 3.0, |l, k, x, y| {
+                if l == layer && k == ink {
+                    dots[y * w + x]
+                } else {
+                    0
+                }
+            });
+            let (_, r) = printed(&sheet, &planes, &o);
+            for b in 0..BANDS {
+                assert!(inner_mean(&grid, &r, 0.5, b) < inner_mean(&grid, &blank, 0.5, b) + 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn the_printers_grid_prints_a_halftone_as_a_grid_ten_times_finer_does() {
+        // The light's mixing within a 0.05 mm cell is taken as complete
+        // (Yule–Nielsen n = 1): against a 0.005 mm grid, which resolves the
+        // dots, the white ink's spread alone gives the same tone.
+        let st = stack(0, 0, 0);
+        let (w_mm, border) = (2.4, 0.4);
+        let sheet = Sheet {
+            width_mm: w_mm,
+            height_mm: w_mm,
+            dpi: DPI,
+            stack: st,
+        };
+        let empty = plates(w_mm, w_mm, |_, _, _, _| 0);
+        let (w, h) = (empty.width, empty.height);
+        for coverage in [0.25, 0.5, 0.75] {
+            let dots = halftone(w, h, coverage);
+            let planes = plates(w_mm, w_mm, |l, k, x, y| {
+                if l == 0 && k == 1 { dots[y * w + x] } else { 0 }
+            });
+            let tone = |cell: f64| {
+                let (grid, r) = printed(&sheet, &planes, &options(cell));
+                inner_mean(&grid, &r, border, 14)
+            };
+            let (coarse, fine) = (tone(PRINT_CELL_MM), tone(PRINT_CELL_MM / 10.0));
+            assert!(
+                (coarse - fine).abs() < 0.007,
+                "{coverage}: {coarse} on the printer's grid, {fine} on a finer one"
+            );
+        }
+    }
+
+    #[test]
+    fn a_patch_prints_the_same_in_a_chart_and_in_a_small_job() {
+        // The same dots on a wide sheet among other tones and on a small
+        // sheet alone: the print is a property of the printer, so the
+        // patch's inner 60 % is the same within 0.002 in every channel.
+        let (patch_mm, (w, h)) = (6.0, (170, 283));
+        let dots = halftone(w, h, 0.4);
+        let o = options(PRINT_CELL_MM);
+        let cam = o.camera.band_weights();
+        let mean_rgb = |sheet_mm: f64, at_mm: f64, background: f32| -> [f64; 3] {
+            let full = plates(sheet_mm, sheet_mm, |_, _, _, _| 0);
+            let (fw, fh) = (full.width, full.height);
+            let around = halftone(fw, fh, background);
+            let (ox, oy) = (
+                (at_mm * DPI[0] as f64 / 25.4).round() as usize,
+                (at_mm * DPI[1] as f64 / 25.4).round() as usize,
+            );
+            let planes = plates(sheet_mm, sheet_mm, |l, k, x, y| {
+                let inside = (ox..ox + w).contains(&x) && (oy..oy + h).contains(&y);
+                match (l, k, inside) {
+                    (0, 1, true) | (1, 2, true) => dots[(y - oy) * w + (x - ox)],
+                    (1, 0, false) => around[y * fw + x],
+                    _ => 0,
+                }
+            });
+            let sheet = Sheet {
+                width_mm: sheet_mm,
+                height_mm: sheet_mm,
+                dpi: DPI,
+                stack: stack(1, 2, 4),
+            };
+            let (grid, r) = printed(&sheet, &planes, &o);
+            let c = |mm: f64| (mm / grid.cell_mm).round() as usize;
+            let (x0, x1) = (c(at_mm + 0.2 * patch_mm), c(at_mm + 0.8 * patch_mm));
+            let mut sum = [0.0; 3];
+            for y in x0..x1 {
+                for x in x0..x1 {
+                    let v = cam.rgb_of(&r[y * grid.width + x]);
+                    (0..3).for_each(|k| sum[k] += v[k]);
+                }
+            }
+            sum.map(|v| v / ((x1 - x0) * (x1 - x0)) as f64)
+        };
+        let in_chart = mean_rgb(20.0, 7.0, 0.7);
+        let alone = mean_rgb(7.0, 0.5, 0.0);
+        for k in 0..3 {
+            assert!(
+                (in_chart[k] - alone[k]).abs() < 0.002,
+                "{in_chart:?} vs {alone:?}"
+            );
+        }
     }
 }

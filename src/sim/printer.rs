@@ -8,26 +8,43 @@
 //!   Demichel weights of the fractional coverages (Demichel 1924; Wyble &
 //!   Berns 2000, "A critical review of spectral models applied to binary
 //!   color printing", Color Res. Appl. 25), with the Yule–Nielsen factor `n`
-//!   (Yule & Nielsen 1951): `T^(1/n) = Σ_s w_s T_s^(1/n)`. `n > 1` models the
-//!   optical dot gain of light scattered sideways under the dots.
+//!   (Yule & Nielsen 1951): `T^(1/n) = Σ_s w_s T_s^(1/n)` (see below for
+//!   its value).
 //! - Layers and clear layers combine by double-pass transmission over the
 //!   white ink: `R = R_white · (T_clear^(n1+n2+n3) · T_mel · T_hem)²`
 //!   (light goes down through every layer and back up).
-//! - Lateral light spread: light crossing `n` clear layers spreads sideways
-//!   with a Gaussian of standard deviation `blur_per_clear_mm · sqrt(n)`
-//!   (diffusion: the spread grows with the square root of the depth), on its
-//!   way down and again on its way back up, so a layer's ink is met at one
-//!   place going down and at a neighbouring one coming back (the optical dot
-//!   gain and translucency of a deep stack; the point-spread view of the
-//!   Yule–Nielsen effect, Arney 1997, J. Imaging Sci. Technol. 41). Per band,
-//!   with `G_n` the spread of n layers and `∗` convolution:
-//!   `R = G_n1 ∗ [T_mel · G_n2 ∗ (T_hem · G_2n3 ∗ (R_white T_clear^2n3 · T_hem · G_n2 ∗ T_mel))] · T_clear^2(n1+n2)`
-//!   (`sim::print_photo::print`); light from above is uniform, so the n1
-//!   layers on top only blur the way up. Blurring light, not ink, keeps the
-//!   mean: a uniform area reflects the double-pass product above.
+//! - The top surface: Williams–Clapper's correction for the light trapped
+//!   by internal reflection ([`super::optics::Surface`]).
+//!   `white_reflectance` is the white ink's reflectance as measured, seen
+//!   through that surface; under the surface it is higher
+//!   ([`super::optics::Surface::under_the_surface`]).
+//! - Lateral light transport, in a print ([`super::print_photo::print_reflectance`]),
+//!   on a grid of `cell_mm` cells, a property of the printer and the same
+//!   for every print whatever observes it: light spreads sideways in the
+//!   clear layers in proportion to their thickness, in the white ink by its
+//!   scattering, and across the whole stack by internal reflection (see
+//!   [`super::optics`]). Per band, with `L_t` the spread of a clear slab of
+//!   thickness t, `W` the white ink's, `∗` convolution and `S` the surface
+//!   correction:
+//!   `R = S[L_n1 ∗ (T_mel · L_n2 ∗ (T_hem · L_n3 ∗ W ∗ L_n3 ∗ (R_white T_clear^2n3 · T_hem · L_n2 ∗ T_mel))) · T_clear^2(n1+n2)]`.
+//!   Light from above is uniform, so the n1 layers on top only spread the
+//!   way up. Spreading light, not ink, keeps the mean: a uniform area
+//!   reflects the double-pass product above.
+//! - Within one grid cell (0.05 mm, a few dots) the inks' transmittances
+//!   are mixed by their area shares (Demichel weights; a Yule–Nielsen factor
+//!   `n` = 1). That is the complete mixing of the light among the cell's
+//!   dots, which the white ink's spread (σ 0.035 mm) all but achieves: the
+//!   0.05 mm grid prints an error-diffused halftone as a grid ten times
+//!   finer does with the spread alone, within 0.006 in reflectance (tested
+//!   in `print_photo`; for random dots the finer grid is 0.015 lighter at
+//!   25 % coverage). So the optical dot gain comes from the lateral
+//!   transport itself, not from an exponent on cell averages; `n` stays a
+//!   parameter, acting on the fixed 0.05 mm cell, for printers whose ink
+//!   spreads less than their cell.
 
 use serde::{Deserialize, Serialize};
 
+use super::optics::{Surface, WhiteInk};
 use super::spectral::{BANDS, Spectrum, add, flat, from_fn, gaussian};
 
 /// Printer imperfections, each with a strength (0 = off).
@@ -55,6 +72,9 @@ impl PrinterDefects {
     }
 }
 
+/// Side of the virtual printers' simulation grid, mm.
+pub const PRINT_CELL_MM: f64 = 0.05;
+
 /// A named printer: ink spectra, white and clear inks, dot gain, depth blur, defects.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VirtualPrinter {
@@ -66,9 +86,19 @@ pub struct VirtualPrinter {
     pub white_reflectance: Spectrum,
     /// Absorbance of one clear layer.
     pub clear_absorbance: Spectrum,
-    /// Lateral spread per clear layer, mm (Gaussian sigma at one layer).
-    pub blur_per_clear_mm: f64,
-    /// Yule–Nielsen factor n (1 = no optical dot gain).
+    /// Thickness of one clear layer, mm: the lateral spread in the clear
+    /// layers grows in proportion to it ([`super::optics::slab_kernel`]).
+    pub clear_layer_mm: f64,
+    /// The white ink's lateral scattering.
+    pub white_ink: WhiteInk,
+    /// The top ink–air surface.
+    pub surface: Surface,
+    /// Side of the print's simulation grid, mm: the printer's optical cell,
+    /// the same for every print (chart, mockup, sample) whatever camera or
+    /// instrument observes it.
+    pub cell_mm: f64,
+    /// Yule–Nielsen factor n of the mixing within one grid cell (1 = none);
+    /// see the module docs.
     pub yule_nielsen_n: f64,
     /// Imperfections.
     pub defects: PrinterDefects,
@@ -90,8 +120,13 @@ impl VirtualPrinter {
             ink_absorbance: [cyan, magenta, yellow, black],
             white_reflectance: from_fn(|l| 0.88 - 0.06 * (-(l - 400.0) / 40.0).exp()),
             clear_absorbance: from_fn(|l| 0.006 + 0.02 * (-(l - 400.0) / 50.0).exp()),
-            blur_per_clear_mm: 0.03,
-            yule_nielsen_n: 1.8,
+            clear_layer_mm: 0.010,
+            white_ink: WhiteInk {
+                scatter_sigma_mm: 0.035,
+            },
+            surface: Surface::ink(),
+            cell_mm: PRINT_CELL_MM,
+            yule_nielsen_n: 1.0,
             defects: PrinterDefects {
                 banding_amplitude: 0.015,
                 banding_period_mm: 7.0,
@@ -102,7 +137,8 @@ impl VirtualPrinter {
     }
 
     /// A second, different printer for tests: narrower dye-like inks, a
-    /// bluer white, stronger dot gain and more spread.
+    /// bluer white, thicker clear layers and a more scattering white (more
+    /// optical dot gain and more spread).
     pub fn dye_like() -> Self {
         let cyan = gaussian(610.0, 45.0, 2.8);
         let magenta = gaussian(550.0, 30.0, 2.5);
@@ -113,8 +149,13 @@ impl VirtualPrinter {
             ink_absorbance: [cyan, magenta, yellow, black],
             white_reflectance: from_fn(|l| 0.85 + 0.03 * (-(l - 400.0) / 60.0).exp()),
             clear_absorbance: flat(0.01),
-            blur_per_clear_mm: 0.05,
-            yule_nielsen_n: 2.5,
+            clear_layer_mm: 0.015,
+            white_ink: WhiteInk {
+                scatter_sigma_mm: 0.06,
+            },
+            surface: Surface::ink(),
+            cell_mm: PRINT_CELL_MM,
+            yule_nielsen_n: 1.0,
             defects: PrinterDefects::none(),
         }
     }
@@ -166,11 +207,27 @@ impl VirtualPrinter {
                 }
             }
         }
+        if overprints.power_n.n == 1.0 {
+            return acc;
+        }
         acc.map(|t| overprints.power_n.at(t))
     }
 
-    /// Reflectance of a stack: white, clear x `clear_layers` in all, and the
-    /// two pigment layers' transmittances, double pass.
+    /// The white (or, without white ink, the bare substrate's 0.05) under
+    /// the top surface, per band.
+    pub fn base_under_the_surface(&self, white: bool) -> Spectrum {
+        std::array::from_fn(|b| {
+            if white {
+                self.surface.under_the_surface(self.white_reflectance[b])
+            } else {
+                0.05
+            }
+        })
+    }
+
+    /// Reflectance of a uniform area of a stack, as seen from above: white,
+    /// clear x `clear_layers` in all, and the two pigment layers'
+    /// transmittances, double pass, through the surface correction.
     pub fn stack_reflectance(
         &self,
         melanin: &Spectrum,
@@ -178,15 +235,11 @@ impl VirtualPrinter {
         clear_layers: u32,
         white: bool,
     ) -> Spectrum {
+        let base = self.base_under_the_surface(white);
         std::array::from_fn(|b| {
             let clear = (-self.clear_absorbance[b] * clear_layers as f64).exp();
             let t = clear * melanin[b] * hemoglobin[b];
-            let base = if white {
-                self.white_reflectance[b]
-            } else {
-                0.05
-            };
-            base * t * t
+            self.surface.seen_from_above(base[b] * t * t)
         })
     }
 }
@@ -307,8 +360,9 @@ mod tests {
 
     #[test]
     fn half_coverage_shows_dot_gain() {
-        // Yule–Nielsen n > 1: 50 % coverage is darker than the linear
-        // (Murray–Davies) mix of paper and solid, and lighter than the solid.
+        // The light mixed among the dots between its way down and its way
+        // back up: 50 % coverage is darker than the linear (Murray–Davies)
+        // mix of paper and solid, and lighter than the solid.
         let p = VirtualPrinter::ujf_like();
         let (w, full) = (
             reflect(&p, [0.0; 4], [0.0; 4]),

@@ -4,21 +4,14 @@
 //! left out), with the instrument's small reading noise.
 //!
 //! The print is the one the camera photographs ([`print_reflectance`]: the
-//! same dots, defects, ink mixing and light spread in the clear layers),
-//! read at the grid cell size the caller's options give. The n1 clear
-//! layers on top spread the returning light sideways (a Gaussian); being
-//! linear, that spread is folded into the aperture exactly: the mean of the
-//! blurred reflectance over a rectangle is the mean of the unblurred one
-//! weighted by the rectangle convolved with the Gaussian, separable in x
-//! and y.
+//! same dots, defects, ink mixing and lateral light transport, on the
+//! printer's grid).
 
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::print_photo::{
-    LayerPlanes, PrintPhotoOptions, Sheet, gaussian_kernel, print_reflectance,
-};
+use super::print_photo::{LayerPlanes, PrintPhotoOptions, Sheet, print_reflectance};
 use super::spectral::{BANDS, Spectrum};
 
 /// The instrument's reading noise, per band and reading: `R (1 + relative
@@ -45,8 +38,7 @@ impl Default for Spectrophotometer {
 }
 
 impl Spectrophotometer {
-    /// Reads each aperture (`[x0, y0, x1, y1]` on the sheet, mm, inside the
-    /// sheet by more than the top layers' spread) of `planes` printed on
+    /// Reads each aperture (`[x0, y0, x1, y1]` on the sheet, mm) of `planes` printed on
     /// `sheet` with `options` (printer, grid, seed of the defects): the area
     /// mean reflectance (0..1 per band) plus the reading noise seeded with
     /// `noise_seed`, clamped at 0.
@@ -58,25 +50,12 @@ impl Spectrophotometer {
         apertures: &[[f64; 4]],
         noise_seed: u64,
     ) -> Vec<Spectrum> {
-        let cell = options.grid_mm;
-        let sigma = options.printer.blur_per_clear_mm * (sheet.stack.n1 as f64).sqrt() / cell;
-        let kernel = gaussian_kernel(sigma);
-        let r = kernel.len() / 2;
-        // Per aperture, the weights of the grid columns and rows it reads:
-        // the cells inside it, spread by the kernel (first cell, weights).
+        let cell = options.printer.cell_mm;
+        // Per aperture, the weights of the grid columns and rows it reads
+        // (first cell, weights): the cells whose centres it holds.
         let weights = |a: f64, b: f64| -> (usize, Vec<f64>) {
             let (c0, c1) = ((a / cell).round() as usize, (b / cell).round() as usize);
-            let first = c0.saturating_sub(r);
-            let mut w = vec![0.0; c1 + r + 1 - first];
-            for c in c0..c1 {
-                for (j, k) in kernel.iter().enumerate() {
-                    // Cell c's light reaches cell c + j − r.
-                    if let Some(i) = (c + j).checked_sub(r + first) {
-                        w[i] += *k as f64;
-                    }
-                }
-            }
-            (first, w)
+            (c0, vec![1.0; c1.saturating_sub(c0)])
         };
         let windows: Vec<[(usize, Vec<f64>); 2]> = apertures
             .iter()
@@ -142,10 +121,9 @@ mod tests {
         let mut options = PrintPhotoOptions::default();
         options.printer.defects = PrinterDefects::none();
         let p = VirtualPrinter::ujf_like();
-        let n = sheet.stack.n1 as f64;
-        let want: Spectrum = std::array::from_fn(|b| {
-            p.white_reflectance[b] * (-2.0 * p.clear_absorbance[b] * n).exp()
-        });
+        // The white under the n1 clear layers, through the surface correction.
+        let clear = [1.0; BANDS];
+        let want = p.stack_reflectance(&clear, &clear, sheet.stack.n1, true);
         let apertures = [[1.0, 1.0, 4.0, 3.0], [6.0, 2.5, 11.0, 8.0]];
         let quiet = Spectrophotometer {
             noise_relative: 0.0,
@@ -176,12 +154,13 @@ mod tests {
         assert!(worst > 0.0005 && worst < 0.011, "{worst}");
     }
 
-    /// The aperture's weights, the spread of the top layers folded in, sum
-    /// to its area and reach past it by the kernel's radius only.
     #[test]
     fn a_half_inked_aperture_reads_between_ink_and_white() {
         // Left half of the sheet solid magenta: an aperture across the
-        // edge reads near the mean of one on each side.
+        // edge reads between one on each side, a little below their mean:
+        // near the edge the white side loses more of its trapped light to
+        // the magenta than the magenta side gains (Williams–Clapper's
+        // correction is not linear in the reflectance under the surface).
         let (w, h) = (170, 213);
         let magenta: Vec<u8> = (0..w * h).map(|i| u8::from(i % w < w / 2)).collect();
         let planes = LayerPlanes {
@@ -219,6 +198,10 @@ mod tests {
         let green = 14; // 540 nm
         let mid = 0.5 * (r[1][green] + r[2][green]);
         assert!(r[1][green] < 0.2 && r[2][green] > 0.8, "{r:?}");
-        assert!((r[0][green] - mid).abs() < 0.01, "{} vs {mid}", r[0][green]);
+        assert!(
+            r[0][green] < mid && r[0][green] > mid - 0.03,
+            "{} vs {mid}",
+            r[0][green]
+        );
     }
 }
