@@ -33,7 +33,8 @@ use super::skin::SkinMaps;
 use super::spectral::{BANDS, Spectrum, from_fn, wavelength};
 
 /// Prahl's molar extinction coefficients (cm⁻¹/M) at 400..700 nm, 10 nm:
-/// oxy-hemoglobin, then deoxy-hemoglobin.
+/// oxy-hemoglobin, then deoxy-hemoglobin. (Deoxy at 500 nm is 20862; it
+/// read 20035.2, oxy's value at 510 nm, until December 2026.)
 const EPSILON_HBO2: Spectrum = [
     266232.0, 466840.0, 480360.0, 246072.0, 102580.0, 62816.0, 44480.0, 33209.2, 26629.2, 23684.4,
     20932.8, 20035.2, 24202.4, 39956.8, 53236.0, 43016.0, 32613.2, 44496.0, 50104.0, 14400.8,
@@ -41,7 +42,7 @@ const EPSILON_HBO2: Spectrum = [
 ];
 const EPSILON_HB: Spectrum = [
     223296.0, 303956.0, 407560.0, 528600.0, 413280.0, 103292.0, 23388.8, 16156.4, 14550.0, 16684.0,
-    20035.2, 25773.6, 31589.6, 39036.4, 46592.0, 53412.0, 53788.0, 45072.0, 37020.0, 28324.4,
+    20862.0, 25773.6, 31589.6, 39036.4, 46592.0, 53412.0, 53788.0, 45072.0, 37020.0, 28324.4,
     14677.2, 9443.6, 6509.6, 5148.8, 4345.2, 3750.12, 3226.56, 2795.12, 2407.92, 2051.96, 1794.28,
 ];
 
