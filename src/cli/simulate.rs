@@ -12,7 +12,7 @@ use skincal::sim::photo_files::{
     checker_photo_files, print_and_photograph_job, print_photo_files, skin_photo_files,
 };
 use skincal::sim::printer::PrinterDefects;
-use skincal::sim::skin_model::simulate_skin;
+use skincal::sim::skin_model::{SkinTone, simulate_skin_tone};
 use skincal::sim::{Placement, PrintPhotoOptions, VirtualPrinter};
 
 use super::Failure;
@@ -68,6 +68,11 @@ struct CharacterisationArgs {
 /// A synthetic polarised skin photo (palm-like) from known melanin, hemoglobin
 /// and shading maps, with a spectral two-layer skin model; plus its white
 /// reference, dark frame and the truth maps.
+///
+/// The maps are drawn at 0.1 mm per pixel (a 640x480 photo shows 64 x 48 mm):
+/// isotropic multi-scale melanin and redness, freckles and nevi 0.3-3 mm
+/// across, branching vessels, pores, creases; the red light the dermis sends
+/// back spreads about 0.5 mm sideways (σ), the blue about 0.15 mm.
 #[derive(Debug, Args)]
 #[command(
     after_help = "Example:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal basis skin/skin.tiff --white skin/white.tiff --dark skin/dark.tiff -o basis.json"
@@ -81,9 +86,34 @@ struct SkinArgs {
     #[arg(long, default_value_t = 2026)]
     seed: u64,
 
+    /// Skin tone: light, medium or dark (melanin of the maps and the epidermis).
+    #[arg(long, value_enum, default_value_t = Tone::Medium)]
+    tone: Tone,
+
     /// Output directory: skin.tiff, white.tiff, dark.tiff, truth-{melanin,hemoglobin,shading}.tiff, truth.json.
     #[arg(short, long, value_name = "SKIN_DIR")]
     output: PathBuf,
+}
+
+/// A synthetic skin's tone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Tone {
+    /// Light skin: melanosome fraction about 1 %.
+    Light,
+    /// The default: melanosome fraction about 3 %.
+    Medium,
+    /// Dark skin: melanosome fraction about 19 %.
+    Dark,
+}
+
+impl From<Tone> for SkinTone {
+    fn from(t: Tone) -> Self {
+        match t {
+            Tone::Light => SkinTone::Light,
+            Tone::Medium => SkinTone::Medium,
+            Tone::Dark => SkinTone::Dark,
+        }
+    }
 }
 
 /// The virtual camera's sensor model.
@@ -234,13 +264,16 @@ fn checker_photo(args: CheckerPhotoArgs, ui: &Ui) -> Result<(), Failure> {
 fn skin(args: SkinArgs, ui: &Ui) -> Result<(), Failure> {
     let (w, h) = args.size;
     ui.step("rendering the spectral skin and photographing it");
-    let photo = simulate_skin(w, h, args.seed);
+    let tone = SkinTone::from(args.tone);
+    let photo = simulate_skin_tone(w, h, args.seed, tone);
     let files = skin_photo_files(&args.output, &photo, args.seed)?;
     write_all_atomic(&files)?;
     ui.clear();
     ui.say(&format!(
-        "wrote {0}/skin.tiff ({w}x{h}, 16-bit linear), white.tiff, dark.tiff, truth-{{melanin,hemoglobin,shading}}.tiff and truth.json",
-        args.output.display()
+        "wrote {0}/skin.tiff ({w}x{h}, 16-bit linear, {1} skin, {2} mm per pixel), white.tiff, dark.tiff, truth-{{melanin,hemoglobin,shading}}.tiff and truth.json",
+        args.output.display(),
+        tone.name(),
+        photo.maps.mm_per_pixel
     ));
     ui.say(&format!(
         "separate it with: skincal basis {0}/skin.tiff --white {0}/white.tiff --dark {0}/dark.tiff -o basis.json",

@@ -13,6 +13,8 @@ pub mod print_photo;
 pub mod printer;
 pub mod skin;
 pub mod skin_model;
+pub mod skin_render;
+pub mod skin_texture;
 pub mod spectral;
 pub mod spectrophotometer;
 

@@ -3,7 +3,6 @@
 
 use std::path::Path;
 
-use super::SkinModel;
 use super::print_photo::{
     PhotoTruth, PrintPhoto, PrintPhotoOptions, REFERENCE_REFLECTANCE, SimError,
     print_and_photograph, read_manifest, read_planes,
@@ -149,12 +148,18 @@ pub fn skin_photo_files(
     seed: u64,
 ) -> Result<Vec<OutputFile>, CaptureError> {
     let (w, h) = (photo.width, photo.height);
-    let model = SkinModel::default();
     let truth = serde_json::json!({
         "format": "skincal.skin-truth",
-        "schema_version": "1.0.0",
+        "schema_version": "1.1.0",
         "seed": seed,
-        "model": model,
+        "tone": photo.tone,
+        "model": photo.model,
+        "mm_per_pixel": photo.maps.mm_per_pixel,
+        "dermis_psf_sigma_mm": {
+            "wavelength_nm": crate::sim::skin_model::wavelengths(),
+            "sigma_mm": photo.dermis_psf_sigma_mm,
+        },
+        "spots": photo.maps.spots,
         "units": "melanin and hemoglobin: model concentrations; melanosome fraction = melanin_fraction_base + melanin_fraction_per_unit * melanin, blood fraction likewise; shading: density (natural log)",
         "reference_reflectance": REFERENCE_REFLECTANCE,
     });

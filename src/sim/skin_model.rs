@@ -21,16 +21,25 @@
 //!   infinitely thick, `R = 1 + K/S - sqrt((K/S)² + 2 K/S)`, combined with
 //!   their inter-reflections.
 //! - Skin: `R_skin = T_epi² R_derm` (the surface reflection is removed by the
-//!   cross-polarisers), times the shading `exp(-k)`.
+//!   cross-polarisers), times the shading `exp(-k)`; in an image the light
+//!   the dermis sends back has spread sideways, by a band-dependent Gaussian
+//!   (mm-scale in the red, see [`SkinModel::dermis_psf_sigma_mm`] and
+//!   [`skin_rgb`]).
+//! - Tones: [`SkinTone`] (light, medium, dark) sets the melanin.
 //!
 //! This model is not linear in optical density: see the test
 //! `density_is_not_linear_in_concentration` for the size of the deviation.
 
 use serde::{Deserialize, Serialize};
 
+#[cfg(test)]
 use super::camera::Camera;
-use super::skin::SkinMaps;
 use super::spectral::{BANDS, Spectrum, from_fn, wavelength};
+
+pub use super::skin_render::{
+    SkinPhoto, SkinTone, dermis_psf_kernel, photograph_skin, simulate_skin, simulate_skin_tone,
+    skin_rgb, tone_maps,
+};
 
 /// Prahl's molar extinction coefficients (cm⁻¹/M) at 400..700 nm, 10 nm:
 /// oxy-hemoglobin, then deoxy-hemoglobin. (Deoxy at 500 nm is 20862; it
@@ -118,89 +127,61 @@ impl SkinModel {
         }
     }
 
-    /// Diffuse reflectance of skin with concentrations `c_m`, `c_h` (no shading).
+    /// Diffuse reflectance of skin with concentrations `c_m`, `c_h` (no
+    /// shading, no lateral transport: a uniform patch).
     pub fn reflectance(&self, sp: &SkinSpectra, c_m: f64, c_h: f64) -> Spectrum {
         let (f, bl) = (self.melanin_fraction(c_m), self.blood_fraction(c_h));
         std::array::from_fn(|b| {
-            let epi = f * sp.mu_mel[b] + (1.0 - f) * sp.mu_base[b];
-            let t = (-epi * self.epidermis_cm).exp();
-            let (r1, t1) = sp.papillary[b];
-            let r2 = kubelka_munk_infinite(
-                2.0 * (bl * sp.mu_blood[b] + (1.0 - bl) * sp.mu_base[b]),
-                sp.mu_s[b],
-            );
-            // Papillary layer over the blood-filled dermis, with the
-            // multiple reflections between them (Kubelka 1954).
-            let r_derm = r1 + t1 * t1 * r2 / (1.0 - r1 * r2);
+            let (t, r_derm) = self.layers(sp, b, f, bl);
             t * t * r_derm
         })
     }
-}
 
-/// A photographed synthetic skin: the photo, its references and the truth.
-pub struct SkinPhoto {
-    /// Width, pixels.
-    pub width: usize,
-    /// Height, pixels.
-    pub height: usize,
-    /// The polarised skin photo, 16-bit RGB (12-bit data).
-    pub skin: Vec<u16>,
-    /// White reference (the reflector of [`crate::sim::print_photo::REFERENCE_REFLECTANCE`]).
-    pub white: Vec<u16>,
-    /// Dark frame.
-    pub dark: Vec<u16>,
-    /// The maps it was rendered from.
-    pub maps: SkinMaps,
-}
-
-/// Renders `maps` with the spectral model and photographs it (cross-polarised).
-pub fn photograph_skin(
-    maps: SkinMaps,
-    w: usize,
-    h: usize,
-    model: &SkinModel,
-    camera: &Camera,
-    seed: u64,
-) -> SkinPhoto {
-    let mut cam = camera.clone();
-    cam.width = w;
-    cam.height = h;
-    cam.cross_polarised = true;
-    let sp = model.spectra();
-    let pixel = |x: f64, y: f64| (y as usize).min(h - 1) * w + (x as usize).min(w - 1);
-    let skin = cam.capture(seed.wrapping_add(1), |x, y| {
-        let i = pixel(x, y);
-        let r = model.reflectance(&sp, maps.melanin[i] as f64, maps.hemoglobin[i] as f64);
-        let shade = (-(maps.shading[i] as f64)).exp();
-        (cam.rgb_of(&r).map(|v| v * shade), 0.0)
-    });
-    let reference = cam.rgb_of(&crate::sim::spectral::flat(
-        crate::sim::print_photo::REFERENCE_REFLECTANCE,
-    ));
-    let white = cam.capture(seed.wrapping_add(2), |_, _| (reference, 0.0));
-    let mut dark_cam = cam.clone();
-    dark_cam.exposure = 0.0;
-    let dark = dark_cam.capture(seed.wrapping_add(3), |_, _| ([0.0; 3], 0.0));
-    SkinPhoto {
-        width: w,
-        height: h,
-        skin,
-        white,
-        dark,
-        maps,
+    /// One-way epidermis transmittance and dermis reflectance in band `b`,
+    /// for melanosome fraction `f` and blood fraction `bl`.
+    pub(super) fn layers(&self, sp: &SkinSpectra, b: usize, f: f64, bl: f64) -> (f64, f64) {
+        let epi = f * sp.mu_mel[b] + (1.0 - f) * sp.mu_base[b];
+        let t = (-epi * self.epidermis_cm).exp();
+        let (r1, t1) = sp.papillary[b];
+        let r2 = kubelka_munk_infinite(2.0 * self.dermis_absorption(sp, b, bl), sp.mu_s[b]);
+        // Papillary layer over the blood-filled dermis, with the
+        // multiple reflections between them (Kubelka 1954).
+        (t, r1 + t1 * t1 * r2 / (1.0 - r1 * r2))
     }
-}
 
-/// The default synthetic skin photo: palm-like maps (see
-/// [`crate::sim::skin::skin_maps`], shading 0.25 at the corners, redness 0.35), the default
-/// model, the industrial camera's optics and light with the studio sensor
-/// noise ([`super::noise::SensorNoise::studio_14bit`]).
-pub fn simulate_skin(width: usize, height: usize, seed: u64) -> SkinPhoto {
-    let mut rng = <rand_xoshiro::Xoshiro256PlusPlus as rand::SeedableRng>::seed_from_u64(seed);
-    let maps = super::skin::skin_maps(&mut rng, width, height, 0.25, 0.35);
-    let mut camera = Camera::industrial_20mp();
-    camera.noise = super::noise::SensorNoise::studio_14bit();
-    photograph_skin(maps, width, height, &SkinModel::default(), &camera, seed)
+    /// Absorption coefficient of the dermis in band `b` at blood fraction `bl`, cm⁻¹.
+    fn dermis_absorption(&self, sp: &SkinSpectra, b: usize, bl: f64) -> f64 {
+        bl * sp.mu_blood[b] + (1.0 - bl) * sp.mu_base[b]
+    }
+
+    /// The lateral spread of the light the dermis sends back, per band: the
+    /// standard deviation σ (mm, per axis) of a Gaussian point-spread
+    /// function, at hemoglobin concentration `c_h`.
+    ///
+    /// Diffusion theory (Farrell, Patterson & Wilson 1992, "A diffusion
+    /// theory model of spatially resolved, steady-state diffuse reflectance",
+    /// Med. Phys. 19) gives the remitted light's radial profile from a point
+    /// source as ~ρ⁻³ out to the penetration depth `δ = 1 / μ_eff`,
+    /// `μ_eff = √(3 μa (μa + μs'))`, and exp(-μ_eff ρ) beyond, starting at
+    /// about one transport mean free path `ℓ* = 1 / (μa + μs')`; its mean
+    /// square radius is then of the order ℓ* δ. The Gaussian has that mean
+    /// square radius (`2σ² = ℓ* δ`), with this model's μa and μs' (Jacques
+    /// 2013). It comes out at σ ≈ 0.15 mm in the blue (strong blood
+    /// absorption, short paths) and ≈ 0.5 mm in the red (FWHM ≈ 1.2 mm), the
+    /// trend of Anderson & Parrish's penetration depths (1981, "The optics of
+    /// human skin", J. Invest. Dermatol. 77), which grow from about 0.1 mm
+    /// at 400 nm to millimetres in the red. One σ per band serves the whole
+    /// image: the spread's change with the local blood is left out.
+    pub fn dermis_psf_sigma_mm(&self, sp: &SkinSpectra, c_h: f64) -> Spectrum {
+        let bl = self.blood_fraction(c_h);
+        std::array::from_fn(|b| {
+            let mu_a = self.dermis_absorption(sp, b, bl);
+            let mu_t = mu_a + sp.mu_s[b];
+            let mu_eff = (3.0 * mu_a * mu_t).sqrt();
+            // ℓ* δ in cm², σ in mm.
+            (1.0 / (mu_t * mu_eff) / 2.0).sqrt() * 10.0
+        })
+    }
 }
 
 /// Kubelka–Munk reflectance of an infinitely thick layer (absorption K, scattering S).
@@ -302,5 +283,33 @@ mod tests {
             "melanin is linear: {mel_cross} {mel_sat}"
         );
         assert!(hem_sat > 0.05, "hemoglobin is nearly linear: {hem_sat}");
+    }
+
+    #[test]
+    fn prahl_table_at_500_nm() {
+        // Deoxy-hemoglobin at 500 nm is 20862 (it held oxy's 510 nm value).
+        assert_eq!(wavelength(10), 500.0);
+        assert_eq!(EPSILON_HB[10], 20862.0);
+        assert_eq!(EPSILON_HBO2[10], 20932.8);
+        assert_eq!(EPSILON_HBO2[11], 20035.2);
+    }
+
+    #[test]
+    fn dermis_psf_sums_to_one_and_spreads_red_most() {
+        let m = SkinModel::default();
+        let sigma = m.dermis_psf_sigma_mm(&m.spectra(), 0.2);
+        let (blue, green, red) = (sigma[5], sigma[15], sigma[25]); // 450, 550, 650 nm
+        eprintln!("dermis PSF σ: 450 nm {blue:.3} mm, 550 nm {green:.3} mm, 650 nm {red:.3} mm");
+        assert!(red > 2.0 * blue && green > blue, "{sigma:?}");
+        // Millimetre-scale in the red (FWHM = 2.355 σ), a tenth of that in the blue.
+        assert!((0.25..1.2).contains(&red), "{red}");
+        assert!((0.05..0.3).contains(&blue), "{blue}");
+        for s in [blue, red] {
+            let k = dermis_psf_kernel(s / 0.1);
+            let one_d: f32 = k.iter().sum();
+            let two_d: f32 = k.iter().flat_map(|a| k.iter().map(move |b| a * b)).sum();
+            assert!((one_d - 1.0).abs() < 1e-5 && (two_d - 1.0).abs() < 1e-5);
+        }
+        assert!(dermis_psf_kernel(red / 0.1).len() > dermis_psf_kernel(blue / 0.1).len());
     }
 }
