@@ -204,10 +204,10 @@ pub fn skin_maps<R: Rng>(
 /// - hemoglobin: 0.10 + `redness` · (0.74 b + 0.3)₊^1.5 with b a fractal
 ///   noise of σ 0.6..4.8 mm (blotchy redness, skewed), plus 0.015 times a
 ///   fine capillary texture (σ 0.15..0.3 mm), plus branching vessels
-///   ([`VESSELS`]: 0.18–0.35 mm wide, 0.10 at their centre);
+///   ([`VESSELS`]: 0.2–0.4 mm wide, 0.25 at their centre);
 /// - shading: a dome (`shading` at the corners, a cheek or palm under a
 ///   frontal light) with a slow 5 % unevenness (σ 10 mm), creases
-///   ([`CREASES`], 0.12 density deep), the microrelief's furrows ([`furrows`]:
+///   ([`CREASES`], 0.6–1.2 mm wide, 0.12 density deep), the microrelief's furrows ([`furrows`]:
 ///   σ 0.5 mm, 0.12 mm wide, 0.025 deep) and pores ([`draw_pores`]: 0.5 per
 ///   mm², 0.08–0.2 mm, up to 0.08 deep).
 ///

@@ -214,26 +214,27 @@ pub struct Lines {
     pub amplitude: f64,
 }
 
-/// Vessel-like lines: branching, curvy random walks (dermal venules and
-/// telangiectasia are 0.1–0.4 mm wide and visible over centimetres).
+/// Vessel-like lines: branching, curvy random walks 0.2–0.4 mm wide
+/// (dermal venules and telangiectasia are 0.1–1 mm wide and visible over
+/// centimetres), 0.25 hemoglobin at their centre.
 pub const VESSELS: Lines = Lines {
     per_mm2: 1.0 / 300.0,
     at_least: 1,
     length_mm: (6.0, 20.0),
-    width_mm: (0.18, 0.35),
+    width_mm: (0.2, 0.4),
     tortuosity: 0.45,
     branch_every_mm: 5.0,
     generations: 2,
-    amplitude: 0.10,
+    amplitude: 0.25,
 };
 
 /// Skin creases (the major folds of a palm or a knuckle): long, gently
-/// curved, unbranched, 0.3–0.6 mm wide.
+/// curved, 0.6–1.2 mm wide, now and then forking.
 pub const CREASES: Lines = Lines {
     per_mm2: 1.0 / 1000.0,
     at_least: 3,
     length_mm: (25.0, 70.0),
-    width_mm: (0.3, 0.6),
+    width_mm: (0.6, 1.2),
     tortuosity: 0.12,
     branch_every_mm: 12.0,
     generations: 1,
@@ -539,14 +540,15 @@ mod tests {
         let (w, h) = (320, 240);
         let map = draw_lines(&mut rng(7), w, h, 0.1, &VESSELS);
         let max = map.iter().fold(0.0f32, |m, &v| m.max(v));
-        let covered = map.iter().filter(|&&v| v > 0.02).count() as f64 / (w * h) as f64;
+        let a = VESSELS.amplitude as f32;
+        let covered = map.iter().filter(|&&v| v > 0.2 * a).count() as f64 / (w * h) as f64;
         eprintln!(
             "vessels: max {max:.3}, {:.1} % of the pixels",
             100.0 * covered
         );
         // Thin lines: a few per cent of the area, centre values near the amplitude.
         assert!(covered > 0.005 && covered < 0.08, "{covered}");
-        // Crossings add up.
-        assert!(max > 0.07 && max < 0.5, "{max}");
+        // Crossings and forks add up.
+        assert!(max > 0.7 * a && max < 3.0 * a, "{max}");
     }
 }
