@@ -319,11 +319,9 @@ mod tests {
             let row: Vec<f64> = (0..w).map(|x| rgb[2 * w + x][c] as f64).collect();
             let (a, b) = (row[0], row[w - 1]);
             let frac = |v: f64| (v - a) / (b - a);
-            let inside = row
-                .iter()
+            row.iter()
                 .filter(|&&v| (0.1..0.9).contains(&frac(v)))
-                .count();
-            inside
+                .count()
         };
         let (wr, wb) = (width(0), width(2));
         eprintln!("10-90 % edge width: red {wr} px, blue {wb} px");

@@ -338,7 +338,7 @@ pub fn furrows<R: Rng>(
     width_mm: f64,
 ) -> Vec<f32> {
     let n = smooth_noise(rng, w, h, (sigma_mm / mm_per_px) as f32);
-    let s = (width_mm / mm_per_px / 2.3548) as f32;
+    let s = (width_mm / mm_per_px / 2.3548).max(MIN_SIGMA_PX) as f32;
     (0..w * h)
         .map(|i| {
             let (x, y) = (i % w, i / w);
