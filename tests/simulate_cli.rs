@@ -142,6 +142,42 @@ fn bad_manifests_name_the_file() {
 }
 
 #[test]
+fn skin_tones_come_out_lighter_to_darker_and_say_so_in_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut means = Vec::new();
+    for tone in ["light", "medium", "dark"] {
+        let out = dir.path().join(tone);
+        let o = skincal(&[
+            "simulate",
+            "skin",
+            "--size",
+            "96x64",
+            "--tone",
+            tone,
+            "-o",
+            path(&out),
+        ]);
+        assert!(o.status.success(), "{tone}: {}", stderr(&o));
+        let truth: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("truth.json")).unwrap()).unwrap();
+        assert_eq!(truth["tone"], tone);
+        assert_eq!(truth["mm_per_pixel"], 0.1);
+        let (_, _, data) = codes(&out.join("skin.tiff"));
+        means.push(data.iter().map(|&v| v as f64).sum::<f64>() / data.len() as f64);
+    }
+    assert!(means[0] > means[1] && means[1] > means[2], "{means:?}");
+    let o = skincal(&[
+        "simulate",
+        "skin",
+        "--tone",
+        "olive",
+        "-o",
+        path(dir.path()),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
 fn simulated_skin_separates_into_maps_that_follow_the_truth() {
     let dir = tempfile::tempdir().unwrap();
     let skin = dir.path().join("skin");
