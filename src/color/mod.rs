@@ -10,6 +10,7 @@ pub mod colorimetry;
 pub mod density;
 pub mod expected;
 pub mod icc;
+pub mod profile_builder;
 pub mod scielab;
 pub mod transfer;
 

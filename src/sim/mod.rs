@@ -15,6 +15,7 @@ pub mod skin;
 pub mod skin_model;
 pub mod spectral;
 pub mod spectrophotometer;
+pub mod vendor_profile;
 
 pub use camera::{Camera, Homography, Placement};
 pub use print_photo::{PrintPhotoOptions, SimError, print_and_photograph};
