@@ -14,6 +14,7 @@ use skincal::capture::checker::CheckerError;
 use skincal::chart::ChartError;
 use skincal::closed_loop::{ClosedLoopError, OriginalError};
 use skincal::color::camera_model::FitError as CameraFitError;
+use skincal::color::profile_builder::ProfileBuildError;
 use skincal::fit::FitError;
 use skincal::format::FormatError;
 use skincal::ingest::IngestError;
@@ -112,6 +113,7 @@ as_the_error_says!(
     ClosedLoopError,
     OriginalError,
     TableError,
+    ProfileBuildError,
 );
 
 impl Blame for PigmentError {

@@ -4,15 +4,20 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, Subcommand};
+use skincal::chart::spec::StackSpec;
+use skincal::color::colorimetry::{LabWhite, lab_of_xyz};
+use skincal::color::profile_builder::CmykProfileSpec;
 use skincal::io::{utc_timestamp, write_all_atomic};
 use skincal::sim::characterisation::{FILE_STEM, characterise};
 use skincal::sim::checker_photo::{CheckerPhotoOptions, photograph_checker};
+use skincal::sim::cmyk_chart::conventional_stack;
 use skincal::sim::noise::SensorNoise;
 use skincal::sim::photo_files::{
     checker_photo_files, print_and_photograph_job, print_photo_files, skin_photo_files,
 };
 use skincal::sim::printer::PrinterDefects;
 use skincal::sim::skin_model::simulate_skin;
+use skincal::sim::vendor_profile::{vendor_profile, vendor_spec};
 use skincal::sim::{Placement, PrintPhotoOptions, VirtualPrinter};
 
 use super::Failure;
@@ -21,7 +26,7 @@ use super::progress::Ui;
 /// The virtual lab: print a chart and photograph it, or make a synthetic skin photo.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal simulate print-photo --target chart/manifest.json --camera-size 2400x1800 -o photos\n  skincal simulate checker-photo -o checker\n  skincal simulate printer-characterisation --printer ujf-like -o characterisation"
+    after_help = "Examples:\n  skincal simulate skin --size 1024x768 -o skin\n  skincal simulate print-photo --target chart/manifest.json --camera-size 2400x1800 -o photos\n  skincal simulate checker-photo -o checker\n  skincal simulate printer-characterisation --printer ujf-like -o characterisation\n  skincal simulate profile --printer ujf-like -o printer.icc"
 )]
 pub struct SimulateArgs {
     #[command(subcommand)]
@@ -32,6 +37,7 @@ pub struct SimulateArgs {
 enum SimulateCommand {
     PrintPhoto(PrintPhotoArgs),
     PrinterCharacterisation(CharacterisationArgs),
+    Profile(ProfileArgs),
     Skin(SkinArgs),
     CheckerPhoto(CheckerPhotoArgs),
 }
@@ -62,6 +68,45 @@ struct CharacterisationArgs {
 
     /// Output directory: printer-characterisation.ti1 and printer-characterisation.ti3.
     #[arg(short, long, value_name = "DIR")]
+    output: PathBuf,
+}
+
+/// Build the virtual printer's vendor ICC profile from its spectral model,
+/// as a printer maker ships one: a CMYK output profile (ICC v2.4, Lab PCS).
+///
+/// Models one CMYK layer of uniform coverage on the stack (by default the
+/// conventional one-layer print's: on the white ink under one clear layer):
+/// Demichel / Yule-Nielsen mixing in the layer, double pass over the white
+/// through the clear layers, D50 and the CIE 1931 2 deg observer; no
+/// halftone, light spread or defects. A2B0/1/2: an 11-point CMYK CLUT of
+/// that model (media-relative Lab). B2A0/1/2: a 33-point Lab CLUT inverted
+/// numerically with medium GCR (black from L* 75, full at the darkest
+/// printable L*, less with chroma, none from C* 60) and the total ink limit;
+/// Lab outside the gamut goes to the nearest printable colour (minimum
+/// delta E*ab). Perceptual = relative colorimetric tables. Plus gamt, wtpt
+/// (the modelled paper), desc and cprt. Takes a few seconds.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  skincal simulate profile -o printer.icc\n  skincal simulate profile --printer dye-like --stack 1,2,4 --ink-limit 280 -o dye-124.icc\n  iccdump -v 3 printer.icc; xicclu -ir -pl -fb printer.icc   # ArgyllCMS: read it, look Lab up"
+)]
+struct ProfileArgs {
+    /// Printer profile: ujf-like or dye-like.
+    #[arg(long, default_value = "ujf-like")]
+    printer: String,
+
+    /// Clear layers N1,N2,N3 of the stack (top, between the layers, above
+    /// the white), each 0..50 [default: the conventional print's, 1,0,0].
+    /// The CMYK layer sits in the melanin layer's place; for a uniform
+    /// patch only the total of clear layers matters.
+    #[arg(long, value_name = "N1,N2,N3", value_parser = parse_stack)]
+    stack: Option<[u32; 3]>,
+
+    /// Total ink limit in percent (sum of C, M, Y, K), 100..400.
+    #[arg(long, value_name = "PERCENT", default_value_t = 300.0, value_parser = parse_ink_limit)]
+    ink_limit: f64,
+
+    /// The profile file to write (.icc).
+    #[arg(short, long, value_name = "FILE.icc")]
     output: PathBuf,
 }
 
@@ -195,6 +240,7 @@ pub fn run(args: SimulateArgs, ui: &Ui) -> Result<(), Failure> {
     match args.what {
         SimulateCommand::PrintPhoto(a) => print_photo(a, ui),
         SimulateCommand::PrinterCharacterisation(a) => characterisation(a, ui),
+        SimulateCommand::Profile(a) => profile(a, ui),
         SimulateCommand::Skin(a) => skin(a, ui),
         SimulateCommand::CheckerPhoto(a) => checker_photo(a, ui),
     }
@@ -285,6 +331,74 @@ fn characterisation(args: CharacterisationArgs, ui: &Ui) -> Result<(), Failure> 
     Ok(())
 }
 
+fn profile(args: ProfileArgs, ui: &Ui) -> Result<(), Failure> {
+    let started = Instant::now();
+    let printer = printer_by_name(&args.printer)?;
+    let stack = match args.stack {
+        Some([n1, n2, n3]) => StackSpec {
+            n1,
+            n2,
+            n3,
+            ..conventional_stack()
+        },
+        None => conventional_stack(),
+    };
+    check_output_file(&args.output)?;
+    let spec = CmykProfileSpec {
+        ink_limit: args.ink_limit / 100.0,
+        ..vendor_spec(&printer, &stack)
+    };
+    ui.step("sampling the printer model and inverting it");
+    let built = vendor_profile(&printer, &stack, &spec)?;
+    let seconds = started.elapsed().as_secs_f64();
+    write_all_atomic(&[(args.output.clone(), built.icc.clone())])?;
+    ui.clear();
+    let white = lab_of_xyz(built.media_white, LabWhite::D50);
+    ui.say(&format!(
+        "built the vendor profile of '{}' (one CMYK layer on {}, clear n1 {} n2 {} n3 {}) in {seconds:.1} s: A2B {}^4, B2A {}^3 ({} of {} Lab nodes outside the gamut, mapped to the nearest printable colour), ink limit {:.0} %, medium GCR; paper L*a*b* {:.1} {:.1} {:.1} (D50)",
+        printer.name,
+        if stack.white { "white" } else { "no white" },
+        stack.n1,
+        stack.n2,
+        stack.n3,
+        spec.a2b_points,
+        spec.b2a_points,
+        built.out_of_gamut_nodes,
+        built.b2a_nodes,
+        100.0 * spec.ink_limit,
+        white[0],
+        white[1],
+        white[2]
+    ));
+    ui.say(&format!(
+        "wrote {} ({} bytes); use it with: skincal target --profile {}",
+        args.output.display(),
+        built.icc.len(),
+        args.output.display()
+    ));
+    Ok(())
+}
+
+/// Refuses, before any work, an output file that cannot be one: an existing
+/// directory, or a path under a file.
+fn check_output_file(path: &std::path::Path) -> Result<(), Failure> {
+    let refuse = |why: String| {
+        Err(Failure::user(anyhow::anyhow!(
+            "-o {}: {why}; give a file path in a writable directory, e.g. -o printer.icc",
+            path.display()
+        )))
+    };
+    if path.is_dir() {
+        return refuse("is a directory".into());
+    }
+    if let Some(up) = path.ancestors().skip(1).find(|a| a.exists())
+        && !up.is_dir()
+    {
+        return refuse(format!("'{}' is a file, not a directory", up.display()));
+    }
+    Ok(())
+}
+
 fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
     let mut options = PrintPhotoOptions {
@@ -341,6 +455,32 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     ));
     Ok(())
+}
+
+fn parse_stack(s: &str) -> Result<[u32; 3], String> {
+    let max = skincal::chart::spec::MAX_CLEAR_LAYERS;
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            format!("'{s}': give N1,N2,N3, three whole numbers of clear layers, e.g. 1,0,0")
+        })?;
+    match v.as_slice() {
+        [a, b, c] if [a, b, c].iter().all(|&&n| n <= max) => Ok([*a, *b, *c]),
+        _ => Err(format!(
+            "'{s}': give N1,N2,N3, three whole numbers of clear layers, each 0..={max}, e.g. 1,0,0"
+        )),
+    }
+}
+
+fn parse_ink_limit(s: &str) -> Result<f64, String> {
+    match s.trim().trim_end_matches('%').parse::<f64>() {
+        Ok(v) if (100.0..=400.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "'{s}': give the total ink limit in percent, 100..400 (e.g. 300)"
+        )),
+    }
 }
 
 fn parse_offset(s: &str) -> Result<[f64; 2], String> {

@@ -160,8 +160,9 @@ fn solve(mut a: [[f64; 4]; 4], mut b: [f64; 4], n: usize) -> Option<[f64; 4]> {
         b.swap(col, pivot);
         for row in col + 1..n {
             let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
+            let pivot_row = a[col];
+            for (v, p) in a[row][col..n].iter_mut().zip(&pivot_row[col..n]) {
+                *v -= f * p;
             }
             b[row] -= f * b[col];
         }
