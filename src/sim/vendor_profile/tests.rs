@@ -74,7 +74,7 @@ fn the_vendor_profile_round_trips_and_matches_the_spectral_model() {
     let (mean, max) = mean_max(&trip);
     let mut worst: Vec<usize> = (0..trip.len()).collect();
     worst.sort_by(|&a, &b| trip[b].total_cmp(&trip[a]));
-    for &i in worst.iter().take(8) {
+    for &i in worst.iter().take(3) {
         eprintln!(
             "  {:.2} at {:?} -> lab {:?} -> {:?}",
             trip[i], cmyk[i], lab[i], again[i]
@@ -85,6 +85,7 @@ fn the_vendor_profile_round_trips_and_matches_the_spectral_model() {
         cmyk.len()
     );
     assert!(mean < 1.0, "round trip mean dE00 {mean}");
+    assert!(max < 4.0, "round trip max dE00 {max}");
     for c in &again {
         assert!(
             c.iter().sum::<f64>() <= 100.0 * spec.ink_limit + 0.5,
@@ -105,6 +106,18 @@ fn the_vendor_profile_round_trips_and_matches_the_spectral_model() {
     eprintln!("profile (absolute) vs spectral model: dE00 mean {mean:.3}, max {max:.3}");
     assert!(mean < 1.0, "profile vs model mean dE00 {mean}");
     assert!(max < 3.0, "profile vs model max dE00 {max}");
+    // Black generation: a light grey gets no black, a mid grey some (the
+    // GCR curve's K at L* 50, 19 %), a dark grey more.
+    let mut greys = [[0.0; 4]; 3];
+    back.transform_pixels(
+        &[[90.0, 0.0, 0.0], [50.0, 0.0, 0.0], [20.0, 0.0, 0.0]],
+        &mut greys,
+    );
+    let k = greys.map(|c| c[3]);
+    assert!(
+        k[0] < 0.5 && k[1] > 10.0 && k[1] < 30.0 && k[2] > 50.0,
+        "{greys:?}"
+    );
     // The paper white is the media white, L* 100 relative.
     let mut white = [[0.0; 3]];
     forward.transform_pixels(&[[0.0; 4]], &mut white);
