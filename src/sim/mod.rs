@@ -18,6 +18,7 @@ pub mod skin_render;
 pub mod skin_texture;
 pub mod spectral;
 pub mod spectrophotometer;
+pub mod vendor_profile;
 
 pub use camera::{Camera, Homography, Placement};
 pub use print_photo::{PrintPhotoOptions, SimError, print_and_photograph};
