@@ -797,12 +797,20 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
         (plate.width() as usize, plate.height() as usize),
         (m.chart.width_px, m.chart.height_px)
     );
-    // Skin needs ink: the layers are not blank.
-    assert!(
-        m.plane_coverage.values().any(|&c| c > 0.05),
-        "{:?}",
-        m.plane_coverage
-    );
+    // Skin needs ink: neither layer is blank (each layer's four plates
+    // together cover more than 3 % of its dots: about 7 and 11 % with the
+    // virtual lab's second edition, whose new printer and skin leave the
+    // largest plate at 4.5 %, under the 5 % this test asked of one plate
+    // on the first edition).
+    for layer in ["melanin", "hemoglobin"] {
+        let total: f64 = m
+            .plane_coverage
+            .iter()
+            .filter(|(name, _)| name.starts_with(&format!("{layer}-")))
+            .map(|(_, c)| *c)
+            .sum();
+        assert!(total > 0.03, "{layer}: {:?}", m.plane_coverage);
+    }
     let photo = d.join("photo");
     print_photo(&print, &photo, &["--camera-size", "800x600"]);
     assert!(photo.join("chart.tiff").is_file());

@@ -253,8 +253,11 @@ fn more_clear_layers_blur_the_lower_layer_with_a_small_optical_dot_gain() {
         let (a, b) = (thin.mean(x0, y0, x1, y1), thick.mean(x0, y0, x1, y1));
         let shift = b[1] - a[1];
         if p.id == 1 {
-            // No ink (both levels 0): nothing to spread, the same white.
-            assert!(shift.abs() < 1e-6, "un-inked patch moved by {shift}");
+            // No ink (both levels 0): nothing to spread, the same white
+            // but for the light trapped under the surface, which reaches
+            // farther into it from its inked neighbours under the deeper
+            // stack (1.3e-5 here).
+            assert!(shift.abs() < 1e-4, "un-inked patch moved by {shift}");
         }
         shift_sum += shift;
         largest_relative_shift = largest_relative_shift.max(shift.abs() / a[1]);
@@ -391,4 +394,96 @@ fn a_print_photo_too_large_for_memory_is_refused_up_front() {
         .output()
         .unwrap();
     common::assert_user_error(&o, "smaller --camera-size", &out);
+}
+
+/// Flat-fielded patch means (`{r,g,b}_mean`) by patch id, from `ingest`'s
+/// `measurements.csv`.
+fn patch_means(csv: &Path) -> std::collections::BTreeMap<String, [f64; 3]> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (id, r, g, b) = (col("id"), col("r_mean"), col("g_mean"), col("b_mean"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let v = |i: usize| f[i].parse::<f64>().unwrap();
+            (f[id].to_string(), [v(r), v(g), v(b)])
+        })
+        .collect()
+}
+
+#[test]
+fn the_print_does_not_depend_on_the_camera_that_photographs_it() {
+    // The same chart photographed at 2400 x 1800 and at 4800 x 3600, each
+    // pixel coarser than the printer's 0.05 mm grid in the first and about
+    // as fine in the second (the chart fills 30 % of the frame): the
+    // flat-fielded patch means agree within 0.002 in every channel. On the
+    // virtual lab's first edition, whose print grid followed the camera,
+    // the default chart read up to 0.0128 apart.
+    let dir = tempfile::tempdir().unwrap();
+    let spec = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("patches/skin-30x30.toml"),
+    )
+    .unwrap()
+    .replace("count = 30", "count = 8");
+    let spec_path = dir.path().join("small.toml");
+    std::fs::write(&spec_path, spec).unwrap();
+    let basis = common::write_basis(dir.path());
+    let chart = dir.path().join("chart");
+    let o = skincal(&[
+        "target",
+        "--spec",
+        path(&spec_path),
+        "--basis",
+        path(&basis),
+        "-o",
+        path(&chart),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let means = |size: &str| {
+        let photo = dir.path().join(format!("photo-{size}"));
+        print_photo(
+            &chart,
+            &photo,
+            &[
+                "--camera-size",
+                size,
+                "--fill",
+                "0.3",
+                "--no-defects",
+                "--seed",
+                "4",
+            ],
+        );
+        let meas = dir.path().join(format!("meas-{size}"));
+        let o = skincal(&[
+            "ingest",
+            "--target",
+            path(&chart.join("manifest.json")),
+            "--basis",
+            path(&basis),
+            "--photo",
+            path(&photo.join("chart.tiff")),
+            "--white",
+            path(&photo.join("white.tiff")),
+            "--dark",
+            path(&photo.join("dark.tiff")),
+            "-o",
+            path(&meas),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        patch_means(&meas.join("measurements.csv"))
+    };
+    let (coarse, fine) = (means("2400x1800"), means("4800x3600"));
+    assert_eq!(coarse.len(), 64);
+    let mut worst = 0.0f64;
+    for (id, a) in &coarse {
+        let b = fine[id];
+        for k in 0..3 {
+            worst = worst.max((a[k] - b[k]).abs());
+        }
+    }
+    eprintln!("largest patch-mean difference between the two cameras: {worst:.4}");
+    assert!(worst < 0.002, "{worst}");
 }

@@ -175,9 +175,11 @@ pub fn register(
     // The orientation mark: about a quarter of a corner's area, near a
     // corner. Where the chart fills little of the frame the mark is a few
     // pixels wide and the 3 x 3 smoothing washes it out; then the
-    // unsmoothed blobs are searched.
+    // unsmoothed blobs are searched, at a lighter threshold: the lens's
+    // blur and each pixel's own area leave a mark three or four pixels wide
+    // only a pixel or two as dark as a corner's core.
     let corner_side = corner_area.sqrt();
-    let nearest_mark = |candidates: &[Blob], min_share: f64| {
+    let nearest_mark = |candidates: &[Blob], min_share: f64, corner_area: f64| {
         candidates
             .iter()
             .filter(|b| (min_share..0.45).contains(&(b.area as f64 / corner_area)))
@@ -198,10 +200,10 @@ pub fn register(
             .filter(|(_, _, d)| *d < 3.0 * corner_side)
             .min_by(|x, y| x.2.total_cmp(&y.2))
     };
-    let mark = match nearest_mark(&squares, 0.12) {
+    let mark = match nearest_mark(&squares, 0.12, corner_area) {
         Some(m) => m,
         None => {
-            let raw: Vec<Blob> = dark_blobs(luminance, width, height, DARK_FRACTION * bright)
+            let raw: Vec<Blob> = dark_blobs(luminance, width, height, MARK_DARK_FRACTION * bright)
                 .into_iter()
                 .filter(|b| {
                     let bw = b.bbox[1] - b.bbox[0];
@@ -209,7 +211,22 @@ pub fn register(
                     b.area >= 3 && bw.max(bh) <= 3 * bw.min(bh).max(1)
                 })
                 .collect();
-            nearest_mark(&raw, 0.06).ok_or(RegistrationError::NoOrientationMark)?
+            // The corners' own area at this threshold, for the mark's share.
+            let raw_corner_area = corners
+                .iter()
+                .filter_map(|c| {
+                    raw.iter()
+                        .min_by(|a, b| {
+                            (a.cx - c.cx)
+                                .hypot(a.cy - c.cy)
+                                .total_cmp(&(b.cx - c.cx).hypot(b.cy - c.cy))
+                        })
+                        .map(|b| b.area as f64)
+                })
+                .sum::<f64>()
+                / 4.0;
+            nearest_mark(&raw, 0.06, raw_corner_area.max(corner_area))
+                .ok_or(RegistrationError::NoOrientationMark)?
         }
     };
     let (mark_blob, tl_index, _) = mark;
@@ -283,6 +300,9 @@ pub fn register(
 /// K over white ink returns well under 1 % of white, a dark table or cloth
 /// around the chart 5-10 %.
 const DARK_FRACTION: f32 = 0.04;
+/// The threshold of the search for a small orientation mark in the
+/// unsmoothed photo, as a fraction of the bright level.
+const MARK_DARK_FRACTION: f32 = 0.25;
 
 /// 3 x 3 box filter (edges clamped): keeps sensor noise from splitting blobs.
 fn box3(v: &[f32], w: usize, h: usize) -> Vec<f32> {

@@ -76,9 +76,10 @@ struct CharacterisationArgs {
 ///
 /// Models one CMYK layer of uniform coverage on the stack (by default the
 /// conventional one-layer print's: on the white ink under one clear layer):
-/// Demichel / Yule-Nielsen mixing in the layer, double pass over the white
-/// through the clear layers, D50 and the CIE 1931 2 deg observer; no
-/// halftone, light spread or defects. A2B0/1/2: an 11-point CMYK CLUT of
+/// Demichel mixing in the layer (the light mixed completely among the dots),
+/// double pass over the white through the clear layers, the surface's
+/// internal reflection (Williams-Clapper), D50 and the CIE 1931 2 deg
+/// observer; no halftone or defects. A2B0/1/2: an 11-point CMYK CLUT of
 /// that model (media-relative Lab). B2A0/1/2: a 33-point Lab CLUT inverted
 /// numerically with medium GCR (black from L* 75, full at the darkest
 /// printable L*, less with chroma, none from C* 60) and the total ink limit;
@@ -172,12 +173,15 @@ enum Sensor {
 
 /// Print a target on the virtual printer and photograph it (chart, white reference, dark frame).
 ///
-/// Reads the target's real 1-bit plates, mixes the inks spectrally (Demichel /
-/// Yule-Nielsen within a layer, double pass over the white ink, lateral blur
-/// under clear layers, banding, missing-nozzle streaks, registration error)
-/// and photographs the print with a 12-bit camera (`--sensor studio`: the
-/// 14-bit one the virtual skin photos are taken with) under D65-like light
-/// (vignetting, uneven light, noise, rotation and perspective).
+/// Reads the target's real 1-bit plates, prints them on the printer's own
+/// 0.05 mm grid (Demichel mixing within a layer, double pass over the white
+/// ink, light spread sideways in the clear layers and the white ink,
+/// internal reflection at the top surface, banding, missing-nozzle streaks,
+/// registration error) and photographs the print with a 12-bit camera
+/// (`--sensor studio`: the 14-bit one the virtual skin photos are taken
+/// with; each pixel integrates its footprint, the lens blurs by 0.5 px)
+/// under D65-like light (vignetting, uneven light, noise, rotation and
+/// perspective).
 #[derive(Debug, Args)]
 #[command(
     after_help = "Example:\n  skincal simulate print-photo --target chart/manifest.json -o photos"

@@ -225,10 +225,12 @@ mod tests {
         // LSF t²/(2(t²+x²)^{3/2}) rises from 0.1 to 0.9 over 2 · (4/3) t
         // (F(x) = 0.9 at x/√(t²+x²) = 0.8), a little less once the kernel's
         // far tail (2 %) is left out and renormalised.
-        let cell = 0.001;
+        // (0.002 mm cells keep the thickest slab's kernel under the
+        // longest radius, 200 cells.)
+        let cell = 0.002;
         let ratio = |t: f64| edge_width_10_90(&slab_kernel(t, cell)) * cell / t;
         let first = ratio(0.02);
-        assert!(first < 8.0 / 3.0 && first > 0.9 * 8.0 / 3.0, "{first}");
+        assert!(first < 8.0 / 3.0 && first > 0.8 * 8.0 / 3.0, "{first}");
         for t in [0.04, 0.08] {
             assert!((ratio(t) / first - 1.0).abs() < 0.01, "t {t}: {}", ratio(t));
         }

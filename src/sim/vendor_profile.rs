@@ -5,13 +5,15 @@
 //! [`patch_predictor`] is the model, one CMYK layer of uniform coverage on
 //! a stack (by default the conventional one-layer print's,
 //! [`super::cmyk_chart::conventional_stack`]: the layer on the white ink
-//! under one clear layer): the layer's Demichel / Yule–Nielsen
+//! under one clear layer): the layer's Demichel
 //! transmittance ([`VirtualPrinter::layer_transmittance`]), double pass over
 //! the white through all the stack's clear layers
-//! ([`VirtualPrinter::stack_reflectance`], the other pigment layer empty),
-//! seen under D50 by the CIE 1931 2° observer. It is the large-area colour
-//! of the coverage model: no halftone, no lateral light spread, no printer
-//! defects. [`crate::color::profile_builder`] samples and inverts it; any
+//! ([`VirtualPrinter::stack_reflectance`], the other pigment layer empty,
+//! through the surface's internal-reflection correction), seen under D50 by
+//! the CIE 1931 2° observer. It is the large-area colour of the coverage
+//! model, the light mixed completely among the dots: no halftone, no
+//! printer defects (against the halftoned print's readings, 0.40 ΔE*ab on
+//! average; docs/virtual-lab.md). [`crate::color::profile_builder`] samples and inverts it; any
 //! other predictor with the same signature (a better patch model) can take
 //! its place there.
 

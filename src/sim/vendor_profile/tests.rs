@@ -138,9 +138,14 @@ fn the_predictor_is_the_layer_model_on_the_stack() {
     };
     let predict = patch_predictor(&printer, &stack);
     let paper = predict([0.0; 4]);
+    // The white under the surface, through the six clear layers twice,
+    // seen through the surface again (Williams–Clapper).
+    let under = printer.base_under_the_surface(true);
     let white = xyz_of_reflectance(
         &std::array::from_fn(|b| {
-            printer.white_reflectance[b] * (-2.0 * 6.0 * printer.clear_absorbance[b]).exp()
+            printer
+                .surface
+                .seen_from_above(under[b] * (-2.0 * 6.0 * printer.clear_absorbance[b]).exp())
         }),
         &D50,
     );
