@@ -93,7 +93,10 @@ fn edge_width_mm(printer: &VirtualPrinter) -> f64 {
 }
 
 fn main() {
-    let full = VirtualPrinter::ujf_like();
+    let full = VirtualPrinter {
+        defects: PrinterDefects::none(),
+        ..VirtualPrinter::ujf_like()
+    };
     let white = full.white_reflectance[BAND];
     let solid = {
         let (cell, rows) = band_rows(&full, &sheet(3.0, 3.0), &plates(3.0, 3.0, |_, _| 1));
