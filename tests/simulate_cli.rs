@@ -457,22 +457,7 @@ fn the_print_does_not_depend_on_the_camera_that_photographs_it() {
             ],
         );
         let meas = dir.path().join(format!("meas-{size}"));
-        let o = skincal(&[
-            "ingest",
-            "--target",
-            path(&chart.join("manifest.json")),
-            "--basis",
-            path(&basis),
-            "--photo",
-            path(&photo.join("chart.tiff")),
-            "--white",
-            path(&photo.join("white.tiff")),
-            "--dark",
-            path(&photo.join("dark.tiff")),
-            "-o",
-            path(&meas),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        common::ingest(&chart, &basis, &photo, &meas);
         patch_means(&meas.join("measurements.csv"))
     };
     let (coarse, fine) = (means("2400x1800"), means("4800x3600"));

@@ -93,12 +93,19 @@ pub fn measured_chart(dir: &Path, seed: &str) -> PathBuf {
         &["--camera-size", "1600x1200", "--seed", seed],
     );
     let meas = dir.join("meas");
+    ingest(&chart, &dir.join("basis.json"), &photo, &meas);
+    meas
+}
+
+/// Ingests the print-photo directory `photo` of `chart` with `basis` into
+/// `meas`; asserts success.
+pub fn ingest(chart: &Path, basis: &Path, photo: &Path, meas: &Path) {
     let o = skincal(&[
         "ingest",
         "--target",
         path(&chart.join("manifest.json")),
         "--basis",
-        path(&dir.join("basis.json")),
+        path(basis),
         "--photo",
         path(&photo.join("chart.tiff")),
         "--white",
@@ -106,10 +113,9 @@ pub fn measured_chart(dir: &Path, seed: &str) -> PathBuf {
         "--dark",
         path(&photo.join("dark.tiff")),
         "-o",
-        path(&meas),
+        path(meas),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    meas
 }
 
 /// A test that needs a tool this machine lacks: skipped with a note, or —
