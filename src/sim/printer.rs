@@ -190,6 +190,17 @@ impl VirtualPrinter {
 
     /// Transmittance of one layer with ink coverages `cov` (C, M, Y, K in 0..1).
     pub fn layer_transmittance(&self, overprints: &Overprints, cov: [f64; 4]) -> Spectrum {
+        if overprints.power_n.n == 1.0 {
+            // With n = 1 the Demichel sum of the Beer–Lambert overprints
+            // factorises: Σ_s Π_{i∈s} c_i t_i Π_{i∉s} (1 - c_i) =
+            // Π_i (1 - c_i + c_i t_i), 4 terms a band instead of 16.
+            let single = &overprints.transmittance_1_n;
+            return std::array::from_fn(|b| {
+                (0..4)
+                    .map(|i| 1.0 - cov[i] + cov[i] * single[1 << i][b])
+                    .product()
+            });
+        }
         let mut acc = [0.0; BANDS];
         for (set, p) in overprints.transmittance_1_n.iter().enumerate() {
             let w: f64 = (0..4)
@@ -206,9 +217,6 @@ impl VirtualPrinter {
                     acc[b] += w * p[b];
                 }
             }
-        }
-        if overprints.power_n.n == 1.0 {
-            return acc;
         }
         acc.map(|t| overprints.power_n.at(t))
     }
@@ -355,6 +363,34 @@ mod tests {
             let mut cov = [0.0; 4];
             cov[ink] = 1.0;
             assert!(mean(&reflect(&p, cov, [0.0; 4])) > k);
+        }
+    }
+
+    #[test]
+    fn without_an_exponent_the_demichel_sum_is_the_product_of_the_inks() {
+        let p = VirtualPrinter::ujf_like();
+        let prim = p.primaries();
+        let mut general = p.primaries();
+        // The same table with n a hair off 1 takes the 16-term sum.
+        general.power_n = PowerTable::new(1.0 + 1e-12);
+        for cov in [
+            [0.0; 4],
+            [0.3, 0.0, 0.7, 0.1],
+            [1.0, 0.5, 0.25, 0.9],
+            [1.0; 4],
+        ] {
+            let (a, b) = (
+                p.layer_transmittance(&prim, cov),
+                p.layer_transmittance(&general, cov),
+            );
+            for k in 0..BANDS {
+                assert!(
+                    (a[k] - b[k]).abs() < 1e-9,
+                    "{cov:?} band {k}: {} vs {}",
+                    a[k],
+                    b[k]
+                );
+            }
         }
     }
 
