@@ -468,5 +468,23 @@ pub fn lab_transforms(icc: &[u8], intent: Intent) -> Result<LabTransforms, Profi
     Ok((forward, back))
 }
 
+/// CMYK (percent) → Lab → CMYK → Lab through `transforms`: the CMYK the
+/// way back gives (percent) and each colour's ΔE00 between the two Labs.
+pub fn round_trip(transforms: &LabTransforms, percent: &[[f64; 4]]) -> (Vec<[f64; 4]>, Vec<f64>) {
+    let (forward, back) = transforms;
+    let mut lab = vec![[0.0; 3]; percent.len()];
+    forward.transform_pixels(percent, &mut lab);
+    let mut again = vec![[0.0; 4]; percent.len()];
+    back.transform_pixels(&lab, &mut again);
+    let mut lab2 = vec![[0.0; 3]; percent.len()];
+    forward.transform_pixels(&again, &mut lab2);
+    let trip = lab
+        .iter()
+        .zip(&lab2)
+        .map(|(a, b)| crate::color::appearance::delta_e00(*a, *b))
+        .collect();
+    (again, trip)
+}
+
 #[cfg(test)]
 mod tests;

@@ -68,7 +68,7 @@ fn the_profile_is_a_cmyk_output_profile_with_its_tags() {
 fn colours_round_trip_and_the_table_matches_the_predictor() {
     let spec = small_spec();
     let built = build_cmyk_profile(toy, &spec).unwrap();
-    let (forward, back) = lab_transforms(&built.icc, Intent::RelativeColorimetric).unwrap();
+    let transforms = lab_transforms(&built.icc, Intent::RelativeColorimetric).unwrap();
     let (abs_forward, _) = lab_transforms(&built.icc, Intent::AbsoluteColorimetric).unwrap();
     let steps = [0.0, 0.2, 0.45, 0.7, 1.0];
     let mut cmyk = Vec::new();
@@ -84,17 +84,7 @@ fn colours_round_trip_and_the_table_matches_the_predictor() {
         }
     }
     let percent: Vec<[f64; 4]> = cmyk.iter().map(|c| c.map(|v| 100.0 * v)).collect();
-    let mut lab = vec![[0.0; 3]; cmyk.len()];
-    forward.transform_pixels(&percent, &mut lab);
-    let mut again = vec![[0.0; 4]; cmyk.len()];
-    back.transform_pixels(&lab, &mut again);
-    let mut lab2 = vec![[0.0; 3]; cmyk.len()];
-    forward.transform_pixels(&again, &mut lab2);
-    let trip: Vec<f64> = lab
-        .iter()
-        .zip(&lab2)
-        .map(|(a, b)| delta_e00(*a, *b))
-        .collect();
+    let (again, trip) = round_trip(&transforms, &percent);
     let mean = trip.iter().sum::<f64>() / trip.len() as f64;
     assert!(mean < 1.0, "round trip mean dE00 {mean}");
     for c in &again {

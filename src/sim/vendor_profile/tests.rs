@@ -3,7 +3,7 @@ use lcms2::Intent;
 use super::*;
 use crate::color::appearance::delta_e00;
 use crate::color::colorimetry::{LabWhite, lab_of_xyz};
-use crate::color::profile_builder::lab_transforms;
+use crate::color::profile_builder::{lab_transforms, round_trip};
 use crate::sim::cmyk_chart::conventional_stack;
 
 /// 2000 CMYK (0..1 per ink) within the total ink `limit`, seeded, off the
@@ -59,26 +59,14 @@ fn the_vendor_profile_round_trips_and_matches_the_spectral_model() {
     let cmyk = samples(spec.ink_limit);
     let percent: Vec<[f64; 4]> = cmyk.iter().map(|c| c.map(|v| 100.0 * v)).collect();
 
-    let (forward, back) = lab_transforms(&built.icc, Intent::RelativeColorimetric).unwrap();
-    let mut lab = vec![[0.0; 3]; cmyk.len()];
-    forward.transform_pixels(&percent, &mut lab);
-    let mut again = vec![[0.0; 4]; cmyk.len()];
-    back.transform_pixels(&lab, &mut again);
-    let mut lab2 = vec![[0.0; 3]; cmyk.len()];
-    forward.transform_pixels(&again, &mut lab2);
-    let trip: Vec<f64> = lab
-        .iter()
-        .zip(&lab2)
-        .map(|(a, b)| delta_e00(*a, *b))
-        .collect();
+    let transforms = lab_transforms(&built.icc, Intent::RelativeColorimetric).unwrap();
+    let (forward, back) = &transforms;
+    let (again, trip) = round_trip(&transforms, &percent);
     let (mean, max) = mean_max(&trip);
     let mut worst: Vec<usize> = (0..trip.len()).collect();
     worst.sort_by(|&a, &b| trip[b].total_cmp(&trip[a]));
     for &i in worst.iter().take(3) {
-        eprintln!(
-            "  {:.2} at {:?} -> lab {:?} -> {:?}",
-            trip[i], cmyk[i], lab[i], again[i]
-        );
+        eprintln!("  {:.2} at {:?} -> {:?}", trip[i], cmyk[i], again[i]);
     }
     eprintln!(
         "round trip over {} CMYK: dE00 mean {mean:.3}, max {max:.3}",
