@@ -367,3 +367,92 @@ fn argyll_takes_the_layer_files(meas: &Path) {
         eprintln!("argyll {layer}: colprof -ql self-check peak {peak}, avg {average} dE");
     }
 }
+
+/// Light mixes linearly, densities do not: where the camera resolves the
+/// dots, the decomposition of a patch's area-mean RGB (the default,
+/// `melanin` and `melanin_area_mean`) matches the decomposition of the lab's
+/// true area mean; the mean of per-pixel pigments (`*_density_mean`) reads
+/// the patch darker (Jensen's inequality), and their trimmed mean
+/// (`*_per_pixel`, the robust option) lighter: trimming drops the dots.
+#[test]
+fn patches_are_read_in_the_light_domain_and_the_density_domain_reads_darker() {
+    let dir = tempfile::tempdir().unwrap();
+    // 6 x 6 levels at 180 x 300 dpi filling 70 % of a 1600 x 1200 frame:
+    // about 0.04 mm a pixel against 0.14 x 0.085 mm dots.
+    let spec = skincal::chart::spec::DEFAULT_SPEC_TOML.replace("count = 30", "count = 6");
+    let (chart, photos) = chart_and_photo(dir.path(), "chart", Some(&spec), &["1"]);
+    let out = dir.path().join("meas");
+    let o = ingest(&chart, &photos, &[], &out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    use polars::prelude::*;
+    let df = ParquetReader::new(std::fs::File::open(out.join("measurements.parquet")).unwrap())
+        .finish()
+        .unwrap();
+    let basis = skincal::pigment::BasisFile::from_json(
+        &std::fs::read_to_string(dir.path().join("basis.json")).unwrap(),
+    )
+    .unwrap()
+    .basis;
+    let decomposer = skincal::pigment::Decomposer::new(&basis);
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(photos[0].join("truth.json")).unwrap())
+            .unwrap();
+    let column = |estimate: &str| {
+        ["melanin", "hemoglobin", "shading"].map(|p| floats(&df, &format!("{p}_{estimate}")))
+    };
+    let (chosen, area, pixels, trimmed) = (
+        floats(&df, "melanin"),
+        column("area_mean"),
+        column("density_mean"),
+        column("per_pixel"),
+    );
+    // How dark a reading is: its recomposed density, averaged over R, G, B.
+    let density = |c: [f64; 3]| {
+        skincal::pigment::decompose::recompose(&basis, c)
+            .iter()
+            .sum::<f64>()
+            / 3.0
+    };
+    assert_eq!(chosen, area[0], "the default reading is the area mean");
+    let (mut worst_area, mut worst_k, mut inked) = (0.0f64, 0.0f64, 0usize);
+    let (mut shift, mut darker, mut trimmed_darker) = ([0.0f64; 3], 0.0f64, 0.0f64);
+    for (i, t) in truth["patches"].as_array().unwrap().iter().enumerate() {
+        let rgb: Vec<f64> = (0..3)
+            .map(|k| t["linear_rgb"][k].as_f64().unwrap())
+            .collect();
+        let want = decomposer.concentrations_f64([-rgb[0].ln(), -rgb[1].ln(), -rgb[2].ln()]);
+        if i == 0 {
+            continue; // the blank patch: no dots, nothing to mix
+        }
+        inked += 1;
+        for p in 0..3 {
+            shift[p] += (pixels[p][i] - area[p][i]) / 35.0;
+        }
+        // The pigments the fit uses; the shading, noisier, is reported.
+        worst_area = worst_area.max(
+            (area[0][i] - want[0])
+                .abs()
+                .max((area[1][i] - want[1]).abs()),
+        );
+        worst_k = worst_k.max((area[2][i] - want[2]).abs());
+        let at = |c: &[Vec<f64>; 3]| [c[0][i], c[1][i], c[2][i]];
+        darker += (density(at(&pixels)) - density(at(&area))) / 35.0;
+        trimmed_darker += (density(at(&trimmed)) - density(at(&area))) / 35.0;
+    }
+    assert_eq!(inked, 35);
+    eprintln!(
+        "area mean vs truth: worst c_m/c_h {worst_area:.4}, k {worst_k:.4}; density mean minus area mean: c_m, c_h, k {shift:.4?}, density {darker:.4}; trimmed per-pixel minus area mean: density {trimmed_darker:.4}"
+    );
+    assert!(
+        worst_area < 0.003,
+        "area-mean pigments vs truth: worst {worst_area:.4}"
+    );
+    assert!(
+        darker > 0.01,
+        "the density-domain mean should be darker (denser) than the area mean: {darker:.4}"
+    );
+    assert!(
+        trimmed_darker < -0.01,
+        "the trimmed per-pixel mean should be lighter than the area mean: {trimmed_darker:.4}"
+    );
+}

@@ -29,6 +29,55 @@ pub struct ReadOptions {
     /// `outlier` when the patch is this many robust standard deviations from
     /// what its level-space neighbours predict (default 6).
     pub outlier_sigmas: f64,
+    /// Which reading of the window becomes the patch's pigments (`melanin`,
+    /// `hemoglobin`, `shading`). Files written before the choice existed
+    /// read as [`PigmentEstimate::PerPixel`], what they did.
+    #[serde(default = "PigmentEstimate::legacy")]
+    pub pigments: PigmentEstimate,
+}
+
+/// How a patch's window becomes its pigment concentrations.
+///
+/// Light mixes linearly: a halftoned patch seen from afar (as the skin's
+/// pixels are by the camera that photographs a mockup) has the colour of
+/// its area-mean reflectance. Densities do not average that way: by
+/// Jensen's inequality (−ln is convex) the mean of per-pixel densities
+/// exceeds the density of the mean, so where the camera resolves the dots
+/// the density-domain mean reads the patch darker than it looks. The
+/// trimmed per-pixel mean errs the other way there: the dots are the dark
+/// tail of the window's pixels and trimming drops them (measured on the
+/// virtual lab, 0.04 mm pixels on 180 × 300 dpi dots, mean density over
+/// R, G, B: density mean +0.030, trimmed −0.026 from the area mean's;
+/// `tests/ingest_cli.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PigmentEstimate {
+    /// Decompose the window's area-mean linear RGB (the light domain; the default).
+    #[default]
+    AreaMean,
+    /// The trimmed mean ([`ReadOptions::trim`]) of every pixel's
+    /// decomposition (density domain; robust to dust, biased light on
+    /// resolved halftones). What ingest did before the light domain.
+    PerPixel,
+    /// The plain mean of every pixel's decomposition (density domain;
+    /// biased dark on resolved halftones, by Jensen's inequality).
+    DensityMean,
+}
+
+impl PigmentEstimate {
+    /// What files without the field were read with.
+    fn legacy() -> Self {
+        PigmentEstimate::PerPixel
+    }
+
+    /// The name on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            PigmentEstimate::AreaMean => "area-mean",
+            PigmentEstimate::PerPixel => "per-pixel",
+            PigmentEstimate::DensityMean => "density-mean",
+        }
+    }
 }
 
 impl Default for ReadOptions {
@@ -40,6 +89,7 @@ impl Default for ReadOptions {
             clipped_share: 0.02,
             dark_level: 0.02,
             outlier_sigmas: 6.0,
+            pigments: PigmentEstimate::AreaMean,
         }
     }
 }
@@ -144,12 +194,18 @@ pub struct PatchReading {
     pub spread: f64,
     /// Largest share of stray pixels (over 5 robust sd from the median) over the channels.
     pub stray_share: f64,
-    /// Melanin concentration `c_m` (trimmed mean over the window), density units.
+    /// Melanin concentration `c_m` by [`ReadOptions::pigments`], density units.
     pub melanin: f64,
     /// Hemoglobin concentration `c_h`, density units.
     pub hemoglobin: f64,
     /// Shading `k`, density units.
     pub shading: f64,
+    /// `c_m`, `c_h`, `k` of the window's area-mean linear RGB (light domain).
+    pub area_mean_pigments: [f64; 3],
+    /// `c_m`, `c_h`, `k` as the trimmed mean of every pixel's (density domain).
+    pub per_pixel_pigments: [f64; 3],
+    /// `c_m`, `c_h`, `k` as the plain mean of every pixel's (density domain).
+    pub density_mean_pigments: [f64; 3],
     /// Melanin component colour `exp(-c_m s_m)` (linear RGB relative to white).
     pub melanin_rgb: [f64; 3],
     /// Hemoglobin component colour `exp(-c_h s_h)`.
@@ -287,7 +343,15 @@ fn read_one<S: DensitySource + ?Sized>(
         .iter()
         .map(|s| 1.4826 * s.mad / s.median.abs().max(1e-6))
         .fold(0.0, f64::max);
-    let c = conc.map(|mut v| ChannelStats::of(&mut v, options.trim).trimmed_mean);
+    let pixel_stats = conc.map(|mut v| ChannelStats::of(&mut v, options.trim));
+    let per_pixel = pixel_stats.map(|s| s.trimmed_mean);
+    let density_mean = pixel_stats.map(|s| s.mean);
+    let area_mean = area_mean_pigments(&stats, decomposer);
+    let c = match options.pigments {
+        PigmentEstimate::AreaMean => area_mean,
+        PigmentEstimate::PerPixel => per_pixel,
+        PigmentEstimate::DensityMean => density_mean,
+    };
     let total = stats[0].count + masked;
     let clipped_share = if total > 0 {
         masked as f64 / total as f64
@@ -313,10 +377,22 @@ fn read_one<S: DensitySource + ?Sized>(
         melanin: c[0],
         hemoglobin: c[1],
         shading: c[2],
+        area_mean_pigments: area_mean,
+        per_pixel_pigments: per_pixel,
+        density_mean_pigments: density_mean,
         melanin_rgb: component(basis.melanin, c[0]),
         hemoglobin_rgb: component(basis.hemoglobin, c[1]),
         flags,
     }
+}
+
+/// The pigments of the window's area-mean linear RGB (NaN when a channel's
+/// mean is not positive).
+fn area_mean_pigments(stats: &[ChannelStats; 3], decomposer: &Decomposer) -> [f64; 3] {
+    if stats.iter().any(|s| s.mean.is_nan() || s.mean <= 0.0) {
+        return [f64::NAN; 3];
+    }
+    decomposer.concentrations_f64(stats.map(|s| -s.mean.ln()))
 }
 
 /// True when `p` is inside the convex quadrilateral `q` (either winding).
@@ -447,6 +523,11 @@ pub fn merge_readings(photos: &[Vec<PatchReading>]) -> Vec<MergedReading> {
             merged.melanin = med(&|r| r.melanin);
             merged.hemoglobin = med(&|r| r.hemoglobin);
             merged.shading = med(&|r| r.shading);
+            for k in 0..3 {
+                merged.area_mean_pigments[k] = med(&|r| r.area_mean_pigments[k]);
+                merged.per_pixel_pigments[k] = med(&|r| r.per_pixel_pigments[k]);
+                merged.density_mean_pigments[k] = med(&|r| r.density_mean_pigments[k]);
+            }
             merged.clipped_share = med(&|r| r.clipped_share);
             merged.spread = med(&|r| r.spread);
             merged.stray_share = med(&|r| r.stray_share);
@@ -480,6 +561,9 @@ mod tests {
             melanin: v,
             hemoglobin: v,
             shading: 0.0,
+            area_mean_pigments: [v; 3],
+            per_pixel_pigments: [v; 3],
+            density_mean_pigments: [v; 3],
             melanin_rgb: [v; 3],
             hemoglobin_rgb: [v; 3],
             flags: PatchFlags {

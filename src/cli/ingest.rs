@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use clap::Args;
 use skincal::capture::load_rgb;
-use skincal::capture::patches::ReadOptions;
+use skincal::capture::patches::{PigmentEstimate, ReadOptions};
 use skincal::chart::Manifest;
 use skincal::ingest::{ChartPhoto, IngestInputs, RadiometryRecord, ingest};
 use skincal::io::write_all_atomic;
@@ -56,6 +56,17 @@ pub struct IngestArgs {
     /// Side of the sampled window as a fraction of the patch side (0.1..1).
     #[arg(long, default_value_t = 0.6, value_parser = parse_window)]
     pub window: f64,
+
+    /// How each patch's window becomes its pigments (the `melanin`,
+    /// `hemoglobin`, `shading` columns the fit reads): `area-mean`
+    /// decomposes the window's mean linear RGB, as light mixes; `per-pixel`
+    /// is the trimmed mean of every pixel's pigments (robust to dust, but
+    /// lighter than the patch looks where the camera resolves the dots:
+    /// trimming drops them); `density-mean` their plain mean (darker than
+    /// it looks there). The table holds all three as `*_area_mean`,
+    /// `*_per_pixel` and `*_density_mean`.
+    #[arg(long, value_enum, default_value_t = PigmentEstimate::AreaMean)]
+    pub pigments: PigmentEstimate,
 
     /// Output directory.
     #[arg(short, long, value_name = "MEAS_DIR")]
@@ -108,6 +119,7 @@ pub fn run(args: IngestArgs, ui: &Ui) -> Result<(), Failure> {
         corners: args.corners,
         options: ReadOptions {
             window: args.window,
+            pigments: args.pigments,
             ..Default::default()
         },
     };

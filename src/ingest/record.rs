@@ -15,7 +15,7 @@ use crate::pigment::PigmentBasis;
 /// The format name of `ingest.json`.
 pub const INGEST_FORMAT: &str = "skincal.ingest";
 /// Version of the `ingest.json` schema.
-pub const INGEST_SCHEMA_VERSION: &str = "1.0.0";
+pub const INGEST_SCHEMA_VERSION: &str = "1.1.0";
 /// `ingest.json`'s format, for [`crate::format`]'s check.
 pub const INGEST: FileFormat = FileFormat {
     name: INGEST_FORMAT,

@@ -171,6 +171,26 @@ pub fn measurements_frame(
         "shading".into(),
         readings.iter().map(|r| r.reading.shading).collect(),
     ));
+    for (estimate, get) in [
+        (
+            "area_mean",
+            &(|r: &MergedReading| r.reading.area_mean_pigments)
+                as &dyn Fn(&MergedReading) -> [f64; 3],
+        ),
+        ("per_pixel", &|r: &MergedReading| {
+            r.reading.per_pixel_pigments
+        }),
+        ("density_mean", &|r: &MergedReading| {
+            r.reading.density_mean_pigments
+        }),
+    ] {
+        for (k, pigment) in ["melanin", "hemoglobin", "shading"].iter().enumerate() {
+            cols.push(float(
+                format!("{pigment}_{estimate}"),
+                readings.iter().map(|r| get(r)[k]).collect(),
+            ));
+        }
+    }
     for (k, ch) in CHANNELS.iter().enumerate() {
         cols.push(float(
             format!("melanin_{ch}"),
