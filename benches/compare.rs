@@ -18,7 +18,6 @@ use skincal::closed_loop::{
     side_by_side_images,
 };
 use skincal::color::CmykConverter;
-use skincal::halftone::Scan;
 use skincal::io::{InputFile, write_all_atomic};
 use skincal::render::{RenderSettings, render_conventional};
 use skincal::sim::lab::mockup_photo_options;
@@ -49,7 +48,7 @@ fn main() {
             n3: 0,
             ..skincal::chart::ChartSpec::default_spec().stack
         },
-        scan: Scan::Raster,
+        halftone: skincal::chart::ChartSpec::default_spec().halftone,
         source: "skin.tiff".into(),
         calibration_id: "conventional".into(),
         original: Some(

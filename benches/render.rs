@@ -21,7 +21,6 @@ use skincal::chart::spec::StackSpec;
 use skincal::color::{ProfileInfo, RenderingIntent, Transfer};
 use skincal::fit::summary::TTestTable;
 use skincal::fit::{MethodName, Scheme};
-use skincal::halftone::Scan;
 use skincal::pigment::Decomposer;
 use skincal::render::{RenderSettings, render};
 use skincal::sim::{SkinOptions, synthesize_skin};
@@ -104,6 +103,7 @@ fn calibration(basis: skincal::pigment::PigmentBasis) -> Calibration {
             },
         },
         provenance: BTreeMap::new(),
+        grey: None,
         checksum: String::new(),
     }
 }
@@ -138,7 +138,7 @@ fn main() {
             &RenderSettings {
                 width_mm: 100.0,
                 stack: cal.device.stack,
-                scan: Scan::Raster,
+                halftone: skincal::chart::ChartSpec::default_spec().halftone,
                 source: "synthetic".into(),
                 calibration_id: "bench@1".into(),
                 original: None,

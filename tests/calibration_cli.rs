@@ -811,6 +811,40 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
             .sum();
         assert!(total > 0.03, "{layer}: {:?}", m.plane_coverage);
     }
+    // The screen is seeded: the same seed gives the same plates byte for
+    // byte, another seed other dots; every plate has its own noise.
+    let rerender = |seed: &str, out: &Path| {
+        let o = skincal(&[
+            "render",
+            path(&skin.join("skin.tiff")),
+            "--white",
+            path(&skin.join("white.tiff")),
+            "--dark",
+            path(&skin.join("dark.tiff")),
+            "--calibration",
+            "cal@1",
+            "--registry",
+            path(&reg),
+            "--width-mm",
+            "40",
+            "--clear",
+            "1,3,2",
+            "--screen-seed",
+            seed,
+            "-o",
+            path(out),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let (same, other) = (d.join("same"), d.join("other"));
+    rerender("0", &same);
+    rerender("5", &other);
+    assert_eq!(m.spec.halftone.threshold_noise, 0.25);
+    for plate in ["melanin-M.tiff", "hemoglobin-Y.tiff"] {
+        let bytes = |dir: &Path| std::fs::read(dir.join(plate)).unwrap();
+        assert_eq!(bytes(&print), bytes(&same), "{plate}: the same seed");
+        assert_ne!(bytes(&print), bytes(&other), "{plate}: another seed");
+    }
     let photo = d.join("photo");
     print_photo(&print, &photo, &["--camera-size", "800x600"]);
     assert!(photo.join("chart.tiff").is_file());
@@ -829,4 +863,59 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
         path(&out),
     ]);
     assert_user_error(&o, "--width-mm must be in (0, 2000]", &out);
+}
+
+/// A skin darker than the calibrated range (the dark tone against the
+/// default chart's 0..0.9 levels): its out-of-range dots are counted in the
+/// job, compressed softly into the range (see `render::soft_compress`), and
+/// `render` warns and names the fix.
+#[test]
+fn a_skin_darker_than_the_chart_is_compressed_counted_and_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let reg = d.join("reg");
+    assert!(publish(&reg, "cal", &[]).status.success());
+    let skin = d.join("skin");
+    let o = skincal(&[
+        "simulate",
+        "skin",
+        "--size",
+        "200x150",
+        "--tone",
+        "dark",
+        "-o",
+        path(&skin),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let print = d.join("print");
+    let o = skincal(&[
+        "render",
+        path(&skin.join("skin.tiff")),
+        "--white",
+        path(&skin.join("white.tiff")),
+        "--dark",
+        path(&skin.join("dark.tiff")),
+        "--calibration",
+        "cal@1",
+        "--registry",
+        path(&reg),
+        "--width-mm",
+        "20",
+        "-o",
+        path(&print),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("outside the calibrated range") && err.contains("--levels-from"),
+        "{err}"
+    );
+    let m = skincal::chart::Manifest::read(&print.join("manifest.json")).unwrap();
+    let info = m.render.unwrap();
+    assert!(
+        info.clamped_dots * 100 > info.dots,
+        "{} of {} dots out of range",
+        info.clamped_dots,
+        info.dots
+    );
 }

@@ -14,7 +14,6 @@ use skincal::closed_loop::{
     record_original, reflectance,
 };
 use skincal::color::CmykConverter;
-use skincal::halftone::Scan;
 use skincal::render::{RenderSettings, render_conventional};
 use skincal::sim::lab::registration_error_px;
 use skincal::sim::photo_files::read_photo_truth;
@@ -60,7 +59,7 @@ fn conventional_job(dir: &Path) -> PathBuf {
         &RenderSettings {
             width_mm: 30.0,
             stack,
-            scan: Scan::Raster,
+            halftone: skincal::chart::ChartSpec::default_spec().halftone,
             source: skin.join("skin.tiff").display().to_string(),
             calibration_id: "conventional".into(),
             original: Some(original),

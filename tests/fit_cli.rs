@@ -274,3 +274,31 @@ fn corrupted_parquet_never_ends_in_a_panic_report() {
     }
     assert!(codes.get(&2).copied().unwrap_or(0) > 0, "{codes:?}");
 }
+
+/// `skincal grey-balance` refuses what cannot give a balance, saying what
+/// to print, with nothing written: one grey balance twice, a directory
+/// that is no measurement, one directory; and the fitted summary reports
+/// the chart's shading.
+#[test]
+fn grey_balance_refuses_charts_that_cannot_fit_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let meas = measured_chart(dir.path());
+    let out = dir.path().join("grey-balance.json");
+    let o = skincal(&["grey-balance", path(&meas), path(&meas), "-o", path(&out)]);
+    common::assert_user_error(&o, "print at least two different", &out);
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let o = skincal(&["grey-balance", path(&meas), path(&empty), "-o", path(&out)]);
+    common::assert_user_error(&o, "ingest.json", &out);
+    let o = skincal(&["grey-balance", path(&meas), "-o", path(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!out.exists());
+    // The fit reports the chart's shading (the default chart, no balance).
+    let fit = dir.path().join("fit");
+    let o = skincal(&["fit", path(&meas), "--methods", "lut", "-o", path(&fit)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fit.join("summary.json")).unwrap()).unwrap();
+    let rms = summary["shading"]["rms"].as_f64().unwrap();
+    assert!(rms > 0.05, "an unbalanced chart carries shading: {rms}");
+}

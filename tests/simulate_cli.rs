@@ -17,14 +17,6 @@ fn codes(p: &Path) -> (usize, usize, Vec<u16>) {
     (img.width, img.height, data)
 }
 
-fn read_f32_tiff(p: &Path) -> Vec<f32> {
-    let mut dec = tiff::decoder::Decoder::new(std::fs::File::open(p).unwrap()).unwrap();
-    match dec.read_image().unwrap() {
-        tiff::decoder::DecodingResult::F32(v) => v,
-        _ => panic!("{} is not float", p.display()),
-    }
-}
-
 #[test]
 fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
     let dir = tempfile::tempdir().unwrap();
@@ -213,8 +205,8 @@ fn simulated_skin_separates_into_maps_that_follow_the_truth() {
     let o = skincal(&a);
     assert!(o.status.success(), "{}", stderr(&o));
     for name in ["melanin", "hemoglobin", "shading"] {
-        let got = read_f32_tiff(&maps.join(format!("{name}.tiff")));
-        let truth = read_f32_tiff(&skin.join(format!("truth-{name}.tiff")));
+        let got = common::read_f32_tiff(&maps.join(format!("{name}.tiff")));
+        let truth = common::read_f32_tiff(&skin.join(format!("truth-{name}.tiff")));
         let r = skincal::stats::pearson(&got, &truth).unwrap();
         assert!(r > 0.9, "{name}: r = {r:.4}");
     }

@@ -230,6 +230,37 @@ fn levels_from_an_image_follow_its_separation() {
     assert_ne!(hem[29], 0.9, "the spec's explicit max was used");
 }
 
+/// `target` screens every plate with its own seeded threshold noise: the
+/// same seed gives the same plates, byte for byte, another seed other dots,
+/// and the manifest records the screen.
+#[test]
+fn chart_plates_are_reproducible_from_the_screen_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = write_basis(dir.path());
+    let make = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["target", "--basis", path(&basis), "--dpi", "60,100"];
+        args.extend_from_slice(extra);
+        args.extend(["-o", path(&out)]);
+        let o = skincal(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let (a, b, c) = (
+        make("a", &["--screen-seed", "3"]),
+        make("b", &["--screen-seed", "3"]),
+        make("c", &["--screen-seed", "4"]),
+    );
+    let bytes = |dir: &Path, plate: &str| std::fs::read(dir.join(plate)).unwrap();
+    for plate in ["melanin-C.tiff", "hemoglobin-K.tiff"] {
+        assert_eq!(bytes(&a, plate), bytes(&b, plate), "{plate}");
+        assert_ne!(bytes(&a, plate), bytes(&c, plate), "{plate}");
+    }
+    let m = manifest(&a);
+    assert_eq!(m["spec"]["halftone"]["seed"], 3);
+    assert_eq!(m["spec"]["halftone"]["threshold_noise"], 0.25);
+}
+
 #[test]
 fn profile_errors_are_user_errors() {
     let dir = tempfile::tempdir().unwrap();
@@ -278,6 +309,11 @@ fn spec_errors_are_user_errors() {
             "count is 5000",
         ),
         ("[layout]", "[layuot]", "layuot"),
+        (
+            "threshold_noise = 0.25",
+            "threshold_noise = 0.9",
+            "halftone.threshold_noise is 0.9",
+        ),
     ];
     for (from, to, hint) in cases {
         let p = dir.path().join("bad.toml");
@@ -333,6 +369,7 @@ fn bad_flag_values_are_user_errors() {
         ("--clear-series", "2,4,6", "N2LIST x N3LIST"),
         ("--dpi", "0,100", "X,Y"),
         ("--intent", "absolute", "not an intent"),
+        ("--threshold-noise", "0.7", "not a threshold noise"),
     ] {
         let o = skincal(&[
             "target",
@@ -370,4 +407,112 @@ fn argyll_fakeread_takes_the_layer_targets(chart: &Path) {
             "{ti3}"
         );
     }
+}
+
+/// `--levels-from`: each pigment's levels from the skin's own distribution,
+/// every level inside the skin's range (widened by the stated 5 %),
+/// denser where it has most pixels, and the choice in the manifest.
+#[test]
+fn levels_from_a_skin_photo_span_it_and_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = write_basis(dir.path());
+    let skin = dir.path().join("skin");
+    let o = skincal(&["simulate", "skin", "--size", "200x150", "-o", path(&skin)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("chart");
+    let o = skincal(&[
+        "target",
+        "--basis",
+        path(&basis),
+        "--levels-from",
+        path(&skin.join("skin.tiff")),
+        "--white",
+        path(&skin.join("white.tiff")),
+        "--dark",
+        path(&skin.join("dark.tiff")),
+        "--dpi",
+        "60,100",
+        "-o",
+        path(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = manifest(&out);
+    assert_eq!(m["spec"]["levels"]["spacing"], "skin");
+    assert_eq!(m["spec"]["levels"]["from_image"]["percentiles"][1], 99.9);
+    assert!(
+        m["spec"]["levels"]["from_image"]["white"]
+            .as_str()
+            .unwrap()
+            .ends_with("white.tiff")
+    );
+    // The skin's own range, separated the same way.
+    let maps = dir.path().join("maps");
+    let o = skincal(&[
+        "separate",
+        path(&skin.join("skin.tiff")),
+        "--white",
+        path(&skin.join("white.tiff")),
+        "--dark",
+        path(&skin.join("dark.tiff")),
+        "--basis",
+        path(&basis),
+        "-o",
+        path(&maps),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for pigment in ["melanin", "hemoglobin"] {
+        let levels: Vec<f64> = m[format!("{pigment}_levels")]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let values = common::read_f32_tiff(&maps.join(format!("{pigment}.tiff")));
+        let (lo, hi) = values
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| {
+                (a.min(v as f64), b.max(v as f64))
+            });
+        let span = hi - lo;
+        assert_eq!(levels.len(), 30);
+        assert!(
+            levels.windows(2).all(|w| w[1] > w[0]),
+            "{pigment}: {levels:?}"
+        );
+        assert!(
+            levels[0] >= lo.max(0.0) - 0.05 * span - 1e-9 && levels[29] <= hi + 0.05 * span + 1e-9,
+            "{pigment}: levels {:.3}..{:.3} outside the skin's {lo:.3}..{hi:.3}",
+            levels[0],
+            levels[29]
+        );
+        // Denser where the skin has most pixels: more levels below the
+        // skin's median than a linear spacing puts there.
+        let mut sorted: Vec<f64> = values
+            .iter()
+            .filter(|v| v.is_finite())
+            .map(|&v| v as f64)
+            .collect();
+        sorted.sort_unstable_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        let below = levels.iter().filter(|&&l| l < median).count();
+        let linear_below = (0..30)
+            .filter(|i| levels[0] + (levels[29] - levels[0]) * *i as f64 / 29.0 < median)
+            .count();
+        assert!(
+            below >= linear_below,
+            "{pigment}: {below} vs {linear_below}"
+        );
+    }
+    // --white without --levels-from is refused.
+    let o = skincal(&[
+        "target",
+        "--basis",
+        path(&basis),
+        "--white",
+        "w.tiff",
+        "-o",
+        path(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }

@@ -251,6 +251,13 @@ pub fn from_fit_dir(
             t_tests: summary.t_tests.clone(),
         },
         provenance,
+        grey: summary
+            .shading
+            .clone()
+            .map(|chart_shading| super::GreyCalibration {
+                grey_balance: manifest.spec.color.grey_balance,
+                chart_shading,
+            }),
         checksum: String::new(),
     };
     let axis = |r: [f64; 2]| Axis {

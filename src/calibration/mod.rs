@@ -46,7 +46,7 @@ pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat 
 };
 /// The schema this build writes (checksum over RFC 8785 canonical JSON); it
 /// reads every `2.x.y` and `1.x.y`.
-pub const SCHEMA_VERSION: &str = "2.0.0";
+pub const SCHEMA_VERSION: &str = "2.1.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -148,8 +148,25 @@ pub struct Calibration {
     pub validation: Validation,
     /// SHA-256 of every input: target manifest, photos, white, measurements, fit summary.
     pub provenance: BTreeMap<String, InputFile>,
+    /// The lightness calibration: the chart's grey balance and the shading
+    /// its patches measured (absent in files before schema 2.1.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grey: Option<GreyCalibration>,
     /// SHA-256 (hex) of the canonical serialisation of every other field.
     pub checksum: String,
+}
+
+/// How a calibration sets the print's lightness (see `chart::inks` and
+/// `fit::grey_balance`): the design colours' grey balance the chart was
+/// printed with, and the shading the chart's patches then measured — what
+/// every mockup printed with the calibration carries along the grey axis
+/// (0 = as light as the skin without its shading).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GreyCalibration {
+    /// Melanin and hemoglobin layers' grey balance, density per unit concentration.
+    pub grey_balance: [f64; 2],
+    /// The chart's measured shading.
+    pub chart_shading: crate::fit::grey_balance::ShadingFigures,
 }
 
 /// The out-of-range rule stated in every file.

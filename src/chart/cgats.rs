@@ -354,8 +354,8 @@ pub(crate) mod tests {
         let layout = Layout::new(&spec.layout, 30, 30).unwrap();
         let levels: Vec<f64> = (0..30).map(|i| i as f64 * 0.03).collect();
         let conv = crate::color::CmykConverter::fallback();
-        let mel = layer_inks(&levels, [0.4143, 0.357, 0.8372], &conv);
-        let hem = layer_inks(&levels, [0.2988, 0.6838, 0.6657], &conv);
+        let mel = layer_inks(&levels, [0.4143, 0.357, 0.8372], 0.0, &conv);
+        let hem = layer_inks(&levels, [0.2988, 0.6838, 0.6657], 0.0, &conv);
         (layout, mel, hem, conv)
     }
 

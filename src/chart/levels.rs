@@ -6,6 +6,7 @@ use super::spec::Spacing;
 ///
 /// Linear: `min + (max - min) t`; square-root: `min + (max - min) t²`, equal
 /// steps in `sqrt` of the offset, denser near `min`. `t = i / (count - 1)`.
+/// ([`Spacing::Skin`] needs the skin's map: see [`levels_from_map`]; here it is linear.)
 pub fn levels(count: usize, min: f64, max: f64, spacing: Spacing) -> Vec<f64> {
     if count <= 1 {
         return vec![min];
@@ -14,12 +15,64 @@ pub fn levels(count: usize, min: f64, max: f64, spacing: Spacing) -> Vec<f64> {
         .map(|i| {
             let t = i as f64 / (count - 1) as f64;
             let t = match spacing {
-                Spacing::Linear => t,
+                Spacing::Linear | Spacing::Skin => t,
                 Spacing::Sqrt => t * t,
             };
             min + (max - min) * t
         })
         .collect()
+}
+
+/// The levels of one pigment from a skin's map (finite values; NaN masked):
+/// the range of [`range_from_percentiles`] over its `[low, high]`
+/// percentiles, spaced by `spacing`. With [`Spacing::Skin`] level `i` is
+/// the mean of the linear level and the map's quantile at the same rank
+/// (`low + t (high − low)` percent), kept inside the range; the levels then
+/// crowd where the skin has most pixels and still span its extremes.
+/// `None` when every pixel is masked.
+pub fn levels_from_map(
+    map: &[f32],
+    count: usize,
+    [low, high]: [f64; 2],
+    margin: f64,
+    spacing: Spacing,
+) -> Option<(Vec<f64>, [f64; 2])> {
+    let mut v: Vec<f64> = map
+        .iter()
+        .filter(|x| x.is_finite())
+        .map(|&x| x as f64)
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_unstable_by(f64::total_cmp);
+    let quantile = |p: f64| {
+        let r = (p / 100.0).clamp(0.0, 1.0) * (v.len() - 1) as f64;
+        let (i, f) = (r.floor() as usize, r.fract());
+        v[i] + f * (v[(i + 1).min(v.len() - 1)] - v[i])
+    };
+    let (q_low, q_high) = (quantile(low), quantile(high));
+    let (min, max) = range_from_percentiles(q_low, q_high, margin);
+    let linear = levels(count, min, max, spacing);
+    let out = match spacing {
+        Spacing::Skin if count > 1 => linear
+            .iter()
+            .enumerate()
+            .map(|(i, &l)| {
+                let t = i as f64 / (count - 1) as f64;
+                let q = quantile(low + t * (high - low)).clamp(min, max);
+                if i == 0 {
+                    min
+                } else if i == count - 1 {
+                    max
+                } else {
+                    0.5 * (l + q)
+                }
+            })
+            .collect(),
+        _ => linear,
+    };
+    Some((out, [q_low, q_high]))
 }
 
 /// The rule of `from_image`: the percentile range `[low, high]` of a map,
@@ -45,6 +98,27 @@ mod tests {
         let l = levels(30, 0.0, 0.9, Spacing::Linear);
         assert_eq!(l.len(), 30);
         assert!((l[29] - 0.9).abs() < 1e-12);
+    }
+
+    #[test]
+    fn skin_levels_lie_inside_its_range_and_crowd_where_it_has_pixels() {
+        // A skin mostly near 0.15 with a dark tail (nevi) to 2.0.
+        let mut map: Vec<f32> = (0..10_000)
+            .map(|i| 0.1 + 0.1 * (i % 100) as f32 / 100.0)
+            .collect();
+        map.extend((0..20).map(|i| 0.5 + 1.5 * i as f32 / 19.0));
+        map.push(f32::NAN);
+        let (l, [q_low, q_high]) =
+            levels_from_map(&map, 30, [0.5, 99.9], 0.05, Spacing::Skin).unwrap();
+        assert_eq!(l.len(), 30);
+        assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
+        let (min, max) = range_from_percentiles(q_low, q_high, 0.05);
+        assert!(l[0] == min && l[29] == max && q_high > 1.0);
+        // More levels in the bulk 0.1..0.2 than a linear spacing puts there.
+        let bulk = |v: &[f64]| v.iter().filter(|x| (0.1..0.2).contains(*x)).count();
+        let lin = levels(30, min, max, Spacing::Linear);
+        assert!(bulk(&l) > bulk(&lin), "{} vs {}", bulk(&l), bulk(&lin));
+        assert!(levels_from_map(&[f32::NAN], 30, [0.5, 99.9], 0.05, Spacing::Skin).is_none());
     }
 
     #[test]

@@ -18,7 +18,10 @@ pub const MANIFEST_FORMAT: &str = "skincal.target-manifest";
 /// 1.1.0: a render job records where its image lies (`render.image_mm`),
 /// has registration marks around it (`fiducials`) and names its original
 /// (`render.original`), for `skincal compare`.
-pub const MANIFEST_SCHEMA_VERSION: &str = "1.1.0";
+/// 1.2.0: the spec records the screen (`halftone.seed`, `threshold_noise`)
+/// and the grey balance (`color.grey_balance`); a render job's
+/// `clamped_dots` are compressed softly, no longer clamped.
+pub const MANIFEST_SCHEMA_VERSION: &str = "1.2.0";
 /// The manifest's format, for [`crate::format`]'s check.
 pub const MANIFEST: crate::format::FileFormat = crate::format::FileFormat {
     name: MANIFEST_FORMAT,
@@ -125,7 +128,9 @@ pub struct RenderInfo {
     /// Printer dots in all and how many of them are background (no ink).
     pub dots: usize,
     pub masked_dots: usize,
-    /// Dots whose concentrations were outside the calibrated range (clamped).
+    /// Dots whose concentrations were outside the calibrated range: since
+    /// 1.2.0 compressed softly into it (`render::soft_compress`), before
+    /// clamped to it (the name is kept for readers of older jobs).
     pub clamped_dots: usize,
     /// Where the image lies on the plate; the registration marks
     /// (`fiducials`) lie around it. Absent in jobs of schema 1.0.0, whose

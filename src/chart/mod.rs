@@ -140,14 +140,15 @@ pub fn build_chart(
             });
         }
     }
-    let melanin = layer_inks(&levels.melanin, basis.melanin, converter);
-    let hemoglobin = layer_inks(&levels.hemoglobin, basis.hemoglobin, converter);
+    let [grey_m, grey_h] = spec.color.grey_balance;
+    let melanin = layer_inks(&levels.melanin, basis.melanin, grey_m, converter);
+    let hemoglobin = layer_inks(&levels.hemoglobin, basis.hemoglobin, grey_h, converter);
     let plates = render_plates(
         &layout,
         &melanin,
         &hemoglobin,
         dpi,
-        spec.halftone.scan,
+        &spec.halftone,
         spec.stack.white,
     )?;
     let created = crate::io::utc_timestamp();

@@ -11,8 +11,9 @@ use rayon::prelude::*;
 use super::ChartError;
 use super::inks::LayerInk;
 use super::layout::{Fiducial, Layout};
+use super::spec::HalftoneSpec;
 use super::tiff_out::{encode_bilevel, encode_cmyk8};
-use crate::halftone::{BitPlane, Scan, diffuse};
+use crate::halftone::{BitPlane, diffuse_modulated};
 
 /// Millimetres per inch.
 pub const MM_PER_INCH: f64 = 25.4;
@@ -173,7 +174,7 @@ pub fn render_plates(
     melanin: &[LayerInk],
     hemoglobin: &[LayerInk],
     dpi: [u32; 2],
-    scan: Scan,
+    halftone: &HalftoneSpec,
     white: bool,
 ) -> Result<Plates, ChartError> {
     let grid = RasterGrid::new(layout, dpi);
@@ -189,7 +190,7 @@ pub fn render_plates(
     encode_plates(
         [grid.width, grid.height],
         dpi,
-        scan,
+        halftone,
         white,
         |plane, y, row| grid.fill_row(y, &coverage[plane], is_fiducial_ink(plane), row),
         None,
@@ -202,11 +203,13 @@ pub fn render_plates(
 /// `white`, `white.tiff`. `fill_row(plane, y, row)` writes row `y` of plane
 /// `plane` (`4 × layer + ink`, melanin first) as coverage 0..=65535;
 /// `inked[y × width + x]` says where clear and white ink go (`None`:
-/// everywhere). Shared by `skincal target` and `skincal render`.
+/// everywhere). Every plate is screened with its own threshold noise
+/// ([`HalftoneSpec::plate_modulation`]). Shared by `skincal target` and
+/// `skincal render`: the same halftone spec gives the same bytes.
 pub fn encode_plates(
     [width, height]: [usize; 2],
     dpi: [u32; 2],
-    scan: Scan,
+    halftone: &HalftoneSpec,
     white: bool,
     fill_row: impl Fn(usize, usize, &mut [u16]) + Sync,
     inked: Option<&[bool]>,
@@ -226,7 +229,13 @@ pub fn encode_plates(
         .par_iter()
         .map(|job| match *job {
             Job::Halftone(j) => {
-                let plane = diffuse(width, height, scan, |y, row| fill_row(j, y, row));
+                let plane = diffuse_modulated(
+                    width,
+                    height,
+                    halftone.scan,
+                    halftone.plate_modulation(j),
+                    |y, row| fill_row(j, y, row),
+                );
                 Ok(RenderedPlate {
                     name: format!("{}-{}.tiff", LAYERS[j / 4].name(), INKS[j % 4]),
                     bytes: encode_bilevel(&plane, dpi)?,
@@ -315,11 +324,12 @@ mod tests {
         let spec = ChartSpec::default_spec();
         let layout = Layout::new(&spec.layout, 3, 3).unwrap();
         let conv = CmykConverter::fallback();
-        let mel = layer_inks(&[0.0, 0.4, 0.8], [0.4143, 0.357, 0.8372], &conv);
-        let hem = layer_inks(&[0.0, 0.4, 0.8], [0.2988, 0.6838, 0.6657], &conv);
+        let mel = layer_inks(&[0.0, 0.4, 0.8], [0.4143, 0.357, 0.8372], 0.0, &conv);
+        let hem = layer_inks(&[0.0, 0.4, 0.8], [0.2988, 0.6838, 0.6657], 0.0, &conv);
         let dpi = [360, 600];
         let grid = RasterGrid::new(&layout, dpi);
-        let plates = render_plates(&layout, &mel, &hem, dpi, Scan::Raster, true).unwrap();
+        let plates =
+            render_plates(&layout, &mel, &hem, dpi, &HalftoneSpec::default(), true).unwrap();
         assert_eq!(plates.files.len(), 12);
         // Decode the melanin Y plane and check each patch's dot coverage.
         let (_, bytes) = plates

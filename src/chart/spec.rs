@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ChartError;
 use crate::color::RenderingIntent;
-use crate::halftone::Scan;
+use crate::halftone::{Modulation, Scan};
 
 /// The default spec, `patches/skin-30x30.toml`, built into the binary.
 pub const DEFAULT_SPEC_TOML: &str = include_str!("../../patches/skin-30x30.toml");
@@ -90,6 +90,10 @@ pub enum Spacing {
     /// Equal steps in the square root of concentration: denser near min,
     /// where skin tones cluster.
     Sqrt,
+    /// With `from_image` only: each level halfway between the linear one
+    /// and the skin's own quantile at the same rank, so the levels are
+    /// denser where the skin has most pixels and still reach its extremes.
+    Skin,
 }
 
 /// Ranges taken from a skin photo's separation with the spec's basis:
@@ -112,7 +116,20 @@ pub struct FromImage {
     /// Linear white level, fraction of full scale (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub white_level: Option<f32>,
+    /// The photo's white reference (relative to the spec file), instead of a level.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub white: Option<PathBuf>,
+    /// The photo's dark frame (relative to the spec file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dark: Option<PathBuf>,
 }
+
+/// The percentiles `target --levels-from` takes: the skin's freckles and
+/// nevi are its darkest 0.5 % (the demo skin's melanin p99.5 is 0.81, its
+/// p99.9 1.94), and a chart that stops below them clamps them flat.
+pub const LEVELS_FROM_SKIN_PERCENTILES: [f64; 2] = [0.5, 99.9];
+/// The widening `target --levels-from` takes, fraction of the span.
+pub const LEVELS_FROM_SKIN_MARGIN: f64 = 0.05;
 
 fn default_percentiles() -> [f64; 2] {
     [1.0, 99.0]
@@ -185,15 +202,55 @@ pub struct ColorSpec {
     /// Rendering intent.
     #[serde(default)]
     pub intent: RenderingIntent,
+    /// Grey balance of the melanin and hemoglobin layers' design colours:
+    /// neutral density taken out per unit concentration (0..=1; 0 = the
+    /// pigments' own colours, the paper's design). Chosen from measured
+    /// charts by `skincal grey-balance` (see `chart::inks`).
+    #[serde(default, skip_serializing_if = "is_zero_pair")]
+    pub grey_balance: [f64; 2],
 }
 
-/// Halftoning.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+fn is_zero_pair(v: &[f64; 2]) -> bool {
+    *v == [0.0, 0.0]
+}
+
+/// Halftoning: Floyd–Steinberg error diffusion, each plate's threshold
+/// modulated by noise of its own ([`Modulation`]), so that the eight
+/// plates' dots fall independently of each other. `Default` is what a spec
+/// or manifest without the keys means: plain Floyd–Steinberg, one screen
+/// for every plate; the default spec (`patches/skin-30x30.toml`) sets
+/// [`DEFAULT_THRESHOLD_NOISE`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HalftoneSpec {
-    /// Row scan order of the Floyd–Steinberg diffusion (deterministic: no seed needed).
+    /// Row scan order of the Floyd–Steinberg diffusion.
     #[serde(default)]
     pub scan: Scan,
+    /// Seed of the plates' threshold noise (every plate derives its own
+    /// from it; the same seed gives the same bytes).
+    #[serde(default)]
+    pub seed: u64,
+    /// Half-width of the threshold noise, fraction of full coverage
+    /// (0..=0.5). Absent (in specs and manifests written before it
+    /// existed): 0, one plain screen shared by every plate.
+    #[serde(default)]
+    pub threshold_noise: f64,
+}
+
+/// The threshold noise of the default spec and of `skincal render`: the
+/// smallest round amplitude at which plates of equal tone are as
+/// independent as random patterns (tested in `halftone::error_diffusion`).
+pub const DEFAULT_THRESHOLD_NOISE: f64 = 0.25;
+
+impl HalftoneSpec {
+    /// The modulation of plate `plane` (`4 × layer + ink`, melanin first).
+    pub fn plate_modulation(&self, plane: usize) -> Modulation {
+        Modulation {
+            seed: self.seed,
+            amplitude: self.threshold_noise,
+        }
+        .for_plane(plane as u64)
+    }
 }
 
 impl ChartSpec {
@@ -221,6 +278,12 @@ impl ChartSpec {
                     "levels.{name}.count is {}, it must be 1..={MAX_LEVELS}",
                     l.count
                 ));
+            }
+            if self.levels.from_image.is_none() && self.levels.spacing == Spacing::Skin {
+                return bad(
+                    "levels.spacing = \"skin\" needs levels.from_image (or target --levels-from)"
+                        .into(),
+                );
             }
             if self.levels.from_image.is_none()
                 && !(l.min.is_finite() && l.max.is_finite() && l.min >= 0.0 && l.max > l.min)
@@ -259,6 +322,23 @@ impl ChartSpec {
             return bad(format!(
                 "layout.dpi {:?} is invalid: each must be 1..={MAX_DPI}",
                 l.dpi
+            ));
+        }
+        if self
+            .color
+            .grey_balance
+            .iter()
+            .any(|g| !(g.is_finite() && (0.0..=1.0).contains(g)))
+        {
+            return bad(format!(
+                "color.grey_balance {:?} is invalid: each must be 0..=1 (density per unit concentration)",
+                self.color.grey_balance
+            ));
+        }
+        let noise = self.halftone.threshold_noise;
+        if !(noise.is_finite() && (0.0..=0.5).contains(&noise)) {
+            return bad(format!(
+                "halftone.threshold_noise is {noise}, it must be 0..=0.5 (a fraction of full coverage; {DEFAULT_THRESHOLD_NOISE} decorrelates the plates)"
             ));
         }
         self.stack.check().or_else(bad)

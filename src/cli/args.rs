@@ -152,3 +152,50 @@ fn parse_fraction(s: &str) -> Result<f32, String> {
         )),
     }
 }
+
+/// How the plates are screened: `skincal target` (over the spec's
+/// `[halftone]`) and `skincal render` (over the default spec's). The same
+/// values give the same plates, byte for byte.
+#[derive(Debug, Clone, Args)]
+pub struct ScreenArgs {
+    /// Serpentine error diffusion instead of raster order.
+    #[arg(long)]
+    pub serpentine: bool,
+    /// Seed of the plates' threshold noise (each plate derives its own).
+    #[arg(long, value_name = "N")]
+    pub screen_seed: Option<u64>,
+    /// Half-width of each plate's threshold noise, a fraction of full
+    /// coverage (0..=0.5; 0 = one plain Floyd-Steinberg screen shared by
+    /// every plate, whose dots then coincide where tones match).
+    #[arg(long, value_name = "F", value_parser = parse_threshold_noise)]
+    pub threshold_noise: Option<f64>,
+}
+
+impl ScreenArgs {
+    /// `base` with these overrides.
+    pub fn apply(
+        &self,
+        mut base: skincal::chart::spec::HalftoneSpec,
+    ) -> skincal::chart::spec::HalftoneSpec {
+        if self.serpentine {
+            base.scan = skincal::halftone::Scan::Serpentine;
+        }
+        if let Some(seed) = self.screen_seed {
+            base.seed = seed;
+        }
+        if let Some(noise) = self.threshold_noise {
+            base.threshold_noise = noise;
+        }
+        base
+    }
+}
+
+fn parse_threshold_noise(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (0.0..=0.5).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "{s:?} is not a threshold noise: give a fraction of full coverage 0..=0.5 (default {})",
+            skincal::chart::spec::DEFAULT_THRESHOLD_NOISE
+        )),
+    }
+}

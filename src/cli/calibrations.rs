@@ -238,6 +238,15 @@ fn describe(c: &Calibration) -> Vec<(String, String)> {
         ("selected method".into(), c.selected_method.to_string()),
         ("patches".into(), c.validation.patches_used.to_string()),
     ];
+    if let Some(g) = &c.grey {
+        rows.push((
+            "grey balance".into(),
+            format!(
+                "melanin {:.3}, hemoglobin {:.3}; chart shading k mean {:+.3}, RMS {:.3}",
+                g.grey_balance[0], g.grey_balance[1], g.chart_shading.mean, g.chart_shading.rms
+            ),
+        ));
+    }
     for m in c.models.keys() {
         if let Some((a, b, both)) = rmse_of(c, *m) {
             rows.push((

@@ -11,13 +11,17 @@ use std::path::PathBuf;
 use clap::Args;
 use skincal::capture::photo_set::{WHITE_SMOOTH_PX, radiometry_from_frames};
 use skincal::capture::{Region, RgbImage, Samples};
+use skincal::chart::levels::levels_from_map;
+use skincal::chart::spec::{
+    FromImage, LEVELS_FROM_SKIN_MARGIN, LEVELS_FROM_SKIN_PERCENTILES, Spacing,
+};
 use skincal::chart::{ChartLevels, ChartSpec, build_chart};
 use skincal::closed_loop::MapAgreement;
 use skincal::color::CmykConverter;
 use skincal::io::write_all_atomic;
 use skincal::pigment::{BasisFile, EstimationOptions};
 use skincal::sim::photo_files::skin_photo_files;
-use skincal::sim::skin_model::simulate_skin;
+use skincal::sim::skin_model::simulate_skin_tone;
 use skincal::stats::pearson;
 
 use super::Failure;
@@ -53,15 +57,94 @@ pub struct DemoArgs {
     /// A quick look (the test suite's): a smaller chart photo and 3 network epochs.
     #[arg(long)]
     pub fast: bool,
+
+    /// Skin tone of the synthetic skin: light, medium or dark.
+    #[arg(long, value_enum, default_value_t = super::simulate::Tone::Medium)]
+    pub tone: super::simulate::Tone,
+
+    /// The closed-loop benchmark: the whole demo for 3 seeds x 3 skin
+    /// tones (DIR/SEED-TONE/), one table of the closed loop's figures
+    /// (about 10 minutes on 2 cores).
+    #[arg(long, conflicts_with = "fast")]
+    pub benchmark: bool,
+}
+
+/// The seeds of `demo --benchmark`.
+const BENCHMARK_SEEDS: [u64; 3] = [2026, 7, 11];
+
+/// Runs `skincal demo --benchmark`: the demo per seed and tone, quietly,
+/// and one row of figures each, then the medians.
+fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
+    use super::simulate::Tone;
+    ui.say("closed-loop benchmark: the calibrated two-layer mockup (and the conventional print through its ICC profile) against the skin; map RMSE % of range / r, S-CIELAB CIEDE2000 mean / p95");
+    ui.say("seed  tone    | mockup: melanin      hemoglobin     ΔE00 mean  p95 | conventional: melanin  hemoglobin    ΔE00 mean  p95 | time");
+    let mut rows: Vec<[f64; 8]> = Vec::new();
+    for seed in BENCHMARK_SEEDS {
+        for tone in [Tone::Light, Tone::Medium, Tone::Dark] {
+            let name = format!("{seed}-{tone:?}").to_lowercase();
+            let started = std::time::Instant::now();
+            ui.step(&format!("demo {name} ({} of 9)", rows.len() + 1));
+            let closed = run_once(
+                &DemoArgs {
+                    output: args.output.join(&name),
+                    seed,
+                    fast: false,
+                    tone,
+                    benchmark: false,
+                },
+                &Ui::silent(),
+            )?;
+            let figures = |c: &skincal::closed_loop::MockupComparison| {
+                let a = c.appearance.as_ref();
+                [
+                    c.maps.melanin.rmse_percent_of_range,
+                    c.maps.melanin.correlation,
+                    c.maps.hemoglobin.rmse_percent_of_range,
+                    c.maps.hemoglobin.correlation,
+                    a.map_or(f64::NAN, |a| a.mean),
+                    a.map_or(f64::NAN, |a| a.p95),
+                ]
+            };
+            let (m, c) = (figures(&closed.comparison), figures(&closed.conventional));
+            ui.clear();
+            ui.say(&format!(
+                "{seed:<5} {:<7} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:.0} s",
+                format!("{tone:?}").to_lowercase(),
+                m[0], m[1], m[2], m[3], m[4], m[5], c[0], c[1], c[2], c[3], c[4], c[5],
+                started.elapsed().as_secs_f64()
+            ));
+            rows.push([m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5]]);
+        }
+    }
+    let median = |k: usize| {
+        let mut v: Vec<f64> = rows.iter().map(|r| r[k]).collect();
+        v.sort_unstable_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    ui.say(&format!(
+        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2}",
+        rows.len(),
+        median(0), median(1), median(2), median(3), median(4), median(5), median(6), median(7)
+    ));
+    ui.say("targets (issue 16): ΔE00 mean ≤ 1.0, p95 ≤ 2.0; each map RMSE ≤ 4 % with r ≥ 0.97");
+    Ok(())
 }
 
 /// Runs `skincal demo`.
 pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
+    if args.benchmark {
+        return benchmark(&args, ui);
+    }
+    run_once(&args, ui).map(|_| ())
+}
+
+/// One demo: everything `run` does without `--benchmark`; its closed loop.
+fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoopFile, Failure> {
     let started = std::time::Instant::now();
     let dir = &args.output;
     let (w, h) = DEMO_SKIN_SIZE;
     ui.step("rendering and photographing the synthetic skin");
-    let photo = simulate_skin(w, h, args.seed);
+    let photo = simulate_skin_tone(w, h, args.seed, args.tone.into());
     let frame = |data: &[u16]| RgbImage {
         width: w,
         height: h,
@@ -86,22 +169,6 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         ui,
     )?;
     let maps = separate(&image, &radiometry, &basis, ui)?;
-
-    ui.step("making the chart");
-    let mut spec = ChartSpec::default_spec();
-    spec.layout.dpi = DEMO_CHART_DPI;
-    // The chart's layer colours through the built-in conversion, not the
-    // vendor profile `target` uses by default: measured, the profile's
-    // black generation puts K into the pigment layers, the chart's
-    // hemoglobin range shrinks below the skin's (0.40 against its p99 of
-    // 0.56) and the mockup prints darker (ΔE00 4.36 against 2.66; README).
-    let chart = build_chart(
-        &spec,
-        &ChartLevels::from_spec(&spec),
-        &basis,
-        &CmykConverter::fallback(),
-        &[],
-    )?;
 
     ui.step("writing outputs");
     let skin_dir = dir.join("skin");
@@ -129,14 +196,56 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
             .to_json()
             .into_bytes(),
     ));
+    write_all_atomic(&files)?;
+    let grey_balance = super::demo_loop::grey_balance(dir, args.seed, ui)?;
+    ui.step("making the chart");
+    let mut spec = ChartSpec::default_spec();
+    spec.layout.dpi = DEMO_CHART_DPI;
+    spec.color.grey_balance = grey_balance;
+    // The chart's layer colours through the built-in conversion, not the
+    // vendor profile `target` uses by default: measured, the profile's
+    // black generation puts K into the pigment layers, the chart's
+    // hemoglobin range shrinks below the skin's (0.40 against its p99 of
+    // 0.56) and the mockup prints darker (ΔE00 4.36 against 2.66; README).
+    // The levels from the skin itself, as `target --levels-from` chooses
+    // them: measured, the default 0..0.9 stops below the skin's nevi
+    // (melanin p99.9 1.94), whose clamping alone made the melanin map's
+    // top decile 29 % of range wrong.
+    let skin_levels = |map: &[f32], count: usize| {
+        levels_from_map(
+            map,
+            count,
+            LEVELS_FROM_SKIN_PERCENTILES,
+            LEVELS_FROM_SKIN_MARGIN,
+            Spacing::Skin,
+        )
+        .map(|(levels, _)| levels)
+        .ok_or_else(|| Failure::internal(anyhow::anyhow!("the demo skin's maps are all masked")))
+    };
+    let levels = ChartLevels {
+        melanin: skin_levels(&maps.melanin, spec.levels.melanin.count)?,
+        hemoglobin: skin_levels(&maps.hemoglobin, spec.levels.hemoglobin.count)?,
+    };
+    spec.levels.spacing = Spacing::Skin;
+    spec.levels.from_image = Some(FromImage {
+        image: skin_dir.join("skin.tiff"),
+        percentiles: LEVELS_FROM_SKIN_PERCENTILES,
+        margin: LEVELS_FROM_SKIN_MARGIN,
+        transfer: None,
+        white_level: None,
+        white: Some(skin_dir.join("white.tiff")),
+        dark: Some(skin_dir.join("dark.tiff")),
+    });
+    let chart = build_chart(&spec, &levels, &basis, &CmykConverter::fallback(), &[])?;
+
     let chart_dir = dir.join("chart");
-    files.extend(
-        chart
+    write_all_atomic(
+        &chart
             .files
             .into_iter()
-            .map(|(name, bytes)| (chart_dir.join(name), bytes)),
-    );
-    write_all_atomic(&files)?;
+            .map(|(name, bytes)| (chart_dir.join(name), bytes))
+            .collect::<Vec<_>>(),
+    )?;
     ui.clear();
 
     ui.say(&format!(
@@ -215,5 +324,5 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
         dir.display(),
         started.elapsed().as_secs_f64()
     ));
-    Ok(())
+    Ok(closed)
 }

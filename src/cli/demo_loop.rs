@@ -57,6 +57,99 @@ fn s(p: &Path) -> String {
     p.display().to_string()
 }
 
+/// The grey balance fitted from two small charts (6 × 6 levels, the demo
+/// chart's conversion and resolution) printed at grey balance 0 and
+/// [`GREY_BALANCE_PROBE`], photographed, ingested and given to
+/// `skincal grey-balance`: what a calibration engineer prints before the
+/// calibration chart.
+pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<[f64; 2], Failure> {
+    let work = dir.join("grey-balance");
+    let spec = work.join("spec.toml");
+    skincal::io::write_all_atomic(&[(
+        spec.clone(),
+        skincal::chart::spec::DEFAULT_SPEC_TOML
+            .replace("count = 30", "count = 6")
+            .into_bytes(),
+    )])?;
+    let seed_s = seed.to_string();
+    let probe = format!("{GREY_BALANCE_PROBE},{GREY_BALANCE_PROBE}");
+    let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
+    let mut measured = Vec::new();
+    for (name, balance) in [("a", "0,0"), ("b", probe.as_str())] {
+        let (chart, photo, meas) = (
+            work.join(format!("chart-{name}")),
+            work.join(format!("photo-{name}")),
+            work.join(format!("meas-{name}")),
+        );
+        stage(
+            ui,
+            "grey chart",
+            &args(&[
+                "target",
+                "--spec",
+                &s(&spec),
+                "--basis",
+                &s(&dir.join("basis.json")),
+                "--profile",
+                skincal::color::icc::FALLBACK_NAME,
+                "--dpi",
+                "720,1200",
+                "--grey-balance",
+                balance,
+                "-o",
+                &s(&chart),
+            ]),
+        )?;
+        stage(
+            ui,
+            "print-photo",
+            &args(&[
+                "simulate",
+                "print-photo",
+                "--target",
+                &s(&chart.join("manifest.json")),
+                "--camera-size",
+                "1200x900",
+                "--seed",
+                &seed_s,
+                "-o",
+                &s(&photo),
+            ]),
+        )?;
+        stage(
+            ui,
+            "ingest",
+            &args(&[
+                "ingest",
+                "--target",
+                &s(&chart.join("manifest.json")),
+                "--basis",
+                &s(&dir.join("basis.json")),
+                "--photo",
+                &s(&photo.join("chart.tiff")),
+                "--white",
+                &s(&photo.join("white.tiff")),
+                "--dark",
+                &s(&photo.join("dark.tiff")),
+                "-o",
+                &s(&meas),
+            ]),
+        )?;
+        measured.push(s(&meas));
+    }
+    let out = work.join("grey-balance.json");
+    let mut line = vec!["grey-balance".to_string()];
+    line.extend(measured);
+    line.extend(["-o".to_string(), s(&out)]);
+    stage(ui, "grey-balance", &line)?;
+    Ok(skincal::fit::grey_balance::GreyBalanceFile::read(&out)?.grey_balance)
+}
+
+/// The second grey balance the demo's grey-balance charts are printed at
+/// (the first is 0): measured, it overshoots (the shading turns negative),
+/// so the fitted balance lies between the two.
+const GREY_BALANCE_PROBE: f64 = 0.3;
+
 /// Print and photograph the chart, ingest, fit, publish, render the skin,
 /// print and photograph the mockup and compare it with the skin photo; the
 /// same for the conventional one-layer print.
@@ -192,7 +285,7 @@ pub fn calibration_loop(
         &skincal::render::RenderSettings {
             width_mm: MOCKUP_WIDTH_MM,
             stack,
-            scan: skincal::halftone::Scan::Raster,
+            halftone: skincal::render::CONVENTIONAL_SCREEN,
             source: s(&skin.join("skin.tiff")),
             calibration_id: "conventional".into(),
             original: Some(record_original(

@@ -129,6 +129,7 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
             ingest_inputs,
             exclude_flagged: args.exclude_flagged,
             seconds_total: started.elapsed().as_secs_f64(),
+            shading: chart_shading(&df),
         },
     );
     let files = fit_files(&args.output, &evaluation, &data, &summary)?;
@@ -141,6 +142,29 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     ));
     Ok(())
+}
+
+/// The shading figures of the table's unflagged patches (none for a table
+/// without the columns).
+fn chart_shading(
+    df: &polars::prelude::DataFrame,
+) -> Option<skincal::fit::grey_balance::ShadingFigures> {
+    use skincal::table::columns::{bools, floats};
+    let (m, h, k) = (
+        floats(df, "melanin").ok()?,
+        floats(df, "hemoglobin").ok()?,
+        floats(df, "shading").ok()?,
+    );
+    let flags: Vec<Vec<bool>> = skincal::table::schema::FLAGS
+        .iter()
+        .map(|f| bools(df, f))
+        .collect::<Result<_, _>>()
+        .ok()?;
+    let clean: Vec<usize> = (0..k.len())
+        .filter(|&i| flags.iter().all(|f| !f[i]))
+        .collect();
+    let pick = |v: &[f64]| clean.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    skincal::fit::grey_balance::shading_figures(&pick(&m), &pick(&h), &pick(&k))
 }
 
 fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &MethodEvaluation) {

@@ -11,6 +11,7 @@ mod demo_loop;
 mod evaluate;
 mod failure;
 mod fit;
+mod grey_balance;
 mod ingest;
 mod progress;
 mod render;
@@ -38,7 +39,7 @@ pub use failure::Failure;
 #[derive(Debug, Parser)]
 #[command(name = "skincal", version, about, long_about, propagate_version = true)]
 #[command(
-    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print\n  skincal camera --photo checker.tiff --white white.tiff -o camera\n  skincal compare --job print/manifest.json --photo print.tiff --white white.tiff --camera camera/camera.json -o cmp\n  skincal report fit --calibration ujf-skin --registry cal -o report.html\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff -o study\n  skincal evaluate study/ratings.csv --study study/study.json -o eval"
+    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal grey-balance meas-a meas-b -o grey-balance.json\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print\n  skincal camera --photo checker.tiff --white white.tiff -o camera\n  skincal compare --job print/manifest.json --photo print.tiff --white white.tiff --camera camera/camera.json -o cmp\n  skincal report fit --calibration ujf-skin --registry cal -o report.html\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff -o study\n  skincal evaluate study/ratings.csv --study study/study.json -o eval"
 )]
 struct Cli {
     /// No progress display (results, warnings and errors still print).
@@ -57,6 +58,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Ingest(ingest::IngestArgs),
     Fit(fit::FitArgs),
+    GreyBalance(grey_balance::GreyBalanceArgs),
     Publish(calibrations::PublishArgs),
     Verify(calibrations::VerifyArgs),
     Calibrations(calibrations::CalibrationsArgs),
@@ -79,6 +81,7 @@ fn dispatch(command: Command, ui: &progress::Ui) -> Result<(), Failure> {
         Command::Simulate(a) => simulate::run(a, ui),
         Command::Ingest(a) => ingest::run(a, ui),
         Command::Fit(a) => fit::run(a, ui),
+        Command::GreyBalance(a) => grey_balance::run(a, ui),
         Command::Publish(a) => calibrations::run_publish(a, ui),
         Command::Verify(a) => calibrations::run_verify(a, ui),
         Command::Calibrations(a) => calibrations::run_calibrations(a, ui),

@@ -9,7 +9,6 @@ use skincal::calibration::{Calibration, CalibrationRef};
 use skincal::capture::Roi;
 use skincal::chart::spec::StackSpec;
 use skincal::closed_loop::record_original;
-use skincal::halftone::Scan;
 use skincal::io::write_all_atomic;
 use skincal::pigment::PigmentMaps;
 use skincal::render::{RenderSettings, render};
@@ -23,8 +22,8 @@ use super::separate::separate;
 ///
 /// Separates the photo with the calibration's basis, predicts per printer
 /// dot the CMYK of the melanin and of the hemoglobin layer (the calibration's
-/// baked table; concentrations outside the calibrated range are clamped and
-/// counted), resamples to the printer's x/y resolution at --width-mm,
+/// baked table; concentrations outside the calibrated range are compressed
+/// softly into it and counted, see `render::soft_compress`), resamples to the printer's x/y resolution at --width-mm,
 /// halftones with Floyd-Steinberg and writes the layer stack as `skincal
 /// target` does (1-bit plates, contone CMYK, white/clear masks, manifest.json),
 /// so `skincal simulate print-photo` can print and photograph it. Masked
@@ -53,9 +52,8 @@ pub struct RenderArgs {
     /// Clear layers N1,N2,N3 (top, between the layers, under hemoglobin) instead of the calibration's.
     #[arg(long, value_name = "N1,N2,N3", value_parser = parse_clear)]
     pub clear: Option<[u32; 3]>,
-    /// Serpentine error diffusion instead of raster order.
-    #[arg(long)]
-    pub serpentine: bool,
+    #[command(flatten)]
+    pub screen: super::args::ScreenArgs,
     /// Output directory.
     #[arg(short, long, value_name = "PRINT_DIR")]
     pub output: PathBuf,
@@ -120,11 +118,9 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
         &RenderSettings {
             width_mm: args.width_mm,
             stack,
-            scan: if args.serpentine {
-                Scan::Serpentine
-            } else {
-                Scan::Raster
-            },
+            halftone: args
+                .screen
+                .apply(skincal::chart::ChartSpec::default_spec().halftone),
             source: args.image.display().to_string(),
             calibration_id: id.clone(),
             original: Some(record_original(
@@ -146,7 +142,7 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
     let info = job.manifest.render.as_ref().expect("render info");
     let chart = &job.manifest.chart;
     ui.say(&format!(
-        "{id} ({}): {:.1} x {:.1} mm, {} x {} dots at {} x {} dpi; {} background dots without ink, {} dots clamped to the calibrated range",
+        "{id} ({}): {:.1} x {:.1} mm, {} x {} dots at {} x {} dpi; {} background dots without ink, {} dots outside the calibrated range (compressed softly into it)",
         info.method,
         chart.width_mm,
         chart.height_mm,
@@ -157,6 +153,14 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
         info.masked_dots,
         info.clamped_dots
     ));
+    let inked = info.dots.saturating_sub(info.masked_dots).max(1);
+    let share = info.clamped_dots as f64 / inked as f64;
+    if share > OUT_OF_RANGE_WARNING_SHARE {
+        ui.warn(&format!(
+            "{:.1} % of the inked dots lie outside the calibrated range (darker or lighter than any chart patch) and print compressed: calibrate with a chart whose levels come from this skin (`skincal target --levels-from`)",
+            100.0 * share
+        ));
+    }
     ui.say(&format!(
         "wrote {} in {:.1} s",
         args.output.display(),
@@ -164,6 +168,9 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
     ));
     Ok(())
 }
+
+/// Share of inked dots outside the calibrated range above which `render` warns.
+const OUT_OF_RANGE_WARNING_SHARE: f64 = 0.001;
 
 fn parse_clear(s: &str) -> Result<[u32; 3], String> {
     let v: Vec<u32> = s

@@ -143,7 +143,7 @@ struct SkinArgs {
 
 /// A synthetic skin's tone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Tone {
+pub enum Tone {
     /// Light skin: melanosome fraction about 1 %.
     Light,
     /// The default: melanosome fraction about 3 %.

@@ -8,9 +8,10 @@ use clap::{Args, Subcommand};
 use skincal::calibration::Calibration;
 use skincal::closed_loop::{Original, record_original, reflectance};
 use skincal::color::{CmykConverter, RenderingIntent};
-use skincal::halftone::Scan;
 use skincal::io::{utc_timestamp, write_all_atomic};
-use skincal::render::{PrintJob, RenderSettings, render, render_conventional, render_edge_test};
+use skincal::render::{
+    CONVENTIONAL_SCREEN, PrintJob, RenderSettings, render, render_conventional, render_edge_test,
+};
 use skincal::sim::lab;
 use skincal::study::clear::{
     ObjectiveMeasures, STUDY_FORMAT, STUDY_SCHEMA_VERSION, SampleKind, StudyFile, StudySample, plan,
@@ -156,7 +157,7 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
     let settings = |stack, what: &str| RenderSettings {
         width_mm: args.width_mm,
         stack,
-        scan: Scan::Raster,
+        halftone: skincal::chart::ChartSpec::default_spec().halftone,
         source: what.to_string(),
         calibration_id: id.clone(),
         original: Some(original_record.clone()),
@@ -180,7 +181,10 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
                 &converter,
                 calibration.basis,
                 calibration.device.dpi,
-                &settings(sample.stack, &source),
+                &RenderSettings {
+                    halftone: CONVENTIONAL_SCREEN,
+                    ..settings(sample.stack, &source)
+                },
             )?,
         };
         push_job(&mut files, &dir, job);

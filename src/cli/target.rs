@@ -6,16 +6,16 @@ use std::time::Instant;
 use clap::Args;
 use skincal::capture::radiometry::densities;
 use skincal::capture::{Radiometry, WhiteReference, load_rgb};
-use skincal::chart::levels::{levels, range_from_percentiles};
-use skincal::chart::spec::{DEFAULT_SPEC_TOML, FromImage};
+use skincal::chart::levels::levels_from_map;
+use skincal::chart::spec::{
+    DEFAULT_SPEC_TOML, FromImage, LEVELS_FROM_SKIN_MARGIN, LEVELS_FROM_SKIN_PERCENTILES, Spacing,
+};
 use skincal::chart::stack::parse_clear_series;
 use skincal::chart::{ChartError, ChartLevels, ChartSpec, build_chart};
 use skincal::color::icc::FALLBACK_NAME;
 use skincal::color::{CmykConverter, RenderingIntent, Transfer};
-use skincal::halftone::Scan;
 use skincal::io::{read_text, write_all_atomic};
 use skincal::pigment::{Decomposer, PigmentBasis};
-use skincal::stats::percentiles;
 
 use super::Failure;
 use super::progress::Ui;
@@ -63,9 +63,34 @@ pub struct TargetArgs {
     #[arg(long)]
     pub no_scramble: bool,
 
-    /// Serpentine Floyd-Steinberg scan (overrides the spec's).
-    #[arg(long)]
-    pub serpentine: bool,
+    /// Grey balance of the melanin and hemoglobin layers' design colours,
+    /// GM,GH: neutral density taken out per unit concentration (0..1;
+    /// overrides the spec's `color.grey_balance`).
+    #[arg(long, value_name = "GM,GH", value_parser = parse_grey_balance, conflicts_with = "grey_balance_from")]
+    pub grey_balance: Option<[f64; 2]>,
+
+    /// The grey balance fitted by `skincal grey-balance` (grey-balance.json).
+    #[arg(long, value_name = "grey-balance.json")]
+    pub grey_balance_from: Option<PathBuf>,
+
+    /// Choose each pigment's levels from this skin photo's concentrations
+    /// (separated with --basis): its p0.5..p99.9 range widened by 5 %, the
+    /// levels denser where the skin has most pixels (`spacing = "skin"`).
+    /// Recorded in the manifest's `spec.levels`.
+    #[arg(long, value_name = "SKIN.tiff")]
+    pub levels_from: Option<PathBuf>,
+
+    /// White reference photo of --levels-from.
+    #[arg(long, value_name = "WHITE.tiff", requires = "levels_from")]
+    pub white: Option<PathBuf>,
+
+    /// Dark frame of --levels-from.
+    #[arg(long, value_name = "DARK.tiff", requires = "levels_from")]
+    pub dark: Option<PathBuf>,
+
+    /// The plates' screen (overrides the spec's `[halftone]`).
+    #[command(flatten)]
+    pub screen: super::args::ScreenArgs,
 
     /// Stack variants for the clear-layer study: N2LIST x N3LIST, e.g. 2,4,6x2,4,6.
     #[arg(long, value_name = "N2S x N3S", value_parser = parse_clear_series)]
@@ -89,7 +114,7 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
             PathBuf::new(),
         ),
     };
-    apply_overrides(&mut spec, &args, &spec_dir);
+    apply_overrides(&mut spec, &args, &spec_dir)?;
     spec.validate()?;
     let basis = load_basis(&args.basis)?;
     let converter = CmykConverter::named(spec.color.profile.as_deref(), spec.color.intent)
@@ -166,7 +191,11 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
     Ok(())
 }
 
-fn apply_overrides(spec: &mut ChartSpec, args: &TargetArgs, spec_dir: &Path) {
+fn apply_overrides(
+    spec: &mut ChartSpec,
+    args: &TargetArgs,
+    spec_dir: &Path,
+) -> Result<(), Failure> {
     if let Some(p) = &args.profile {
         spec.color.profile = Some(p.clone());
     } else if let Some(p) = &spec.color.profile
@@ -186,13 +215,34 @@ fn apply_overrides(spec: &mut ChartSpec, args: &TargetArgs, spec_dir: &Path) {
     if args.no_scramble {
         spec.layout.scramble = false;
     }
-    if args.serpentine {
-        spec.halftone.scan = Scan::Serpentine;
+    spec.halftone = args.screen.apply(spec.halftone);
+    if let Some(image) = &args.levels_from {
+        // Paths as given on the command line, not relative to the spec.
+        let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+        spec.levels.from_image = Some(FromImage {
+            image: absolute(image),
+            percentiles: LEVELS_FROM_SKIN_PERCENTILES,
+            margin: LEVELS_FROM_SKIN_MARGIN,
+            transfer: None,
+            white_level: None,
+            white: args.white.as_deref().map(absolute),
+            dark: args.dark.as_deref().map(absolute),
+        });
+        spec.levels.spacing = Spacing::Skin;
     }
+    if let Some(g) = args.grey_balance {
+        spec.color.grey_balance = g;
+    }
+    if let Some(path) = &args.grey_balance_from {
+        spec.color.grey_balance =
+            skincal::fit::grey_balance::GreyBalanceFile::read(path)?.grey_balance;
+    }
+    Ok(())
 }
 
-/// The `from_image` rule: separate the photo with the basis, take the
-/// percentile range of each map, widen it (see `chart::levels`).
+/// The `from_image` rule: separate the photo with the basis (through its
+/// white reference and dark frame when given), take each map's percentile
+/// range, widen it and space the levels (see `chart::levels`).
 fn levels_from_image(
     spec: &ChartSpec,
     from: &FromImage,
@@ -216,32 +266,40 @@ fn levels_from_image(
     if let Some(w) = from.white_level {
         radiometry.white = WhiteReference::Level([w; 3]);
     }
+    if let Some(w) = &from.white {
+        radiometry.white = WhiteReference::Image(load_rgb(&spec_dir.join(w), "white reference")?);
+    }
+    if let Some(d) = &from.dark {
+        radiometry.dark = Some(load_rgb(&spec_dir.join(d), "dark frame")?);
+    }
     let maps = densities(&image, &radiometry)?.decompose(
         &Decomposer::new(basis),
         image.width,
         image.height,
     );
     let [lo, hi] = from.percentiles;
-    let range = |map: &[f32], name: &str| -> Result<(f64, f64), Failure> {
-        let q = percentiles(map, &[lo, hi]).ok_or_else(|| {
-            Failure::user(ChartError::Spec(format!(
-                "levels.from_image: every pixel of {} is masked",
-                path.display()
-            )))
-        })?;
-        let r = range_from_percentiles(q[0], q[1], from.margin);
-        ui.say(&format!(
-            "{name} range from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4})",
-            r.0, r.1, q[0], q[1]
-        ));
-        Ok(r)
-    };
-    let (m0, m1) = range(&maps.melanin, "melanin")?;
-    let (h0, h1) = range(&maps.hemoglobin, "hemoglobin")?;
     let l = &spec.levels;
+    let pick = |map: &[f32], count: usize, name: &str| -> Result<Vec<f64>, Failure> {
+        let (levels, q) = levels_from_map(map, count, from.percentiles, from.margin, l.spacing)
+            .ok_or_else(|| {
+                Failure::user(ChartError::Spec(format!(
+                    "levels.from_image: every pixel of {} is masked",
+                    path.display()
+                )))
+            })?;
+        ui.say(&format!(
+            "{name} levels from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4}, {:?} spacing)",
+            levels[0],
+            levels[levels.len() - 1],
+            q[0],
+            q[1],
+            l.spacing
+        ));
+        Ok(levels)
+    };
     Ok(ChartLevels {
-        melanin: levels(l.melanin.count, m0, m1, l.spacing),
-        hemoglobin: levels(l.hemoglobin.count, h0, h1, l.spacing),
+        melanin: pick(&maps.melanin, l.melanin.count, "melanin")?,
+        hemoglobin: pick(&maps.hemoglobin, l.hemoglobin.count, "hemoglobin")?,
     })
 }
 
@@ -266,5 +324,19 @@ fn parse_dpi(s: &str) -> Result<[u32; 2], String> {
         [x, y] if *x > 0 && *y > 0 => Ok([*x, *y]),
         [d] if *d > 0 => Ok([*d, *d]),
         _ => Err(format!("'{s}': give X,Y dpi (e.g. 720,1200), both > 0")),
+    }
+}
+
+fn parse_grey_balance(s: &str) -> Result<[f64; 2], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{s:?} is not a grey balance: give GM,GH, e.g. 0.18,0.2"))?;
+    match v[..] {
+        [m, h] if [m, h].iter().all(|g| (0.0..=1.0).contains(g)) => Ok([m, h]),
+        _ => Err(format!(
+            "{s:?} is not a grey balance: give two numbers GM,GH in 0..1, e.g. 0.18,0.2"
+        )),
     }
 }

@@ -15,6 +15,7 @@
 pub mod data;
 pub mod evaluate;
 pub mod folds;
+pub mod grey_balance;
 pub mod lut;
 pub mod method;
 pub mod mlp;

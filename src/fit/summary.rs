@@ -16,7 +16,7 @@ use crate::stats::TTestKind;
 /// The format name written in `summary.json`.
 pub const SUMMARY_FORMAT: &str = "skincal.fit";
 /// Version of the `summary.json` schema.
-pub const SUMMARY_SCHEMA_VERSION: &str = "1.0.0";
+pub const SUMMARY_SCHEMA_VERSION: &str = "1.1.0";
 /// `summary.json`'s format, for [`crate::format`]'s check.
 pub const SUMMARY: crate::format::FileFormat = crate::format::FileFormat {
     name: SUMMARY_FORMAT,
@@ -94,6 +94,10 @@ pub struct FitSummary {
     pub regression_diagnostics: BTreeMap<MethodName, BTreeMap<Layer, RegressionDiagnostics>>,
     pub mlp: Option<MlpSection>,
     pub seconds_total: f64,
+    /// The chart's shading (its lightness off the skin's along the grey
+    /// axis; see `fit::grey_balance`). Absent in summaries before 1.1.0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shading: Option<crate::fit::grey_balance::ShadingFigures>,
 }
 
 /// The file name of a fitted model inside the fit directory.
@@ -109,6 +113,7 @@ pub struct SummaryContext {
     pub ingest_inputs: Option<IngestProvenance>,
     pub exclude_flagged: bool,
     pub seconds_total: f64,
+    pub shading: Option<crate::fit::grey_balance::ShadingFigures>,
 }
 
 impl FitSummary {
@@ -193,6 +198,7 @@ impl FitSummary {
             regression_diagnostics,
             mlp,
             seconds_total: ctx.seconds_total,
+            shading: ctx.shading,
         }
     }
 }

@@ -15,7 +15,55 @@
 //! [`super::wavefront`].
 
 use super::bitplane::BitPlane;
-use super::kernel::{ForwardRow, PairRows, backward_row, forward_span, pair_span};
+use super::kernel::{ForwardRow, PairRows, ThresholdNoise, backward_row, forward_span, pair_span};
+
+/// Threshold modulation of the error diffusion (Ulichney 1987, "Digital
+/// Halftoning", ch. 8: a random threshold breaks up the regular textures of
+/// Floyd–Steinberg at simple tones). Its purpose here is independence:
+/// plates with their own seeds place their dots independently, so two inks
+/// overlap as often as chance says (Demichel) wherever they are printed,
+/// instead of coinciding where their tones match. The error fed forward is
+/// the same as without it, so every plane keeps its tone.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Modulation {
+    /// Seed of the plane's noise (two planes with different seeds get
+    /// independent noise; the same seed, the same bytes).
+    pub seed: u64,
+    /// Half-width of the uniform threshold offsets, as a fraction of full
+    /// coverage (0 = plain Floyd–Steinberg; at most 0.5).
+    pub amplitude: f64,
+}
+
+impl Modulation {
+    /// No modulation: plain Floyd–Steinberg.
+    pub const NONE: Modulation = Modulation {
+        seed: 0,
+        amplitude: 0.0,
+    };
+
+    /// The noise of row `y`.
+    pub(super) fn row(&self, y: usize) -> ThresholdNoise {
+        let amplitude = (self.amplitude.clamp(0.0, 0.5) * 65535.0).round() as i32;
+        ThresholdNoise::for_row(self.seed, y, amplitude)
+    }
+
+    /// The same modulation with the seed of plane `plane` derived from this one.
+    pub fn for_plane(&self, plane: u64) -> Modulation {
+        Modulation {
+            seed: mix(self.seed ^ mix(plane.wrapping_add(1))),
+            ..*self
+        }
+    }
+}
+
+/// SplitMix64's finaliser (Steele, Lea & Flood 2014, "Fast splittable
+/// pseudorandom number generators", OOPSLA): a well-mixed 64-bit hash.
+pub(super) fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
 
 /// Scan order of the rows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -36,6 +84,17 @@ pub fn diffuse<F: FnMut(usize, &mut [u16])>(
     width: usize,
     height: usize,
     scan: Scan,
+    fill_row: F,
+) -> BitPlane {
+    diffuse_modulated(width, height, scan, Modulation::NONE, fill_row)
+}
+
+/// [`diffuse`] with the threshold modulated by `modulation`'s noise.
+pub fn diffuse_modulated<F: FnMut(usize, &mut [u16])>(
+    width: usize,
+    height: usize,
+    scan: Scan,
+    modulation: Modulation,
     mut fill_row: F,
 ) -> BitPlane {
     let mut out = BitPlane::new(width, height);
@@ -54,12 +113,12 @@ pub fn diffuse<F: FnMut(usize, &mut [u16])>(
         fill_row(y, &mut upper);
         let bits = rows.next().expect("a row per y");
         if scan == Scan::Serpentine && y % 2 == 1 {
-            backward_row(&upper, &above, &mut below, bits);
+            backward_row(&upper, &above, &mut below, bits, modulation.row(y));
             y += 1;
         } else if scan == Scan::Raster && y + 1 < height && width >= 2 {
             fill_row(y + 1, &mut lower);
             let bits_lower = rows.next().expect("a row per y");
-            let mut state = PairRows::default();
+            let mut state = PairRows::new([modulation.row(y), modulation.row(y + 1)]);
             pair_span(
                 [&upper, &lower],
                 0..width,
@@ -70,7 +129,7 @@ pub fn diffuse<F: FnMut(usize, &mut [u16])>(
             );
             y += 2;
         } else {
-            let mut state = ForwardRow::default();
+            let mut state = ForwardRow::new(modulation.row(y));
             forward_span(
                 &upper,
                 0..width,
@@ -202,6 +261,18 @@ mod tests {
     /// The textbook loop (read-modify-write of the error row, a branch per
     /// dot): what the fast kernels must reproduce bit for bit.
     fn reference(plane: &[u16], width: usize, height: usize, scan: Scan) -> Vec<u8> {
+        reference_modulated(plane, width, height, scan, Modulation::NONE)
+    }
+
+    /// [`reference`] with the threshold offset by the modulation's noise,
+    /// drawn pixel by pixel in scan order.
+    fn reference_modulated(
+        plane: &[u16],
+        width: usize,
+        height: usize,
+        scan: Scan,
+        modulation: Modulation,
+    ) -> Vec<u8> {
         let mut out = BitPlane::new(width, height);
         let mut err_this = vec![0i32; width + 2];
         let mut err_next = vec![0i32; width + 2];
@@ -214,9 +285,10 @@ mod tests {
                 (0..width).collect()
             };
             let mut carry = 0;
+            let mut noise = modulation.row(y);
             for x in xs {
                 let v = plane[y * width + x] as i32 + carry + err_this[x + 1];
-                let e = if v >= HALF {
+                let e = if v >= HALF + noise.next() {
                     out.set(x, y, true);
                     v - FULL
                 } else {
@@ -270,6 +342,123 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn modulated_kernels_equal_the_modulated_textbook_loop_bit_for_bit() {
+        let modulation = Modulation {
+            seed: 11,
+            amplitude: 0.25,
+        };
+        for (width, height) in [(1, 3), (7, 5), (9, 6), (63, 9), (1000, 17)] {
+            let plane = test_plane(width, height, width as u64);
+            for scan in [Scan::Raster, Scan::Serpentine] {
+                let fast = diffuse_modulated(width, height, scan, modulation, |y, row| {
+                    row.copy_from_slice(&plane[y * width..(y + 1) * width])
+                });
+                assert_eq!(
+                    fast.as_bytes(),
+                    reference_modulated(&plane, width, height, scan, modulation),
+                    "{width}x{height} {scan:?}"
+                );
+            }
+        }
+        let (width, height) = (2053, 40);
+        let plane = test_plane(width, height, 5);
+        let fill =
+            |y: usize, row: &mut [u16]| row.copy_from_slice(&plane[y * width..(y + 1) * width]);
+        assert_eq!(
+            diffuse_modulated(width, height, Scan::Raster, modulation, fill),
+            crate::halftone::diffuse_wavefront_modulated(
+                width,
+                height,
+                Scan::Raster,
+                modulation,
+                3,
+                fill
+            )
+        );
+    }
+
+    /// Zero-lag normalised cross-correlation of two dot patterns:
+    /// (P(both) − a b) / √(a(1−a) b(1−b)); for independent random patterns
+    /// of n dots it is 0 with standard deviation 1/√n.
+    fn dot_correlation(a: &BitPlane, b: &BitPlane) -> f64 {
+        let (w, h) = (a.width(), a.height());
+        let (mut na, mut nb, mut both) = (0usize, 0usize, 0usize);
+        for y in 0..h {
+            for x in 0..w {
+                let (p, q) = (a.get(x, y), b.get(x, y));
+                na += p as usize;
+                nb += q as usize;
+                both += (p && q) as usize;
+            }
+        }
+        let n = (w * h) as f64;
+        let (pa, pb) = (na as f64 / n, nb as f64 / n);
+        (both as f64 / n - pa * pb) / (pa * (1.0 - pa) * pb * (1.0 - pb)).sqrt()
+    }
+
+    #[test]
+    fn plates_with_their_own_seeds_place_their_dots_independently() {
+        let (w, h) = (256, 256);
+        let noise_sd = 1.0 / ((w * h) as f64).sqrt();
+        let screen = Modulation {
+            seed: 7,
+            amplitude: DEFAULT_AMPLITUDE_FOR_TESTS,
+        };
+        for (ta, tb) in [(0.3, 0.3), (0.5, 0.5), (0.1, 0.1), (0.02, 0.04), (0.3, 0.2)] {
+            let plate = |tone: f32, m: Modulation| {
+                diffuse_modulated(w, h, Scan::Raster, m, |_, row| {
+                    row.fill((tone * 65535.0).round() as u16)
+                })
+            };
+            let shared = dot_correlation(&plate(ta, screen), &plate(tb, screen));
+            let own = dot_correlation(
+                &plate(ta, screen.for_plane(0)),
+                &plate(tb, screen.for_plane(1)),
+            );
+            let plain = dot_correlation(&plate(ta, Modulation::NONE), &plate(tb, Modulation::NONE));
+            eprintln!(
+                "tones {ta}/{tb}: shared screen {shared:.4}, plain {plain:.4}, own seeds {own:.4} (noise sd {noise_sd:.4})"
+            );
+            assert!(
+                own.abs() < 4.0 * noise_sd,
+                "tones {ta}/{tb}: correlation {own:.4} with own seeds, noise sd {noise_sd:.4}"
+            );
+            // The test can fail: one screen for both makes the dots coincide.
+            if ta == tb {
+                assert!(shared > 0.99 && plain > 0.99, "{shared} {plain}");
+            }
+        }
+        // Seeds reproduce bytes.
+        let a = diffuse_modulated(w, h, Scan::Raster, screen.for_plane(3), |_, r| r.fill(9000));
+        let b = diffuse_modulated(w, h, Scan::Raster, screen.for_plane(3), |_, r| r.fill(9000));
+        assert_eq!(a.as_bytes(), b.as_bytes());
+    }
+
+    #[test]
+    fn modulated_planes_keep_their_tone() {
+        let (w, h) = (256, 256);
+        let m = Modulation {
+            seed: 3,
+            amplitude: DEFAULT_AMPLITUDE_FOR_TESTS,
+        };
+        for i in 0..=20 {
+            let level = i as f32 / 20.0;
+            for scan in [Scan::Raster, Scan::Serpentine] {
+                let plane = diffuse_modulated(w, h, scan, m, |_, row| {
+                    row.fill((level * 65535.0).round() as u16)
+                });
+                let got = plane.coverage(16, 16, w - 16, h - 16);
+                assert!(
+                    (got - level as f64).abs() < 0.005,
+                    "{scan:?} {level}: {got}"
+                );
+            }
+        }
+    }
+
+    const DEFAULT_AMPLITUDE_FOR_TESTS: f64 = 0.25;
 
     #[test]
     fn the_wavefront_gives_the_serial_result_bit_for_bit() {

@@ -28,11 +28,56 @@ fn shares(e: i32) -> (i32, i32, i32, i32) {
     (e - behind - below - ahead_below, behind, below, ahead_below)
 }
 
-/// The dot (0 or 1) and the quantisation error of a value, without a branch.
+/// The dot (0 or 1) and the quantisation error of a value against the
+/// threshold `HALF + offset`, without a branch. The error is the value's
+/// distance from the dot set, whatever the threshold: the threshold moves
+/// where a dot falls, never how much ink the plane gets.
 #[inline(always)]
-fn quantise(v: i32) -> (i32, i32) {
-    let dot = i32::from(v >= HALF);
+fn quantise(v: i32, offset: i32) -> (i32, i32) {
+    let dot = i32::from(v >= HALF + offset);
     (dot, v - (FULL & -dot))
+}
+
+/// The threshold's offsets along one row: white noise from a xorshift64
+/// generator (Marsaglia 2003, "Xorshift RNGs", J. Stat. Softw. 8(14)),
+/// uniform in ±`amplitude`, one draw a pixel in the order the row is
+/// diffused. Amplitude 0 is plain Floyd–Steinberg.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ThresholdNoise {
+    state: u64,
+    /// Half-width of the offsets, fixed point (65535 = full coverage).
+    amplitude: i32,
+}
+
+impl Default for ThresholdNoise {
+    fn default() -> Self {
+        Self {
+            state: 1,
+            amplitude: 0,
+        }
+    }
+}
+
+impl ThresholdNoise {
+    /// The noise of row `y` of the plane keyed `key` (the plane's seed).
+    pub(super) fn for_row(key: u64, y: usize, amplitude: i32) -> Self {
+        Self {
+            state: super::error_diffusion::mix(
+                key ^ (y as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            ) | 1,
+            amplitude,
+        }
+    }
+
+    /// The next pixel's offset.
+    #[inline(always)]
+    pub(super) fn next(&mut self) -> i32 {
+        self.state ^= self.state << 13;
+        self.state ^= self.state >> 7;
+        self.state ^= self.state << 17;
+        let centred = (self.state >> 48) as i32 - 32768;
+        (centred * self.amplitude) >> 15
+    }
 }
 
 /// An error row the kernels read: cell `x + 1` belongs to pixel `x` (cells
@@ -87,15 +132,25 @@ pub(super) struct ForwardRow {
     below_here: i32,
     /// Dots of the byte being packed, most significant first.
     byte: u32,
+    /// The row's threshold offsets.
+    noise: ThresholdNoise,
 }
 
 impl ForwardRow {
+    /// A row whose threshold is modulated by `noise`.
+    pub(super) fn new(noise: ThresholdNoise) -> Self {
+        Self {
+            noise,
+            ..Self::default()
+        }
+    }
+
     /// Diffuses pixel `x` (`value` its coverage, `error` what the row above
     /// sent it) and returns the final error of the cell below pixel `x - 1`
     /// (cell `x`).
     #[inline(always)]
     fn step(&mut self, x: usize, value: u16, error: i32, bits: &mut [u8]) -> i32 {
-        let (dot, e) = quantise(value as i32 + error + self.carry);
+        let (dot, e) = quantise(value as i32 + error + self.carry, self.noise.next());
         let (next, behind, below, ahead_below) = shares(e);
         let done = self.below_behind + behind;
         self.below_behind = self.below_here + below;
@@ -151,6 +206,15 @@ pub(super) struct PairRows {
 }
 
 impl PairRows {
+    /// Two rows whose thresholds are modulated by `noise` (upper, lower).
+    pub(super) fn new([upper, lower]: [ThresholdNoise; 2]) -> Self {
+        Self {
+            upper: ForwardRow::new(upper),
+            lower: ForwardRow::new(lower),
+            handover: 0,
+        }
+    }
+
     /// Pixels of the lower row done after iterations `..end` of a row of
     /// `width` (`width` once the pair is finished).
     pub(super) fn lower_done(end: usize, width: usize) -> usize {
@@ -213,14 +277,20 @@ pub(super) fn pair_span<I: ErrorsIn + ?Sized, O: ErrorsOut + ?Sized>(
 
 /// Diffuses one whole row right to left (the odd rows of a serpentine scan),
 /// the weights mirrored: "behind" is now to the right, "ahead" to the left.
-pub(super) fn backward_row(row: &[u16], above: &[i32], below: &mut [i32], bits: &mut [u8]) {
+pub(super) fn backward_row(
+    row: &[u16],
+    above: &[i32],
+    below: &mut [i32],
+    bits: &mut [u8],
+    mut noise: ThresholdNoise,
+) {
     let width = row.len();
     let mut carry = 0i32;
     let mut below_behind = 0i32;
     let mut below_here = 0i32;
     let mut byte = 0u32;
     for x in (0..width).rev() {
-        let (dot, e) = quantise(row[x] as i32 + carry + above[x + 1]);
+        let (dot, e) = quantise(row[x] as i32 + carry + above[x + 1], noise.next());
         let (next, behind, below_share, ahead_below) = shares(e);
         below[x + 2] = below_behind + behind;
         below_behind = below_here + below_share;

@@ -8,5 +8,5 @@ mod kernel;
 pub mod wavefront;
 
 pub use bitplane::BitPlane;
-pub use error_diffusion::{Scan, diffuse, diffuse_f32, diffuse_u8};
-pub use wavefront::diffuse_wavefront;
+pub use error_diffusion::{Modulation, Scan, diffuse, diffuse_f32, diffuse_modulated, diffuse_u8};
+pub use wavefront::{diffuse_wavefront, diffuse_wavefront_modulated};

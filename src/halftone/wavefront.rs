@@ -14,7 +14,7 @@
 use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
 
 use super::bitplane::BitPlane;
-use super::error_diffusion::{Scan, diffuse};
+use super::error_diffusion::{Modulation, Scan, diffuse_modulated};
 use super::kernel::{ForwardRow, PairRows, forward_span, pair_span};
 
 /// Pixels a unit runs before it tells the unit below: long enough that the
@@ -45,10 +45,23 @@ pub fn diffuse_wavefront<F: Fn(usize, &mut [u16]) + Sync>(
     threads: usize,
     fill_row: F,
 ) -> BitPlane {
+    diffuse_wavefront_modulated(width, height, scan, Modulation::NONE, threads, fill_row)
+}
+
+/// [`diffuse_wavefront`] with the threshold modulated, bit-identical to
+/// [`diffuse_modulated`].
+pub fn diffuse_wavefront_modulated<F: Fn(usize, &mut [u16]) + Sync>(
+    width: usize,
+    height: usize,
+    scan: Scan,
+    modulation: Modulation,
+    threads: usize,
+    fill_row: F,
+) -> BitPlane {
     let units = height.div_ceil(2);
     let threads = threads.min(units);
     if scan == Scan::Serpentine || threads < 2 || width < 2 * SPAN {
-        return diffuse(width, height, scan, fill_row);
+        return diffuse_modulated(width, height, scan, modulation, fill_row);
     }
     // Unit u reads error row 2u from slot u % slots and writes error row
     // 2u + 2 into slot (u + 1) % slots. That slot last held the row read by
@@ -87,7 +100,8 @@ pub fn diffuse_wavefront<F: Fn(usize, &mut [u16]) + Sync>(
             match <[&mut [u8]; 2]>::try_from(bits) {
                 Ok(bits) => {
                     fill_row(2 * u + 1, &mut lower);
-                    let mut state = PairRows::default();
+                    let mut state =
+                        PairRows::new([modulation.row(2 * u), modulation.row(2 * u + 1)]);
                     let [bits_upper, bits_lower] = bits;
                     for start in (0..width).step_by(SPAN) {
                         let end = (start + SPAN).min(width);
@@ -105,7 +119,7 @@ pub fn diffuse_wavefront<F: Fn(usize, &mut [u16]) + Sync>(
                 }
                 Err(mut single) => {
                     let bits = single.pop().expect("a unit has a row");
-                    let mut state = ForwardRow::default();
+                    let mut state = ForwardRow::new(modulation.row(2 * u));
                     for start in (0..width).step_by(SPAN) {
                         let end = (start + SPAN).min(width);
                         wait_above(end);

@@ -18,10 +18,9 @@ use crate::chart::manifest::{
     ChartSize, ImagePlacement, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION, OriginalPhoto, RenderInfo,
 };
 use crate::chart::raster::{MM_PER_INCH, encode_plates, fiducial_dots};
-use crate::chart::spec::StackSpec;
+use crate::chart::spec::{HalftoneSpec, StackSpec};
 use crate::chart::stack::StackDescription;
 use crate::chart::{ChartSpec, Manifest};
-use crate::halftone::Scan;
 use crate::pigment::PigmentMaps;
 
 /// Most printer dots a render accepts per plane (about a 300 × 300 mm print at 720 × 1200 dpi).
@@ -53,6 +52,16 @@ pub enum RenderError {
     Target(#[from] crate::chart::ChartError),
 }
 
+/// The screen of a conventional print: plain Floyd–Steinberg, one screen
+/// for every plate, as the vendor's RIP screened the sheet its ICC profile
+/// was measured from (`sim::cmyk_chart`); another screen would print other
+/// colours than the profile describes.
+pub const CONVENTIONAL_SCREEN: HalftoneSpec = HalftoneSpec {
+    scan: crate::halftone::Scan::Raster,
+    seed: 0,
+    threshold_noise: 0.0,
+};
+
 /// How to print.
 #[derive(Clone, Debug)]
 pub struct RenderSettings {
@@ -60,7 +69,8 @@ pub struct RenderSettings {
     pub width_mm: f64,
     /// Clear layers and white (the calibration's stack unless overridden).
     pub stack: StackSpec,
-    pub scan: Scan,
+    /// The screen: scan order, seed and threshold noise of the plates.
+    pub halftone: HalftoneSpec,
     /// What the manifest names as the source photo.
     pub source: String,
     /// How the manifest names the calibration.
@@ -346,9 +356,9 @@ pub fn render(
     let coverage = fill_planes(&frame, |x, y| {
         let (px, py) = ((x as f64 + 0.5) * sx - 0.5, (y as f64 + 0.5) * sy - 0.5);
         let (cm, ch) = sample(maps, px, py)?;
-        let clamped = cm < rm[0] || cm > rm[1] || ch < rh[0] || ch > rh[1];
-        let (mel, hem) = baked.lookup(cm, ch);
-        Some((mel, hem, clamped))
+        let outside = cm < rm[0] || cm > rm[1] || ch < rh[0] || ch > rh[1];
+        let (mel, hem) = baked.lookup(soft_compress(cm, rm), soft_compress(ch, rh));
+        Some((mel, hem, outside))
     });
     let info = RenderInfo {
         calibration: settings.calibration_id.clone(),
@@ -370,6 +380,36 @@ pub fn render(
         calibration.device.profile.clone(),
         info,
     )
+}
+
+/// Share of the calibrated range, at each end, over which [`soft_compress`]
+/// rolls concentrations off.
+pub const SOFT_KNEE_SHARE: f64 = 0.1;
+
+/// The gamut mapping of `render`: a concentration `v` outside the
+/// calibrated range `[lo, hi]` is compressed softly into it instead of
+/// clipped, so that a freckle darker than the chart keeps its gradation.
+/// With the knee `w = SOFT_KNEE_SHARE · (hi − lo)`, values inside
+/// `[lo + w, hi − w]` are unchanged; above, `v ↦ hi − w + w tanh((v − hi + w) / w)`
+/// (continuous with slope 1 at the knee, approaching `hi`), and the
+/// mirror image below. The price: values within `w` of the ends print a
+/// little lighter (or darker) than the chart could, at most `w (1 − tanh 1)`
+/// = 0.24 w at the range's ends.
+pub fn soft_compress(v: f64, [lo, hi]: [f64; 2]) -> f64 {
+    if v.is_nan() {
+        return lo;
+    }
+    let w = SOFT_KNEE_SHARE * (hi - lo);
+    if w <= 0.0 {
+        return v.clamp(lo, hi);
+    }
+    if v > hi - w {
+        hi - w + w * ((v - hi + w) / w).tanh()
+    } else if v < lo + w {
+        lo + w - w * ((lo + w - v) / w).tanh()
+    } else {
+        v
+    }
 }
 
 /// Per-dot coverage of the eight pigment planes and the ink mask.
@@ -463,7 +503,7 @@ fn encode_job(
     let plates = encode_plates(
         [wx, hy],
         dpi,
-        settings.scan,
+        &settings.halftone,
         settings.stack.white,
         |plane, y, row| row.copy_from_slice(&planes[plane][y * wx..(y + 1) * wx]),
         Some(&ink),
@@ -477,6 +517,7 @@ fn encode_job(
     let mut spec = ChartSpec::default_spec();
     spec.layout.dpi = dpi;
     spec.stack = settings.stack;
+    spec.halftone = settings.halftone;
     let manifest = Manifest {
         format: MANIFEST_FORMAT.into(),
         schema_version: MANIFEST_SCHEMA_VERSION.into(),
@@ -498,4 +539,32 @@ fn encode_job(
     };
     files.push(("manifest.json".into(), manifest.to_json().into_bytes()));
     Ok(PrintJob { files, manifest })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn soft_compression_keeps_the_middle_and_the_gradation_beyond_the_range() {
+        let r = [0.0, 1.0];
+        for v in [0.1, 0.5, 0.9] {
+            assert_eq!(soft_compress(v, r), v);
+        }
+        // Monotone, inside the range, continuous at the knees (strictly so
+        // within 10 knee widths of the ends; far beyond, tanh rounds to 1).
+        assert!(soft_compress(50.0, r) <= 1.0 && soft_compress(-50.0, r) >= 0.0);
+        let mut last = f64::MIN;
+        for i in -100..=200 {
+            let v = i as f64 / 100.0;
+            let c = soft_compress(v, r);
+            assert!(c > last && c > 0.0 && c < 1.0, "{v}: {c}");
+            last = c;
+        }
+        assert!((soft_compress(0.9 + 1e-9, r) - 0.9).abs() < 1e-8);
+        // Out-of-range values stay apart (a clamp would make them equal).
+        assert!(soft_compress(1.2, r) < soft_compress(1.5, r));
+        assert!(soft_compress(-0.2, r) > soft_compress(-0.5, r));
+        assert_eq!(soft_compress(f64::NAN, r), 0.0);
+    }
 }

@@ -214,3 +214,12 @@ pub fn has_argyll() -> bool {
     }
     found
 }
+
+/// The samples of a 32-bit float TIFF (a pigment map).
+pub fn read_f32_tiff(p: &Path) -> Vec<f32> {
+    let mut dec = tiff::decoder::Decoder::new(std::fs::File::open(p).unwrap()).unwrap();
+    match dec.read_image().unwrap() {
+        tiff::decoder::DecodingResult::F32(v) => v,
+        _ => panic!("{} is not float", p.display()),
+    }
+}
