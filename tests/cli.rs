@@ -188,6 +188,25 @@ fn demo_runs_on_the_embedded_default() {
     }
     skincal::capture::characterisation::CameraFile::read(&out.join("camera/camera.json"))
         .expect("the demo's camera characterisation");
+    // The lightness is calibrated: the grey balance fitted from the two
+    // grey-balance charts leaves the calibration chart nearly without
+    // shading (0.29 mean k without it), and the calibration file says so.
+    let balance = skincal::fit::grey_balance::GreyBalanceFile::read(
+        &out.join("grey-balance/grey-balance.json"),
+    )
+    .unwrap();
+    assert!(
+        balance.grey_balance.iter().all(|g| (0.05..0.5).contains(g)),
+        "{balance:?}"
+    );
+    let calibration: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("registry/demo-skin/v0001.json")).unwrap(),
+    )
+    .unwrap();
+    let shading = calibration["grey"]["chart_shading"]["mean"]
+        .as_f64()
+        .unwrap();
+    assert!(shading.abs() < 0.05, "chart shading {shading}");
     let ti3 = std::fs::read_to_string(out.join("meas/measurements-melanin.ti3")).unwrap();
     assert!(
         ti3.contains("characterised camera"),

@@ -25,7 +25,11 @@ pub fn levels(count: usize, min: f64, max: f64, spacing: Spacing) -> Vec<f64> {
 
 /// The levels of one pigment from a skin's map (finite values; NaN masked):
 /// the range of [`range_from_percentiles`] over its `[low, high]`
-/// percentiles, spaced by `spacing`. With [`Spacing::Skin`] level `i` is
+/// percentiles, counted from the printer's white instead of the skin's
+/// origin (`white`: the white's concentration in the skin's basis, e.g.
+/// the blank patch of a chart read with it; a design level is density
+/// above the printer's white, a skin's concentration density above its
+/// origin), spaced by `spacing`. With [`Spacing::Skin`] level `i` is
 /// the mean of the linear level and the map's quantile at the same rank
 /// (`low + t (high − low)` percent), kept inside the range; the levels then
 /// crowd where the skin has most pixels and still span its extremes.
@@ -36,6 +40,7 @@ pub fn levels_from_map(
     [low, high]: [f64; 2],
     margin: f64,
     spacing: Spacing,
+    white: f64,
 ) -> Option<(Vec<f64>, [f64; 2])> {
     let mut v: Vec<f64> = map
         .iter()
@@ -51,6 +56,7 @@ pub fn levels_from_map(
         let (i, f) = (r.floor() as usize, r.fract());
         v[i] + f * (v[(i + 1).min(v.len() - 1)] - v[i])
     };
+    let quantile = |p: f64| quantile(p) - white;
     let (q_low, q_high) = (quantile(low), quantile(high));
     let (min, max) = range_from_percentiles(q_low, q_high, margin);
     let linear = levels(count, min, max, spacing);
@@ -109,7 +115,7 @@ mod tests {
         map.extend((0..20).map(|i| 0.5 + 1.5 * i as f32 / 19.0));
         map.push(f32::NAN);
         let (l, [q_low, q_high]) =
-            levels_from_map(&map, 30, [0.5, 99.9], 0.05, Spacing::Skin).unwrap();
+            levels_from_map(&map, 30, [0.5, 99.9], 0.05, Spacing::Skin, 0.0).unwrap();
         assert_eq!(l.len(), 30);
         assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
         let (min, max) = range_from_percentiles(q_low, q_high, 0.05);
@@ -118,7 +124,13 @@ mod tests {
         let bulk = |v: &[f64]| v.iter().filter(|x| (0.1..0.2).contains(*x)).count();
         let lin = levels(30, min, max, Spacing::Linear);
         assert!(bulk(&l) > bulk(&lin), "{} vs {}", bulk(&l), bulk(&lin));
-        assert!(levels_from_map(&[f32::NAN], 30, [0.5, 99.9], 0.05, Spacing::Skin).is_none());
+        assert!(levels_from_map(&[f32::NAN], 30, [0.5, 99.9], 0.05, Spacing::Skin, 0.0).is_none());
+        // Counted from a printer white at -0.1: every level 0.1 higher.
+        let (shifted, _) =
+            levels_from_map(&map, 30, [0.5, 99.9], 0.05, Spacing::Linear, -0.1).unwrap();
+        let (plain, _) =
+            levels_from_map(&map, 30, [0.5, 99.9], 0.05, Spacing::Linear, 0.0).unwrap();
+        assert!((shifted[29] - plain[29] - 0.1).abs() < 1e-9);
     }
 
     #[test]

@@ -122,6 +122,11 @@ pub struct FromImage {
     /// The photo's dark frame (relative to the spec file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dark: Option<PathBuf>,
+    /// The printer's white in the photo's basis (`c_m`, `c_h`; e.g. from
+    /// `skincal grey-balance`): the levels count from it. Absent: 0, the
+    /// skin's origin taken for the printer's white.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub printer_white: Option<[f64; 2]>,
 }
 
 /// The percentiles `target --levels-from` takes: the skin's freckles and

@@ -197,7 +197,7 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
             .into_bytes(),
     ));
     write_all_atomic(&files)?;
-    let grey_balance = super::demo_loop::grey_balance(dir, args.seed, ui)?;
+    let (grey_balance, printer_white) = super::demo_loop::grey_balance(dir, args.seed, ui)?;
     ui.step("making the chart");
     let mut spec = ChartSpec::default_spec();
     spec.layout.dpi = DEMO_CHART_DPI;
@@ -211,20 +211,25 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
     // them: measured, the default 0..0.9 stops below the skin's nevi
     // (melanin p99.9 1.94), whose clamping alone made the melanin map's
     // top decile 29 % of range wrong.
-    let skin_levels = |map: &[f32], count: usize| {
+    let skin_levels = |map: &[f32], count: usize, white: f64| {
         levels_from_map(
             map,
             count,
             LEVELS_FROM_SKIN_PERCENTILES,
             LEVELS_FROM_SKIN_MARGIN,
             Spacing::Skin,
+            white,
         )
         .map(|(levels, _)| levels)
         .ok_or_else(|| Failure::internal(anyhow::anyhow!("the demo skin's maps are all masked")))
     };
     let levels = ChartLevels {
-        melanin: skin_levels(&maps.melanin, spec.levels.melanin.count)?,
-        hemoglobin: skin_levels(&maps.hemoglobin, spec.levels.hemoglobin.count)?,
+        melanin: skin_levels(&maps.melanin, spec.levels.melanin.count, printer_white[0])?,
+        hemoglobin: skin_levels(
+            &maps.hemoglobin,
+            spec.levels.hemoglobin.count,
+            printer_white[1],
+        )?,
     };
     spec.levels.spacing = Spacing::Skin;
     spec.levels.from_image = Some(FromImage {
@@ -235,6 +240,7 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
         white_level: None,
         white: Some(skin_dir.join("white.tiff")),
         dark: Some(skin_dir.join("dark.tiff")),
+        printer_white: Some(printer_white),
     });
     let chart = build_chart(&spec, &levels, &basis, &CmykConverter::fallback(), &[])?;
 
@@ -271,7 +277,16 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
         chart.manifest.profile.intent
     ));
     ui.say(&format!(
-        "{:<12} {:>5.1} s   synthetic skin, basis, separation and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 720,1200 --profile builtin-fallback)",
+        "chart       grey balance melanin {:.3}, hemoglobin {:.3}; levels from the skin: melanin {:.3} .. {:.3}, hemoglobin {:.3} .. {:.3} above the printer's white",
+        grey_balance[0],
+        grey_balance[1],
+        levels.melanin[0],
+        levels.melanin[levels.melanin.len() - 1],
+        levels.hemoglobin[0],
+        levels.hemoglobin[levels.hemoglobin.len() - 1]
+    ));
+    ui.say(&format!(
+        "{:<12} {:>5.1} s   synthetic skin, basis, separation, grey balance and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 720,1200 --profile builtin-fallback --levels-from skin.tiff --grey-balance-from grey-balance.json)",
         "skin+chart",
         started.elapsed().as_secs_f64()
     ));

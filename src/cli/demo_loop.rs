@@ -62,7 +62,8 @@ fn s(p: &Path) -> String {
 /// [`GREY_BALANCE_PROBE`], photographed, ingested and given to
 /// `skincal grey-balance`: what a calibration engineer prints before the
 /// calibration chart.
-pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<[f64; 2], Failure> {
+/// Returns the grey balance and the printer's white (`c_m`, `c_h`) in the skin's basis.
+pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<([f64; 2], [f64; 2]), Failure> {
     let work = dir.join("grey-balance");
     let spec = work.join("spec.toml");
     skincal::io::write_all_atomic(&[(
@@ -142,7 +143,9 @@ pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<[f64; 2], Failure>
     line.extend(measured);
     line.extend(["-o".to_string(), s(&out)]);
     stage(ui, "grey-balance", &line)?;
-    Ok(skincal::fit::grey_balance::GreyBalanceFile::read(&out)?.grey_balance)
+    let file = skincal::fit::grey_balance::GreyBalanceFile::read(&out)?;
+    let white = file.white.map_or([0.0; 2], |w| [w[0], w[1]]);
+    Ok((file.grey_balance, white))
 }
 
 /// The second grey balance the demo's grey-balance charts are printed at

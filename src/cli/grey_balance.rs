@@ -7,7 +7,7 @@ use clap::Args;
 use skincal::chart::Manifest;
 use skincal::fit::grey_balance::{
     GREY_BALANCE_FORMAT, GREY_BALANCE_SCHEMA_VERSION, GreyBalanceFile, GreyChart, GreyChartRecord,
-    GreyPatch, fit_grey_balance,
+    GreyPatch, fit_grey_balance, printer_white,
 };
 use skincal::ingest::IngestRecord;
 use skincal::io::{InputFile, write_atomic};
@@ -60,6 +60,7 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
         created: skincal::io::utc_timestamp(),
         producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
         grey_balance: [melanin.grey_balance, hemoglobin.grey_balance],
+        white: printer_white(&charts),
         melanin,
         hemoglobin,
         charts: records,
@@ -77,6 +78,12 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
                 .collect::<Vec<_>>()
                 .join(" / "),
             l.rms_shading_predicted
+        ));
+    }
+    if let Some(w) = file.white {
+        ui.say(&format!(
+            "printer white in the charts' basis: c_m {:+.3}, c_h {:+.3}, k {:+.3} (`target --levels-from` counts a skin's levels from it)",
+            w[0], w[1], w[2]
         ));
     }
     ui.say(&format!(
@@ -121,10 +128,12 @@ fn read_chart(dir: &Path) -> Result<(GreyChart, GreyChartRecord), Failure> {
     let index = |name: &str| {
         columns::ints(&df, name).map_err(|e| user(format!("{}: {e}", table.display())))
     };
-    let (mel, hem, shading) = (
+    let (mel, hem, shading, c_m, c_h) = (
         index("melanin_index")?,
         index("hemoglobin_index")?,
         column("shading")?,
+        column("melanin")?,
+        column("hemoglobin")?,
     );
     let flags: Vec<Vec<bool>> = FLAGS
         .iter()
@@ -135,7 +144,14 @@ fn read_chart(dir: &Path) -> Result<(GreyChart, GreyChartRecord), Failure> {
             melanin_index: mel[i].max(0) as usize,
             hemoglobin_index: hem[i].max(0) as usize,
             shading: shading[i],
-            flagged: flags.iter().any(|f| f[i]),
+            pigments: [c_m[i], c_h[i]],
+            // The blank patch is always an outlier of its level-space
+            // neighbours (the first step off white is the largest), so
+            // that flag says nothing about its reading.
+            flagged: flags
+                .iter()
+                .zip(FLAGS)
+                .any(|(f, name)| f[i] && !(name == "flag_outlier" && mel[i] == 0 && hem[i] == 0)),
         })
         .collect();
     let grey_balance = manifest.spec.color.grey_balance;

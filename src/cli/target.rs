@@ -75,8 +75,9 @@ pub struct TargetArgs {
 
     /// Choose each pigment's levels from this skin photo's concentrations
     /// (separated with --basis): its p0.5..p99.9 range widened by 5 %, the
-    /// levels denser where the skin has most pixels (`spacing = "skin"`).
-    /// Recorded in the manifest's `spec.levels`.
+    /// levels denser where the skin has most pixels (`spacing = "skin"`),
+    /// counted from the printer's white that --grey-balance-from measured
+    /// (else from the skin's origin). Recorded in the manifest's `spec.levels`.
     #[arg(long, value_name = "SKIN.tiff")]
     pub levels_from: Option<PathBuf>,
 
@@ -227,6 +228,7 @@ fn apply_overrides(
             white_level: None,
             white: args.white.as_deref().map(absolute),
             dark: args.dark.as_deref().map(absolute),
+            printer_white: None,
         });
         spec.levels.spacing = Spacing::Skin;
     }
@@ -234,8 +236,11 @@ fn apply_overrides(
         spec.color.grey_balance = g;
     }
     if let Some(path) = &args.grey_balance_from {
-        spec.color.grey_balance =
-            skincal::fit::grey_balance::GreyBalanceFile::read(path)?.grey_balance;
+        let file = skincal::fit::grey_balance::GreyBalanceFile::read(path)?;
+        spec.color.grey_balance = file.grey_balance;
+        if let (Some(from), Some(w)) = (spec.levels.from_image.as_mut(), file.white) {
+            from.printer_white = Some([w[0], w[1]]);
+        }
     }
     Ok(())
 }
@@ -279,16 +284,18 @@ fn levels_from_image(
     );
     let [lo, hi] = from.percentiles;
     let l = &spec.levels;
-    let pick = |map: &[f32], count: usize, name: &str| -> Result<Vec<f64>, Failure> {
-        let (levels, q) = levels_from_map(map, count, from.percentiles, from.margin, l.spacing)
-            .ok_or_else(|| {
-                Failure::user(ChartError::Spec(format!(
-                    "levels.from_image: every pixel of {} is masked",
-                    path.display()
-                )))
-            })?;
+    let white = from.printer_white.unwrap_or([0.0; 2]);
+    let pick = |map: &[f32], count: usize, name: &str, white: f64| -> Result<Vec<f64>, Failure> {
+        let (levels, q) =
+            levels_from_map(map, count, from.percentiles, from.margin, l.spacing, white)
+                .ok_or_else(|| {
+                    Failure::user(ChartError::Spec(format!(
+                        "levels.from_image: every pixel of {} is masked",
+                        path.display()
+                    )))
+                })?;
         ui.say(&format!(
-            "{name} levels from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4}, {:?} spacing)",
+            "{name} levels from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4} above the printer's white, {:?} spacing)",
             levels[0],
             levels[levels.len() - 1],
             q[0],
@@ -298,8 +305,8 @@ fn levels_from_image(
         Ok(levels)
     };
     Ok(ChartLevels {
-        melanin: pick(&maps.melanin, l.melanin.count, "melanin")?,
-        hemoglobin: pick(&maps.hemoglobin, l.hemoglobin.count, "hemoglobin")?,
+        melanin: pick(&maps.melanin, l.melanin.count, "melanin", white[0])?,
+        hemoglobin: pick(&maps.hemoglobin, l.hemoglobin.count, "hemoglobin", white[1])?,
     })
 }
 

@@ -38,8 +38,31 @@ pub struct GreyPatch {
     pub hemoglobin_index: usize,
     /// Measured shading `k`, density units (positive = darker than the skin's origin).
     pub shading: f64,
+    /// Measured `c_m` and `c_h`, density units.
+    pub pigments: [f64; 2],
     /// Any quality flag raised: the patch is left out.
     pub flagged: bool,
+}
+
+/// The printer's white in the charts' basis: the median over the charts of
+/// their blank patch's (both layers at level 0, design 0) `c_m`, `c_h`,
+/// `k`; `None` when no chart has an unflagged one.
+pub fn printer_white(charts: &[GreyChart]) -> Option<[f64; 3]> {
+    let blanks: Vec<[f64; 3]> = charts
+        .iter()
+        .filter(|c| c.levels[0].first() == Some(&0.0) && c.levels[1].first() == Some(&0.0))
+        .flat_map(|c| &c.patches)
+        .filter(|p| p.melanin_index == 0 && p.hemoglobin_index == 0 && !p.flagged)
+        .map(|p| [p.pigments[0], p.pigments[1], p.shading])
+        .collect();
+    if blanks.is_empty() {
+        return None;
+    }
+    Some(std::array::from_fn(|k| {
+        let mut v: Vec<f64> = blanks.iter().map(|b| b[k]).collect();
+        v.sort_unstable_by(f64::total_cmp);
+        v[v.len() / 2]
+    }))
 }
 
 /// One measured chart.
@@ -76,6 +99,12 @@ pub struct GreyBalanceFile {
     pub producer: String,
     /// Melanin and hemoglobin: give to `skincal target --grey-balance-from`.
     pub grey_balance: [f64; 2],
+    /// The printer's unprinted white (the charts' blank patch, median over
+    /// them) in the basis the charts were read with: `c_m`, `c_h`, `k`.
+    /// A skin's concentrations count from its own origin, a chart's design
+    /// levels from this white: `target --levels-from` subtracts it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub white: Option<[f64; 3]>,
     pub melanin: LayerGreyFit,
     pub hemoglobin: LayerGreyFit,
     /// The measurement tables it was fitted from, with their grey balances.
@@ -211,6 +240,7 @@ mod tests {
                     melanin_index: m,
                     hemoglobin_index: h,
                     shading: k(0, m) + k(1, h) + 0.01 * (m * h) as f64,
+                    pigments: [levels[m] - 0.1, levels[h] - 0.2],
                     flagged: false,
                 });
             }
@@ -230,6 +260,8 @@ mod tests {
         assert!((h.grey_balance - 0.22).abs() < 1e-9, "{h:?}");
         assert!(m.rms_shading_predicted < 1e-9 && m.levels_used == 3);
         assert!(m.mean_slope < 0.0 && m.rms_shading_measured[0] > 0.1);
+        let white = printer_white(&[chart([0.0, 0.0], g0), chart([0.3, 0.3], g0)]).unwrap();
+        assert_eq!([white[0], white[1]], [-0.1, -0.2]);
     }
 
     #[test]
