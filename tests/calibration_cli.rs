@@ -193,7 +193,10 @@ fn any_changed_byte_is_caught_and_unknown_schemas_refused() {
     std::fs::write(
         &file,
         original.replacen(
-            "\"schema_version\": \"2.0.0\"",
+            &format!(
+                "\"schema_version\": \"{}\"",
+                skincal::calibration::SCHEMA_VERSION
+            ),
             "\"schema_version\": \"99.0.0\"",
             1,
         ),
@@ -588,7 +591,7 @@ fn the_checksum_is_jcs_python_reproduces_it_and_schema_1_still_loads() {
     let file = reg.join("jcs/v0001.json");
     let text = std::fs::read_to_string(&file).unwrap();
     let cal = Calibration::load(&file).unwrap();
-    assert_eq!(cal.schema_version, "2.0.0");
+    assert_eq!(cal.schema_version, skincal::calibration::SCHEMA_VERSION);
 
     let python = "import hashlib, json, rfc8785, sys\n\
         doc = json.load(open(sys.argv[1]))\n\
