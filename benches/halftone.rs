@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use skincal::halftone::{Scan, diffuse, diffuse_wavefront};
+use skincal::halftone::{Modulation, Scan, diffuse, diffuse_modulated, diffuse_wavefront};
 
 fn main() {
     // One plane of the default chart: ~200 mm square at 720 x 1200 dpi.
@@ -36,6 +36,22 @@ fn main() {
             mpx / best
         );
     }
+    // Every plate of a chart or print job is screened with its own threshold
+    // noise (the default spec's 0.25): the cost of drawing it.
+    let mut best = f64::MAX;
+    for _ in 0..3 {
+        let t = Instant::now();
+        let m = Modulation {
+            seed: 1,
+            amplitude: 0.25,
+        };
+        black_box(diffuse_modulated(w, h, Scan::Raster, m, fill));
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    println!(
+        "Floyd-Steinberg Raster with threshold noise 0.25, one plane, one core: {:.0} Mpx/s",
+        mpx / best
+    );
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut best = f64::MAX;
     for _ in 0..3 {

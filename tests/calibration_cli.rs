@@ -631,6 +631,26 @@ fn the_checksum_is_jcs_python_reproduces_it_and_schema_1_still_loads() {
     assert!(Calibration::load(&v1).is_err());
 }
 
+/// `skincal render` of a `simulate skin` directory with `cal@1` from `registry`.
+fn render_skin(skin: &Path, registry: &Path, extra: &[&str], out: &Path) -> std::process::Output {
+    let [photo, white, dark] = ["skin.tiff", "white.tiff", "dark.tiff"].map(|f| skin.join(f));
+    let mut args = vec![
+        "render",
+        path(&photo),
+        "--white",
+        path(&white),
+        "--dark",
+        path(&dark),
+        "--calibration",
+        "cal@1",
+        "--registry",
+        path(registry),
+    ];
+    args.extend_from_slice(extra);
+    args.extend(["-o", path(out)]);
+    skincal(&args)
+}
+
 fn stdout_of(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
@@ -737,24 +757,12 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
     let o = skincal(&["simulate", "skin", "--size", "400x300", "-o", path(&skin)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let print = d.join("print");
-    let o = skincal(&[
-        "render",
-        path(&skin.join("skin.tiff")),
-        "--white",
-        path(&skin.join("white.tiff")),
-        "--dark",
-        path(&skin.join("dark.tiff")),
-        "--calibration",
-        "cal@1",
-        "--registry",
-        path(&reg),
-        "--width-mm",
-        "40",
-        "--clear",
-        "1,3,2",
-        "-o",
-        path(&print),
-    ]);
+    let o = render_skin(
+        &skin,
+        &reg,
+        &["--width-mm", "40", "--clear", "1,3,2"],
+        &print,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let m = skincal::chart::Manifest::read(&print.join("manifest.json")).unwrap();
     // 40 mm at 180 x 300 dpi (the chart's), 30 mm high from the 4:3 photo,
@@ -817,26 +825,15 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
     // The screen is seeded: the same seed gives the same plates byte for
     // byte, another seed other dots; every plate has its own noise.
     let rerender = |seed: &str, out: &Path| {
-        let o = skincal(&[
-            "render",
-            path(&skin.join("skin.tiff")),
-            "--white",
-            path(&skin.join("white.tiff")),
-            "--dark",
-            path(&skin.join("dark.tiff")),
-            "--calibration",
-            "cal@1",
-            "--registry",
-            path(&reg),
+        let extra = [
             "--width-mm",
             "40",
             "--clear",
             "1,3,2",
             "--screen-seed",
             seed,
-            "-o",
-            path(out),
-        ]);
+        ];
+        let o = render_skin(&skin, &reg, &extra, out);
         assert!(o.status.success(), "{}", stderr(&o));
     };
     let (same, other) = (d.join("same"), d.join("other"));
@@ -891,22 +888,7 @@ fn a_skin_darker_than_the_chart_is_compressed_counted_and_warned_about() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let print = d.join("print");
-    let o = skincal(&[
-        "render",
-        path(&skin.join("skin.tiff")),
-        "--white",
-        path(&skin.join("white.tiff")),
-        "--dark",
-        path(&skin.join("dark.tiff")),
-        "--calibration",
-        "cal@1",
-        "--registry",
-        path(&reg),
-        "--width-mm",
-        "20",
-        "-o",
-        path(&print),
-    ]);
+    let o = render_skin(&skin, &reg, &["--width-mm", "20"], &print);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(

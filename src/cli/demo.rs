@@ -335,7 +335,7 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
         ));
     }
     ui.say(&format!(
-        "wrote {0}/: skin/, basis.json, maps/, chart/, checker/, camera/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-compare,-photo-2,-floor}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
+        "wrote {0}/: skin/, basis.json, maps/, grey-balance/, chart/, checker/, camera/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-compare,-photo-2,-floor}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
         dir.display(),
         started.elapsed().as_secs_f64()
     ));

@@ -101,41 +101,7 @@ pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<([f64; 2], [f64; 2
                 &s(&chart),
             ]),
         )?;
-        stage(
-            ui,
-            "print-photo",
-            &args(&[
-                "simulate",
-                "print-photo",
-                "--target",
-                &s(&chart.join("manifest.json")),
-                "--camera-size",
-                "1200x900",
-                "--seed",
-                &seed_s,
-                "-o",
-                &s(&photo),
-            ]),
-        )?;
-        stage(
-            ui,
-            "ingest",
-            &args(&[
-                "ingest",
-                "--target",
-                &s(&chart.join("manifest.json")),
-                "--basis",
-                &s(&dir.join("basis.json")),
-                "--photo",
-                &s(&photo.join("chart.tiff")),
-                "--white",
-                &s(&photo.join("white.tiff")),
-                "--dark",
-                &s(&photo.join("dark.tiff")),
-                "-o",
-                &s(&meas),
-            ]),
-        )?;
+        photograph_and_ingest(dir, &chart, "1200x900", &seed_s, &photo, &[], &meas, ui)?;
         measured.push(s(&meas));
     }
     let out = work.join("grey-balance.json");
@@ -146,6 +112,54 @@ pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<([f64; 2], [f64; 2
     let file = skincal::fit::grey_balance::GreyBalanceFile::read(&out)?;
     let white = file.white.map_or([0.0; 2], |w| [w[0], w[1]]);
     Ok((file.grey_balance, white))
+}
+
+/// Prints and photographs the chart in `chart` (`camera` = WxH, `seed`)
+/// into `photo` and ingests it with `DIR/basis.json` and the `extra`
+/// ingest arguments into `meas`.
+#[allow(clippy::too_many_arguments)]
+fn photograph_and_ingest(
+    dir: &Path,
+    chart: &Path,
+    camera: &str,
+    seed: &str,
+    photo: &Path,
+    extra: &[&str],
+    meas: &Path,
+    ui: &Ui,
+) -> Result<(), Failure> {
+    let manifest = s(&chart.join("manifest.json"));
+    let print = [
+        "simulate",
+        "print-photo",
+        "--target",
+        &manifest,
+        "--camera-size",
+        camera,
+        "--seed",
+        seed,
+        "-o",
+        &s(photo),
+    ];
+    stage(ui, "print-photo", &print.map(String::from))?;
+    let mut ingest: Vec<String> = [
+        "ingest",
+        "--target",
+        &manifest,
+        "--basis",
+        &s(&dir.join("basis.json")),
+        "--photo",
+        &s(&photo.join("chart.tiff")),
+        "--white",
+        &s(&photo.join("white.tiff")),
+        "--dark",
+        &s(&photo.join("dark.tiff")),
+    ]
+    .map(String::from)
+    .to_vec();
+    ingest.extend(extra.iter().map(|a| a.to_string()));
+    ingest.extend(["-o".to_string(), s(meas)]);
+    stage(ui, "ingest", &ingest)
 }
 
 /// The second grey balance the demo's grey-balance charts are printed at
@@ -169,42 +183,16 @@ pub fn calibration_loop(
     let seed_s = seed.to_string();
     let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
     characterise_camera(dir, &seed_s, ui)?;
-    stage(
+    let camera_json = s(&camera_file(&dir.join("camera")));
+    photograph_and_ingest(
+        dir,
+        &chart,
+        camera,
+        &seed_s,
+        &photos,
+        &["--camera", &camera_json],
+        &dir.join("meas"),
         ui,
-        "print-photo",
-        &args(&[
-            "simulate",
-            "print-photo",
-            "--target",
-            &s(&chart.join("manifest.json")),
-            "--camera-size",
-            camera,
-            "--seed",
-            &seed_s,
-            "-o",
-            &s(&photos),
-        ]),
-    )?;
-    stage(
-        ui,
-        "ingest",
-        &args(&[
-            "ingest",
-            "--target",
-            &s(&chart.join("manifest.json")),
-            "--basis",
-            &s(&dir.join("basis.json")),
-            "--photo",
-            &s(&photos.join("chart.tiff")),
-            "--white",
-            &s(&photos.join("white.tiff")),
-            "--dark",
-            &s(&photos.join("dark.tiff")),
-            "--camera",
-            &s(&camera_file(&dir.join("camera"))),
-            "-o",
-            &s(&dir.join("meas")),
-        ]),
     )?;
     let epochs = if fast { "3" } else { "30" };
     stage(
