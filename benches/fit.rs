@@ -1,5 +1,5 @@
 //! Benchmark: the complete cross-validation of lut, regression and mlp (and
-//! the variants) on both layers of a 900-patch chart.
+//! the variants, joint-inversion among them) on both layers of a 900-patch chart.
 //!
 //! `cargo bench --bench fit [-- MEAS/measurements.parquet]`: with a table
 //! (e.g. from `skincal demo` or `skincal ingest`) it fits that; without, a
@@ -11,6 +11,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_distr::Normal;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use skincal::fit::joint::JointInversion;
 use skincal::fit::lut::{Lut, LutIdw};
 use skincal::fit::mlp::Mlp;
 use skincal::fit::regression::Regression;
@@ -35,19 +36,23 @@ fn synthetic_chart() -> FitData {
             concentrations.push([measured_m, measured_h]);
             let own_m = s_m.map(|s| (-measured_m * s).exp());
             let own_h = s_h.map(|s| (-measured_h * s).exp());
+            let cmyk_m = [0.1 * cm, 0.35 * cm, 0.45 * cm, 0.05 * cm * cm].map(|v: f64| v.min(1.0));
+            let cmyk_h = [0.05 * ch, 0.6 * ch, 0.4 * ch, 0.0].map(|v: f64| v.min(1.0));
             mel.push((
                 PatchInputs {
                     own: own_m,
                     other: own_h,
                 },
-                [0.1 * cm, 0.35 * cm, 0.45 * cm, 0.05 * cm * cm].map(|v: f64| v.min(1.0)),
+                cmyk_m,
+                cmyk_h,
             ));
             hem.push((
                 PatchInputs {
                     own: own_h,
                     other: own_m,
                 },
-                [0.05 * ch, 0.6 * ch, 0.4 * ch, 0.0].map(|v: f64| v.min(1.0)),
+                cmyk_h,
+                cmyk_m,
             ));
             keys.push(skincal::fit::data::PatchKey {
                 id: (i * 30 + j) as i64,
@@ -56,10 +61,11 @@ fn synthetic_chart() -> FitData {
             });
         }
     }
-    let layer = |layer, rows: Vec<(PatchInputs, [f64; 4])>| LayerData {
+    let layer = |layer, rows: Vec<(PatchInputs, [f64; 4], [f64; 4])>| LayerData {
         layer,
         inputs: rows.iter().map(|r| r.0).collect(),
         targets: rows.iter().map(|r| r.1).collect(),
+        other_targets: rows.iter().map(|r| r.2).collect(),
     };
     FitData {
         keys,
@@ -98,6 +104,7 @@ fn main() {
         Box::new(Mlp::default()),
         Box::new(LutIdw::default()),
         Box::new(Regression::joint()),
+        Box::new(JointInversion::default()),
     ];
     let mut paper_total = 0.0;
     for m in &methods {

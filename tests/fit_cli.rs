@@ -61,6 +61,8 @@ fn fit_writes_figures_anyone_can_recompute() {
     let o = skincal(&[
         "fit",
         path(&meas.join("measurements.parquet")),
+        "--methods",
+        "lut,regression,mlp,lut-idw,regression-joint,joint-inversion",
         "--epochs",
         "3",
         "-o",
@@ -69,7 +71,14 @@ fn fit_writes_figures_anyone_can_recompute() {
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("leave-one-out RMSE"), "{stdout}");
-    for m in ["lut", "regression", "mlp", "lut-idw", "regression-joint"] {
+    for m in [
+        "lut",
+        "regression",
+        "mlp",
+        "lut-idw",
+        "regression-joint",
+        "joint-inversion",
+    ] {
         assert!(stdout.contains(m), "{stdout}");
     }
 
@@ -80,8 +89,8 @@ fn fit_writes_figures_anyone_can_recompute() {
     let patches = summary["patches_used"].as_u64().unwrap() as usize;
     assert!(patches >= 890, "{patches} usable patches");
     let loo = read_parquet(&fit.join("loo.parquet"));
-    assert_eq!(loo.height(), patches * 5 * 2);
-    common::pyarrow_reads(&[(&fit.join("loo.parquet"), patches * 5 * 2)]);
+    assert_eq!(loo.height(), patches * 6 * 2);
+    common::pyarrow_reads(&[(&fit.join("loo.parquet"), patches * 6 * 2)]);
     for f in summary["methods"].as_array().unwrap() {
         let m = f["method"].as_str().unwrap();
         for layer in ["melanin", "hemoglobin"] {
@@ -99,13 +108,21 @@ fn fit_writes_figures_anyone_can_recompute() {
         .iter()
         .map(|v| v.as_str().unwrap())
         .collect();
-    assert_eq!(ranking.len(), 5);
+    assert_eq!(ranking.len(), 6);
     assert_eq!(summary["best"], ranking[0]);
     let diag = &summary["regression_diagnostics"]["regression"]["melanin"];
     assert_eq!(diag["effective_rank"], 1, "{diag}");
-    // 10 pairs in each of 3 scopes, each with a Holm p no smaller than its raw p.
+    // The joint inversion's forward model predicts held-out patches' colours
+    // (ln units) far better than the per-layer spread of a chart level.
+    for layer in ["melanin", "hemoglobin"] {
+        let f = &summary["joint_forward"][layer];
+        assert_eq!(f["patches"].as_u64().unwrap() as usize, patches, "{f}");
+        let own = f["rmse_own"].as_f64().unwrap();
+        assert!(own > 0.0 && own < 0.02, "{layer}: {f}");
+    }
+    // 15 pairs in each of 3 scopes, each with a Holm p no smaller than its raw p.
     let comparisons = summary["t_tests"]["comparisons"].as_array().unwrap();
-    assert_eq!(comparisons.len(), 30);
+    assert_eq!(comparisons.len(), 45);
     for c in comparisons {
         if let Some(p) = c["test"]["p"].as_f64() {
             assert!(c["p_holm"].as_f64().unwrap() >= p);
@@ -123,7 +140,14 @@ fn fit_writes_figures_anyone_can_recompute() {
     assert_eq!(curves.lines().count(), 1 + 2 * 3);
 
     // Every model reloads and predicts the training patches like the LUT stored them.
-    for m in ["lut", "regression", "mlp", "lut-idw", "regression-joint"] {
+    for m in [
+        "lut",
+        "regression",
+        "mlp",
+        "lut-idw",
+        "regression-joint",
+        "joint-inversion",
+    ] {
         for layer in ["melanin", "hemoglobin"] {
             let text =
                 std::fs::read_to_string(fit.join(format!("models/{m}-{layer}.json"))).unwrap();

@@ -19,8 +19,9 @@ use super::progress::Ui;
 ///
 /// Methods: lut (nearest patch), regression (log-RGB least squares), mlp (the
 /// 3-20-30-20-4 network, Adam, 30 epochs), lut-idw (inverse-distance
-/// interpolation) and regression-joint (both pigments with cross terms), one
-/// model per layer. Each is scored by exact leave-one-out (or --folds K) and
+/// interpolation), regression-joint (both pigments with cross terms) and
+/// joint-inversion (a forward model from both layers' CMYK to both measured
+/// pigments, inverted on the chart's design), one model per layer. Each is scored by exact leave-one-out (or --folds K) and
 /// every pair is compared by a paired t-test on the per-patch errors with
 /// Holm's correction. Writes summary.json, loo.parquet + loo.csv (every
 /// held-out prediction), curves.csv (the network's RMSE per epoch) and
@@ -34,7 +35,9 @@ pub struct FitArgs {
     #[arg(value_name = "MEASUREMENTS")]
     pub table: PathBuf,
 
-    /// Methods to fit, comma-separated.
+    /// Methods to fit, comma-separated (joint-inversion only when named:
+    /// its leave-one-out error is the lowest, but measured through the
+    /// closed loop it prints the skin worse than regression-joint; README).
     #[arg(
         long,
         value_delimiter = ',',
@@ -218,6 +221,14 @@ fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &MethodEvaluation) {
                 m.diagnostics.features
             ));
         }
+    }
+    for (l, f) in &summary.joint_forward {
+        ui.say(&format!(
+            "  joint-inversion {}: forward model's leave-one-out RMSE {:.4} (own pigment) and {:.4} (other), ln component colour",
+            l.name(),
+            f.rmse_own,
+            f.rmse_other
+        ));
     }
 }
 

@@ -59,6 +59,10 @@ pub struct LayerData {
     pub layer: Layer,
     pub inputs: Vec<PatchInputs>,
     pub targets: Vec<[f64; 4]>,
+    /// The CMYK (0..1) the other layer was printed with, per patch (what
+    /// `joint-inversion`'s forward model sees besides `targets`); empty
+    /// where no method needs it.
+    pub other_targets: Vec<[f64; 4]>,
 }
 
 impl LayerData {
@@ -78,6 +82,11 @@ impl LayerData {
             layer: self.layer,
             inputs: rows.iter().map(|&i| self.inputs[i]).collect(),
             targets: rows.iter().map(|&i| self.targets[i]).collect(),
+            other_targets: if self.other_targets.is_empty() {
+                Vec::new()
+            } else {
+                rows.iter().map(|&i| self.other_targets[i]).collect()
+            },
         }
     }
 }
@@ -285,7 +294,11 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
             )
         }));
     }
-    let layer = |layer: Layer, own: &[[f64; 3]], other: &[[f64; 3]], t: &[[f64; 4]]| LayerData {
+    let layer = |layer: Layer,
+                 own: &[[f64; 3]],
+                 other: &[[f64; 3]],
+                 t: &[[f64; 4]],
+                 t_other: &[[f64; 4]]| LayerData {
         layer,
         inputs: rows
             .iter()
@@ -295,10 +308,11 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
             })
             .collect(),
         targets: rows.iter().map(|&i| t[i]).collect(),
+        other_targets: rows.iter().map(|&i| t_other[i]).collect(),
     };
     Ok(FitData {
-        melanin: layer(Layer::Melanin, &mel_rgb, &hem_rgb, &mel_cmyk),
-        hemoglobin: layer(Layer::Hemoglobin, &hem_rgb, &mel_rgb, &hem_cmyk),
+        melanin: layer(Layer::Melanin, &mel_rgb, &hem_rgb, &mel_cmyk, &hem_cmyk),
+        hemoglobin: layer(Layer::Hemoglobin, &hem_rgb, &mel_rgb, &hem_cmyk, &mel_cmyk),
         concentrations: rows.iter().map(|&i| [c_m[i], c_h[i]]).collect(),
         keys,
         excluded,

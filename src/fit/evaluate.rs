@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::FitError;
 use super::data::{FitData, Layer, LayerData};
 use super::folds::{Folds, Scheme};
+use super::joint::JointInversion;
 use super::lut::{Lut, LutIdw};
 use super::method::{CvPredictions, FittedModel, Method, MethodName};
 use super::mlp::{Mlp, MlpConfig, ValidationCurve};
@@ -74,6 +75,7 @@ impl FitPlan {
             MethodName::LutIdw => Box::new(self.idw),
             MethodName::Regression => Box::new(Regression::own()),
             MethodName::RegressionJoint => Box::new(Regression::joint()),
+            MethodName::JointInversion => Box::new(JointInversion::default()),
             MethodName::Mlp => Box::new(Mlp {
                 config: self.mlp.clone(),
             }),

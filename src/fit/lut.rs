@@ -261,6 +261,7 @@ mod tests {
                 .enumerate()
                 .map(|(i, p)| [i as f64 / 10.0, p[0], p[1], p[2]])
                 .collect(),
+            other_targets: Vec::new(),
         }
     }
 

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::FitError;
 use super::data::{LayerData, PatchInputs};
 use super::folds::Folds;
+use super::joint::JointModel;
 use super::lut::{IdwModel, LutModel};
 use super::mlp::MlpModel;
 use super::regression::RegressionModel;
@@ -32,16 +33,21 @@ pub enum MethodName {
     /// Regression on both pigments' log RGB with cross terms.
     #[serde(rename = "regression-joint")]
     RegressionJoint,
+    /// A forward model from both layers' CMYK to both measured pigments,
+    /// inverted on the chart's design (`fit::joint`).
+    #[serde(rename = "joint-inversion")]
+    JointInversion,
 }
 
 impl MethodName {
     /// All methods, in the order the paper introduces them, then the variants.
-    pub const ALL: [MethodName; 5] = [
+    pub const ALL: [MethodName; 6] = [
         MethodName::Lut,
         MethodName::Regression,
         MethodName::Mlp,
         MethodName::LutIdw,
         MethodName::RegressionJoint,
+        MethodName::JointInversion,
     ];
 
     /// The name used on the command line and in every output file.
@@ -52,6 +58,7 @@ impl MethodName {
             MethodName::Mlp => "mlp",
             MethodName::LutIdw => "lut-idw",
             MethodName::RegressionJoint => "regression-joint",
+            MethodName::JointInversion => "joint-inversion",
         }
     }
 }
@@ -89,6 +96,8 @@ pub enum FittedModel {
     RegressionJoint(RegressionModel),
     #[serde(rename = "mlp")]
     Mlp(MlpModel),
+    #[serde(rename = "joint-inversion")]
+    JointInversion(JointModel),
 }
 
 impl FittedModel {
@@ -100,6 +109,7 @@ impl FittedModel {
             FittedModel::Regression(_) => MethodName::Regression,
             FittedModel::RegressionJoint(_) => MethodName::RegressionJoint,
             FittedModel::Mlp(_) => MethodName::Mlp,
+            FittedModel::JointInversion(_) => MethodName::JointInversion,
         }
     }
 
@@ -111,6 +121,7 @@ impl FittedModel {
             FittedModel::LutIdw(m) => m.predict(inputs),
             FittedModel::Regression(m) | FittedModel::RegressionJoint(m) => m.predict(inputs),
             FittedModel::Mlp(m) => m.predict(inputs),
+            FittedModel::JointInversion(m) => m.predict(inputs),
         }
     }
 }

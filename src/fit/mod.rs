@@ -6,6 +6,7 @@
 //!   serialisable [`FittedModel`].
 //! - [`lut`], [`regression`], [`mlp`]: the paper's three methods (5.1–5.3)
 //!   and the `lut-idw` / `regression-joint` variants.
+//! - [`joint`]: `joint-inversion`, a forward model of both layers inverted.
 //! - [`folds`]: leave-one-out and k-fold splits.
 //! - [`evaluate`]: every method on both layers, scores, and paired t-tests.
 //! - [`summary`]: the `summary.json` schema.
@@ -16,6 +17,7 @@ pub mod data;
 pub mod evaluate;
 pub mod folds;
 pub mod grey_balance;
+pub mod joint;
 pub mod lut;
 pub mod method;
 pub mod mlp;

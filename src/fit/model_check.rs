@@ -3,6 +3,7 @@
 //! hand-edited calibration is refused on loading instead of panicking (or
 //! predicting nonsense) in production.
 
+use super::joint::{FORWARD_FEATURES, JointModel, MAX_CURVE_LEVELS};
 use super::lut::{IdwModel, LutModel};
 use super::method::FittedModel;
 use super::mlp::MlpModel;
@@ -145,6 +146,34 @@ fn mlp(m: &MlpModel) -> Result<(), Problem> {
     Ok(())
 }
 
+fn joint(m: &JointModel) -> Result<(), Problem> {
+    let m = &m.inversion;
+    for (c, coefficients) in m.coefficients.iter().enumerate() {
+        if coefficients.len() != FORWARD_FEATURES {
+            return Err(format!(
+                "coefficients[{c}] has {} values, expected {FORWARD_FEATURES} (one per term)",
+                coefficients.len()
+            ));
+        }
+        finite(&format!("coefficients[{c}]"), coefficients.iter().copied())?;
+    }
+    for (name, curve) in [("own_curve", &m.own_curve), ("other_curve", &m.other_curve)] {
+        if !(2..=MAX_CURVE_LEVELS).contains(&curve.len()) {
+            return Err(format!(
+                "{name} has {} levels, expected 2..={MAX_CURVE_LEVELS}",
+                curve.len()
+            ));
+        }
+        if let Some(i) = curve
+            .iter()
+            .position(|c| c.iter().any(|v| !(0.0..=1.0).contains(v)))
+        {
+            return Err(format!("{name}[{i}] holds a CMYK value outside 0..1"));
+        }
+    }
+    Ok(())
+}
+
 impl FittedModel {
     /// Checks the model's shapes and numbers (see the module docs).
     pub fn validate(&self) -> Result<(), Problem> {
@@ -153,6 +182,7 @@ impl FittedModel {
             FittedModel::LutIdw(m) => idw(m),
             FittedModel::Regression(m) | FittedModel::RegressionJoint(m) => regression(m),
             FittedModel::Mlp(m) => mlp(m),
+            FittedModel::JointInversion(m) => joint(m),
         }
     }
 }

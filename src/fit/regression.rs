@@ -368,6 +368,7 @@ mod tests {
             layer: Layer::Melanin,
             inputs,
             targets,
+            other_targets: Vec::new(),
         }
     }
 
@@ -451,6 +452,7 @@ mod tests {
             layer: Layer::Hemoglobin,
             inputs,
             targets,
+            other_targets: Vec::new(),
         };
         let FittedModel::Regression(m) = Regression::own().fit(&data).unwrap() else {
             panic!()

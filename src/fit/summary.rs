@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::data::{Excluded, FitData, Layer};
 use super::evaluate::{FitPlan, MethodComparison, MethodEvaluation, Scores};
 use super::folds::Scheme;
+use super::joint::ForwardFigures;
 use super::method::{FittedModel, MethodName};
 use super::mlp::{MlpConfig, ValidationCurve};
 use super::regression::RegressionDiagnostics;
@@ -16,7 +17,7 @@ use crate::stats::TTestKind;
 /// The format name written in `summary.json`.
 pub const SUMMARY_FORMAT: &str = "skincal.fit";
 /// Version of the `summary.json` schema.
-pub const SUMMARY_SCHEMA_VERSION: &str = "1.1.0";
+pub const SUMMARY_SCHEMA_VERSION: &str = "1.2.0";
 /// `summary.json`'s format, for [`crate::format`]'s check.
 pub const SUMMARY: crate::format::FileFormat = crate::format::FileFormat {
     name: SUMMARY_FORMAT,
@@ -98,6 +99,11 @@ pub struct FitSummary {
     /// axis; see `fit::grey_balance`). Absent in summaries before 1.1.0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shading: Option<crate::fit::grey_balance::ShadingFigures>,
+    /// Per layer, how well `joint-inversion`'s forward model predicts a
+    /// held-out patch's pigments (absent when it was not fitted, and in
+    /// summaries before 1.2.0).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub joint_forward: BTreeMap<Layer, ForwardFigures>,
 }
 
 /// The file name of a fitted model inside the fit directory.
@@ -159,12 +165,19 @@ impl FitSummary {
             MethodName,
             BTreeMap<Layer, RegressionDiagnostics>,
         > = BTreeMap::new();
+        let mut joint_forward = BTreeMap::new();
         for r in &evaluation.results {
-            if let FittedModel::Regression(m) | FittedModel::RegressionJoint(m) = &r.model {
-                regression_diagnostics
-                    .entry(r.method)
-                    .or_default()
-                    .insert(r.layer, m.diagnostics.clone());
+            match &r.model {
+                FittedModel::Regression(m) | FittedModel::RegressionJoint(m) => {
+                    regression_diagnostics
+                        .entry(r.method)
+                        .or_default()
+                        .insert(r.layer, m.diagnostics.clone());
+                }
+                FittedModel::JointInversion(m) => {
+                    joint_forward.insert(r.layer, m.forward.clone());
+                }
+                _ => {}
             }
         }
         let mlp = (!evaluation.curves.is_empty()).then(|| MlpSection {
@@ -199,6 +212,7 @@ impl FitSummary {
             mlp,
             seconds_total: ctx.seconds_total,
             shading: ctx.shading,
+            joint_forward,
         }
     }
 }

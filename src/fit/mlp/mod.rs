@@ -274,6 +274,7 @@ mod tests {
             layer: Layer::Melanin,
             inputs,
             targets,
+            other_targets: Vec::new(),
         }
     }
 
