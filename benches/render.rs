@@ -104,6 +104,7 @@ fn calibration(basis: skincal::pigment::PigmentBasis) -> Calibration {
         },
         provenance: BTreeMap::new(),
         grey: None,
+        stacks: Vec::new(),
         checksum: String::new(),
     }
 }

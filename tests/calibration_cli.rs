@@ -760,7 +760,7 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
     let o = render_skin(
         &skin,
         &reg,
-        &["--width-mm", "40", "--clear", "1,3,2"],
+        &["--width-mm", "40", "--clear", "1,3,2", "--any-stack"],
         &print,
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -830,6 +830,7 @@ fn render_makes_a_print_job_the_virtual_lab_can_photograph() {
             "40",
             "--clear",
             "1,3,2",
+            "--any-stack",
             "--screen-seed",
             seed,
         ];
@@ -902,5 +903,162 @@ fn a_skin_darker_than_the_chart_is_compressed_counted_and_warned_about() {
         "{} of {} dots out of range",
         info.clamped_dots,
         info.dots
+    );
+}
+
+/// A chart printed with clear stack `clear` (N1,N2,N3), photographed,
+/// ingested and fitted into `dir/fit`.
+fn fitted_at_stack(dir: &Path, clear: &str) -> std::path::PathBuf {
+    let basis = fitted().join("basis.json");
+    let chart = dir.join("chart");
+    let o = skincal(&[
+        "target",
+        "--basis",
+        path(&basis),
+        "--dpi",
+        "180,300",
+        "--clear",
+        clear,
+        "-o",
+        path(&chart),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let photo = dir.join("photo");
+    print_photo(
+        &chart,
+        &photo,
+        &["--camera-size", "1600x1200", "--seed", "3"],
+    );
+    let meas = dir.join("meas");
+    common::ingest(&chart, &basis, &photo, &meas);
+    let fit = dir.join("fit");
+    let o = skincal(&[
+        "fit",
+        path(&meas),
+        "--methods",
+        "lut,regression,mlp",
+        "--epochs",
+        "2",
+        "-o",
+        path(&fit),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    fit
+}
+
+#[test]
+fn a_stack_aware_calibration_renders_each_stack_with_its_own_models() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let deep = fitted_at_stack(&d.join("stack-1-6-6"), "1,6,6");
+    let (both, deep_only) = (d.join("both"), d.join("deep-only"));
+    let o = skincal(&[
+        "publish",
+        path(&fitted().join("fit")),
+        path(&deep),
+        "--registry",
+        path(&both),
+        "--name",
+        "cal",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout_of(&o).contains("clear stacks 1,2,4 and 1,6,6"),
+        "{}",
+        stdout_of(&o)
+    );
+    let o = skincal(&[
+        "publish",
+        path(&deep),
+        "--registry",
+        path(&deep_only),
+        "--name",
+        "cal",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = both.join("cal/v0001.json");
+    let cal = Calibration::load(&file).unwrap();
+    let held: Vec<[u32; 3]> = cal
+        .stacks_held()
+        .iter()
+        .map(|s| [s.n1, s.n2, s.n3])
+        .collect();
+    assert_eq!(held, [[1, 2, 4], [1, 6, 6]]);
+    // The deeper stack's chart measured other pigments: its models differ.
+    let deep_cal = cal.for_stack([1, 6, 6]).unwrap();
+    assert_ne!(deep_cal.baked, cal.baked);
+    assert_eq!(deep_cal.device.stack.n2, 6);
+    let o = skincal(&["calibrations", "--registry", path(&both), "show", "cal"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout_of(&o).contains("n1 1, n2 6, n3 6"),
+        "{}",
+        stdout_of(&o)
+    );
+
+    // Rendered at 1,6,6 through the file, the plates are those of the
+    // calibration fitted at 1,6,6 alone, byte for byte; at 1,2,4 they differ.
+    let skin = d.join("skin");
+    let o = skincal(&["simulate", "skin", "--size", "200x150", "-o", path(&skin)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let render = |registry: &Path, clear: &str, out: &Path| {
+        render_skin(
+            &skin,
+            registry,
+            &["--width-mm", "20", "--clear", clear],
+            out,
+        )
+    };
+    let (at_deep, alone, at_first) = (d.join("at-deep"), d.join("alone"), d.join("at-first"));
+    for (registry, clear, out) in [
+        (&both, "1,6,6", &at_deep),
+        (&deep_only, "1,6,6", &alone),
+        (&both, "1,2,4", &at_first),
+    ] {
+        let o = render(registry, clear, out);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for plate in [
+        "melanin-cmyk.tiff",
+        "hemoglobin-cmyk.tiff",
+        "melanin-M.tiff",
+    ] {
+        let bytes = |dir: &Path| std::fs::read(dir.join(plate)).unwrap();
+        assert_eq!(bytes(&at_deep), bytes(&alone), "{plate}");
+        assert_ne!(bytes(&at_deep), bytes(&at_first), "{plate}");
+    }
+    // A stack the file holds no models for is refused, naming those it has.
+    let refused = d.join("refused");
+    let o = render(&both, "1,4,4", &refused);
+    assert_user_error(&o, "it holds 1,2,4 and 1,6,6", &refused);
+    let o = render(&deep_only, "1,2,4", &refused);
+    assert_user_error(&o, "it holds 1,6,6", &refused);
+
+    // verify evaluates every stack: a file whose second stack's baked table
+    // no longer matches its models (sealed anew, so the checksum holds) fails.
+    let o = skincal(&["verify", path(&both)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut bad = cal.clone();
+    let node = &mut bad.stacks[0].baked.melanin[100];
+    node[1] = if node[1] > 0.5 { 0.0 } else { 1.0 };
+    let tampered = d.join("tampered.json");
+    std::fs::write(&tampered, bad.seal()).unwrap();
+    let o = skincal(&["verify", path(&tampered)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("stack 1,6,6: the baked table differs"),
+        "{}",
+        stderr(&o)
+    );
+    // Charts printed differently cannot share a file.
+    let mut foreign = Calibration::load(&deep_only.join("cal/v0001.json")).unwrap();
+    foreign.device.dpi = [360, 600];
+    assert!(
+        cal.for_stack([1, 2, 4])
+            .unwrap()
+            .merge(vec![foreign])
+            .unwrap_err()
+            .to_string()
+            .contains("differ in their dpi")
     );
 }

@@ -65,6 +65,23 @@ impl BakedTable {
         }
     }
 
+    /// The largest difference (CMYK 0..1) between the table and what
+    /// `f` gives at its nodes (as [`bake`](Self::bake) calls it).
+    pub fn largest_difference(
+        &self,
+        f: impl Fn(&[(f64, f64)]) -> Vec<([f64; 4], [f64; 4])>,
+    ) -> f64 {
+        let fresh = Self::bake(self.c_m, self.c_h, f);
+        let pairs = |a: &[[f64; 4]], b: &[[f64; 4]]| -> f64 {
+            a.iter()
+                .flatten()
+                .zip(b.iter().flatten())
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        };
+        pairs(&self.melanin, &fresh.melanin).max(pairs(&self.hemoglobin, &fresh.hemoglobin))
+    }
+
     /// Bilinear interpolation of both layers at `(c_m, c_h)`, clamped to the range.
     pub fn lookup(&self, c_m: f64, c_h: f64) -> ([f64; 4], [f64; 4]) {
         let (i, fx) = self.c_m.locate(c_m);

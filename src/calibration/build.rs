@@ -95,6 +95,23 @@ fn locate(
     Ok((path, actual))
 }
 
+/// Builds an unpublished calibration of one or more clear stacks, one fit
+/// directory per stack (each fitted from a chart printed with its stack);
+/// the first is the file's top level (see [`super::stacks`]).
+pub fn from_fit_dirs(
+    fit_dirs: &[PathBuf],
+    options: &BuildOptions,
+) -> Result<Calibration, CalibrationError> {
+    let (first, rest) = fit_dirs
+        .split_first()
+        .ok_or_else(|| invalid("no fit directory given"))?;
+    let others = rest
+        .iter()
+        .map(|d| from_fit_dir(d, options))
+        .collect::<Result<Vec<_>, _>>()?;
+    from_fit_dir(first, options)?.merge(others)
+}
+
 /// Builds an unpublished calibration (name empty, version 0, unsealed).
 pub fn from_fit_dir(
     fit_dir: &Path,
@@ -258,6 +275,7 @@ pub fn from_fit_dir(
                 grey_balance: manifest.spec.color.grey_balance,
                 chart_shading,
             }),
+        stacks: Vec::new(),
         checksum: String::new(),
     };
     let axis = |r: [f64; 2]| Axis {

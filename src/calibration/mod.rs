@@ -8,11 +8,13 @@
 //! - [`build`]: a calibration from a fit directory.
 //! - [`registry`]: publish, list, verify a shared registry directory.
 //! - [`baked`], [`canonical`]: the baked grid and the checksummed form.
+//! - [`stacks`]: several clear stacks in one file, [`Calibration::for_stack`].
 
 pub mod baked;
 pub mod build;
 pub mod canonical;
 pub mod registry;
+pub mod stacks;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -46,7 +48,7 @@ pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat 
 };
 /// The schema this build writes (checksum over RFC 8785 canonical JSON); it
 /// reads every `2.x.y` and `1.x.y`.
-pub const SCHEMA_VERSION: &str = "2.1.0";
+pub const SCHEMA_VERSION: &str = "2.2.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -152,6 +154,11 @@ pub struct Calibration {
     /// its patches measured (absent in files before schema 2.1.0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grey: Option<GreyCalibration>,
+    /// The other clear stacks this file is calibrated for, each from its own
+    /// chart (absent in files before schema 2.2.0 and in one-stack files);
+    /// read one with [`Calibration::for_stack`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stacks: Vec<stacks::StackCalibration>,
     /// SHA-256 (hex) of the canonical serialisation of every other field.
     pub checksum: String,
 }
@@ -301,7 +308,7 @@ impl Calibration {
                 )));
             }
         }
-        Ok(())
+        self.validate_stacks()
     }
 
     /// The name as `NAME@VERSION`.

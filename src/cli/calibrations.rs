@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand};
-use skincal::calibration::build::{BuildOptions, from_fit_dir};
+use skincal::calibration::build::{BuildOptions, from_fit_dirs};
 use skincal::calibration::registry::{self, publish, read_index, repair, resolve, verify};
 use skincal::calibration::{Calibration, CalibrationRef};
 use skincal::fit::MethodName;
@@ -14,6 +14,9 @@ use super::progress::Ui;
 
 /// Publish a fit as the next version of a named calibration in a registry.
 ///
+/// Several fit directories, one per clear stack (each fitted from a chart
+/// printed with its stack, e.g. from `skincal target --clear-series`), make
+/// one file that holds every stack's models; the first is its default.
 /// Writes REGISTRY/NAME/vNNNN.json (never overwritten; versions from 1) and
 /// updates REGISTRY/NAME/index.json. The file holds every fitted model, the
 /// selected method (best leave-one-out RMSE unless --method), a 65 x 65
@@ -21,12 +24,13 @@ use super::progress::Ui;
 /// the SHA-256 of every input, sealed by a checksum.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal publish fit --registry /shared/calibrations --name ujf-skin --printer-model 'UJF-6042' --note 'new white ink'\n  skincal publish fit --registry cal --name ujf-skin --method mlp"
+    after_help = "Examples:\n  skincal publish fit --registry /shared/calibrations --name ujf-skin --printer-model 'UJF-6042' --note 'new white ink'\n  skincal publish fit --registry cal --name ujf-skin --method mlp\n  skincal publish fit-1-2-4 fit-1-6-6 --registry cal --name ujf-skin-stacks"
 )]
 pub struct PublishArgs {
-    /// The fit directory written by `skincal fit`.
-    #[arg(value_name = "FIT_DIR")]
-    pub fit: PathBuf,
+    /// The fit directory written by `skincal fit`; one per clear stack for
+    /// a stack-aware calibration (the first is the default stack).
+    #[arg(value_name = "FIT_DIR", required = true, num_args = 1..)]
+    pub fit: Vec<PathBuf>,
     /// The registry directory (created if absent).
     #[arg(long, value_name = "DIR", env = "SKINCAL_REGISTRY")]
     pub registry: PathBuf,
@@ -68,11 +72,12 @@ pub struct PublishArgs {
 /// Runs `skincal publish`.
 pub fn run_publish(args: PublishArgs, ui: &Ui) -> Result<(), Failure> {
     registry::validate_name(&args.name)?;
+    let dirs: Vec<String> = args.fit.iter().map(|d| d.display().to_string()).collect();
     ui.step(&format!(
         "building the calibration from {}",
-        args.fit.display()
+        dirs.join(", ")
     ));
-    let calibration = from_fit_dir(
+    let calibration = from_fit_dirs(
         &args.fit,
         &BuildOptions {
             method: args.method,
@@ -92,11 +97,18 @@ pub fn run_publish(args: PublishArgs, ui: &Ui) -> Result<(), Failure> {
         eprintln!("repaired: {repair}");
     }
     let c = &published.calibration;
+    let stacks: Vec<String> = c
+        .stacks_held()
+        .iter()
+        .map(skincal::calibration::stacks::clear_label)
+        .collect();
     ui.say(&format!(
-        "published {} ({}, method {}) -> {}",
+        "published {} ({}, method {}, clear stack{} {}) -> {}",
         c.id(),
         &c.checksum[..12],
         c.selected_method,
+        if stacks.len() > 1 { "s" } else { "" },
+        stacks.join(" and "),
         published.file.display()
     ));
     Ok(())
@@ -238,6 +250,32 @@ fn describe(c: &Calibration) -> Vec<(String, String)> {
         ("selected method".into(), c.selected_method.to_string()),
         ("patches".into(), c.validation.patches_used.to_string()),
     ];
+    for (i, other) in c.stacks.iter().enumerate() {
+        let (a, b, both) = other
+            .validation
+            .methods
+            .iter()
+            .find(|f| f.method == other.selected_method)
+            .map_or((f64::NAN, f64::NAN, f64::NAN), |f| {
+                (f.melanin.scores.rmse, f.hemoglobin.scores.rmse, f.both.rmse)
+            });
+        let t = other.stack;
+        rows.push((
+            format!("stack {}", i + 2),
+            format!(
+                "n1 {}, n2 {}, n3 {}: {} (LOO RMSE melanin {a:.4}, hemoglobin {b:.4}, both {both:.4}), {} patches, range c_m {:.4} .. {:.4}, c_h {:.4} .. {:.4}",
+                t.n1,
+                t.n2,
+                t.n3,
+                other.selected_method,
+                other.validation.patches_used,
+                other.range.c_m[0],
+                other.range.c_m[1],
+                other.range.c_h[0],
+                other.range.c_h[1]
+            ),
+        ));
+    }
     if let Some(g) = &c.grey {
         rows.push((
             "grey balance".into(),

@@ -49,9 +49,16 @@ pub struct RenderArgs {
     /// Printed width in mm; the height follows the photo's (or ROI's) aspect.
     #[arg(long, value_name = "MM")]
     pub width_mm: f64,
-    /// Clear layers N1,N2,N3 (top, between the layers, under hemoglobin) instead of the calibration's.
+    /// Clear layers N1,N2,N3 (top, between the layers, under hemoglobin):
+    /// prints with the calibration's models for that stack, refused when it
+    /// holds none (the calibration's first stack by default).
     #[arg(long, value_name = "N1,N2,N3", value_parser = parse_clear)]
     pub clear: Option<[u32; 3]>,
+    /// With --clear: print a stack the calibration holds no models for with
+    /// its first stack's models (an uncalibrated comparison, as the
+    /// clear-layer study's extra samples).
+    #[arg(long, requires = "clear")]
+    pub any_stack: bool,
     #[command(flatten)]
     pub screen: super::args::ScreenArgs,
     /// Output directory.
@@ -97,6 +104,23 @@ fn crop(maps: PigmentMaps, roi: Roi) -> Result<PigmentMaps, Failure> {
 pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
     let (calibration, id) = load_calibration(&args.calibration, args.registry.as_ref())?;
+    let calibration = match args.clear {
+        Some(clear) => match calibration.for_stack(clear) {
+            Ok(c) => c,
+            Err(_) if args.any_stack => {
+                ui.warn(&format!(
+                    "{id} holds no models for clear stack {},{},{}: printing it with those of {} (--any-stack)",
+                    clear[0],
+                    clear[1],
+                    clear[2],
+                    skincal::calibration::stacks::clear_label(&calibration.device.stack)
+                ));
+                calibration
+            }
+            Err(e) => return Err(Failure::user(e)),
+        },
+        None => calibration,
+    };
     let (image, radiometry, _) = args.radiometry.load(&args.image, ui)?;
     let mut maps = separate(&image, &radiometry, &calibration.basis, ui)?;
     if let Some(roi) = args.roi {
@@ -172,7 +196,7 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
 /// Share of inked dots outside the calibrated range above which `render` warns.
 const OUT_OF_RANGE_WARNING_SHARE: f64 = 0.001;
 
-fn parse_clear(s: &str) -> Result<[u32; 3], String> {
+pub(super) fn parse_clear(s: &str) -> Result<[u32; 3], String> {
     let v: Vec<u32> = s
         .split(',')
         .map(|p| p.trim().parse::<u32>())

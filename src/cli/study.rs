@@ -128,23 +128,33 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
     let (image, radiometry, _) = args.radiometry.load(&args.image, ui)?;
     let maps = separate(&image, &radiometry, &calibration.basis, ui)?;
     let samples = plan(&args.n2, &args.n3, calibration.device.stack);
-    // A calibration holds the models of one clear stack: samples with other
-    // stacks print with them (their colour differs from the prediction).
+    // Each two-layer sample prints with its own stack's models where the
+    // calibration holds them; the others with the first stack's (their
+    // colour differs from the prediction), named in a warning.
     let fitted = calibration.device.stack;
     let other: Vec<String> = samples
         .iter()
         .filter(|s| {
-            s.kind == SampleKind::TwoLayer && (s.stack.n2, s.stack.n3) != (fitted.n2, fitted.n3)
+            s.kind == SampleKind::TwoLayer
+                && calibration
+                    .for_stack([s.stack.n1, s.stack.n2, s.stack.n3])
+                    .is_err()
         })
         .map(|s| s.id.clone())
         .collect();
     if !other.is_empty() {
+        let held: Vec<String> = calibration
+            .stacks_held()
+            .iter()
+            .map(skincal::calibration::stacks::clear_label)
+            .collect();
         ui.warn(&format!(
-            "{id} was fitted at n2 = {}, n3 = {} and holds no other stack: {} of the samples ({}) print with those models",
-            fitted.n2,
-            fitted.n3,
+            "{id} holds models for clear stack(s) {} only: {} of the samples ({}) print with those of n2 = {}, n3 = {}",
+            held.join(" and "),
             other.len(),
-            other.join(", ")
+            other.join(", "),
+            fitted.n2,
+            fitted.n3
         ));
     }
     let converter = conventional_converter(&calibration, ui);
@@ -173,7 +183,12 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
         );
         let dir = args.output.join(&sample.dir);
         let job = match sample.kind {
-            SampleKind::TwoLayer => render(&maps, &calibration, &settings(sample.stack, &source))?,
+            SampleKind::TwoLayer => {
+                let own = calibration
+                    .for_stack([sample.stack.n1, sample.stack.n2, sample.stack.n3])
+                    .unwrap_or_else(|_| calibration.clone());
+                render(&maps, &own, &settings(sample.stack, &source))?
+            }
             SampleKind::Conventional => render_conventional(
                 &photo_rgb,
                 image.width,

@@ -93,6 +93,12 @@ pub struct TargetArgs {
     #[command(flatten)]
     pub screen: super::args::ScreenArgs,
 
+    /// Clear layers N1,N2,N3 the chart is printed with (overrides the
+    /// spec's `[stack]`): one chart per stack makes a stack-aware
+    /// calibration (`skincal publish FIT_DIR...`, one fit per stack).
+    #[arg(long, value_name = "N1,N2,N3", value_parser = super::render::parse_clear)]
+    pub clear: Option<[u32; 3]>,
+
     /// Stack variants for the clear-layer study: N2LIST x N3LIST, e.g. 2,4,6x2,4,6.
     #[arg(long, value_name = "N2S x N3S", value_parser = parse_clear_series)]
     pub clear_series: Option<(Vec<u32>, Vec<u32>)>,
@@ -215,6 +221,11 @@ fn apply_overrides(
     }
     if args.no_scramble {
         spec.layout.scramble = false;
+    }
+    if let Some([n1, n2, n3]) = args.clear {
+        spec.stack.n1 = n1;
+        spec.stack.n2 = n2;
+        spec.stack.n3 = n3;
     }
     spec.halftone = args.screen.apply(spec.halftone);
     if let Some(image) = &args.levels_from {

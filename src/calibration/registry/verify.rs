@@ -19,7 +19,7 @@ pub fn verify(path: &Path) -> Vec<String> {
     }
     if path.is_file() {
         return match Calibration::load(path) {
-            Ok(_) => Vec::new(),
+            Ok(c) => baked_problems(&c, path),
             Err(e) => vec![e.to_string()],
         };
     }
@@ -40,6 +40,20 @@ pub fn verify(path: &Path) -> Vec<String> {
         .collect();
     problems.extend(for_each_name_dir(path, verify_name_dir));
     problems
+}
+
+/// Largest difference (CMYK 0..1) a baked node may have from its stack's
+/// selected models: the models are evaluated as at publishing, so only
+/// floating-point reordering separates them.
+pub const BAKED_TOLERANCE: f64 = 1e-9;
+
+/// Every stack's baked table against its models (see
+/// [`Calibration::baked_problems`]), each problem naming the file.
+fn baked_problems(c: &Calibration, path: &Path) -> Vec<String> {
+    c.baked_problems(BAKED_TOLERANCE)
+        .into_iter()
+        .map(|p| format!("{}: {p}", path.display()))
+        .collect()
 }
 
 /// Entries of a registry with a calibration's name that are symbolic links.
@@ -161,6 +175,7 @@ fn verify_name_dir(dir: &Path, name: &str) -> Vec<String> {
         }
         match Calibration::load(&file) {
             Ok(c) => {
+                problems.extend(baked_problems(&c, &file));
                 if c.calibration != name || c.version != v {
                     problems.push(format!(
                         "{}: says it is {} but is filed as {name}@{v}",
