@@ -67,6 +67,17 @@ pub struct DemoArgs {
     /// (about 10 minutes on 2 cores).
     #[arg(long, conflicts_with = "fast")]
     pub benchmark: bool,
+
+    /// Publish and print with this method instead of the best by LOO RMSE
+    /// (to compare methods through the closed loop).
+    #[arg(long)]
+    pub method: Option<skincal::fit::MethodName>,
+
+    /// Clear layers N1,N2,N3 of the grey-balance charts, the chart and the
+    /// mockup (the spec's 1,2,4 by default): the closed loop of a
+    /// calibration fitted at that stack.
+    #[arg(long, value_name = "N1,N2,N3", value_parser = super::render::parse_clear)]
+    pub clear: Option<[u32; 3]>,
 }
 
 /// The seeds of `demo --benchmark`.
@@ -91,6 +102,8 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
                     fast: false,
                     tone,
                     benchmark: false,
+                    method: args.method,
+                    clear: args.clear,
                 },
                 &Ui::silent(),
             )?;
@@ -197,10 +210,14 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
             .into_bytes(),
     ));
     write_all_atomic(&files)?;
-    let (grey_balance, printer_white) = super::demo_loop::grey_balance(dir, args.seed, ui)?;
+    let (grey_balance, printer_white) =
+        super::demo_loop::grey_balance(dir, args.seed, args.clear, ui)?;
     ui.step("making the chart");
     let mut spec = ChartSpec::default_spec();
     spec.layout.dpi = DEMO_CHART_DPI;
+    if let Some([n1, n2, n3]) = args.clear {
+        (spec.stack.n1, spec.stack.n2, spec.stack.n3) = (n1, n2, n3);
+    }
     spec.color.grey_balance = grey_balance;
     // The chart's layer colours through the built-in conversion, not the
     // vendor profile `target` uses by default: measured, the profile's
@@ -290,7 +307,8 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
         "skin+chart",
         started.elapsed().as_secs_f64()
     ));
-    let closed = super::demo_loop::calibration_loop(dir, &basis, args.fast, args.seed, ui)?;
+    let closed =
+        super::demo_loop::calibration_loop(dir, &basis, args.fast, args.seed, args.method, ui)?;
     ui.clear();
     let line = |name: &str, a: &MapAgreement| {
         format!(

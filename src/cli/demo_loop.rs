@@ -63,7 +63,13 @@ fn s(p: &Path) -> String {
 /// `skincal grey-balance`: what a calibration engineer prints before the
 /// calibration chart.
 /// Returns the grey balance and the printer's white (`c_m`, `c_h`) in the skin's basis.
-pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<([f64; 2], [f64; 2]), Failure> {
+/// `clear` (N1,N2,N3) overrides the spec's stack.
+pub fn grey_balance(
+    dir: &Path,
+    seed: u64,
+    clear: Option<[u32; 3]>,
+    ui: &Ui,
+) -> Result<([f64; 2], [f64; 2]), Failure> {
     let work = dir.join("grey-balance");
     let spec = work.join("spec.toml");
     skincal::io::write_all_atomic(&[(
@@ -76,31 +82,32 @@ pub fn grey_balance(dir: &Path, seed: u64, ui: &Ui) -> Result<([f64; 2], [f64; 2
     let probe = format!("{GREY_BALANCE_PROBE},{GREY_BALANCE_PROBE}");
     let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
     let mut measured = Vec::new();
+    let clear = clear.map(|[a, b, c]| format!("{a},{b},{c}"));
     for (name, balance) in [("a", "0,0"), ("b", probe.as_str())] {
         let (chart, photo, meas) = (
             work.join(format!("chart-{name}")),
             work.join(format!("photo-{name}")),
             work.join(format!("meas-{name}")),
         );
-        stage(
-            ui,
-            "grey chart",
-            &args(&[
-                "target",
-                "--spec",
-                &s(&spec),
-                "--basis",
-                &s(&dir.join("basis.json")),
-                "--profile",
-                skincal::color::icc::FALLBACK_NAME,
-                "--dpi",
-                "720,1200",
-                "--grey-balance",
-                balance,
-                "-o",
-                &s(&chart),
-            ]),
-        )?;
+        let mut target = args(&[
+            "target",
+            "--spec",
+            &s(&spec),
+            "--basis",
+            &s(&dir.join("basis.json")),
+            "--profile",
+            skincal::color::icc::FALLBACK_NAME,
+            "--dpi",
+            "720,1200",
+            "--grey-balance",
+            balance,
+            "-o",
+            &s(&chart),
+        ]);
+        if let Some(clear) = &clear {
+            target.extend(["--clear".to_string(), clear.clone()]);
+        }
+        stage(ui, "grey chart", &target)?;
         photograph_and_ingest(dir, &chart, "1200x900", &seed_s, &photo, &[], &meas, ui)?;
         measured.push(s(&meas));
     }
@@ -175,6 +182,7 @@ pub fn calibration_loop(
     basis: &PigmentBasis,
     fast: bool,
     seed: u64,
+    method: Option<skincal::fit::MethodName>,
     ui: &Ui,
 ) -> Result<ClosedLoopFile, Failure> {
     let (chart, skin) = (dir.join("chart"), dir.join("skin"));
@@ -195,37 +203,43 @@ pub fn calibration_loop(
         ui,
     )?;
     let epochs = if fast { "3" } else { "30" };
-    stage(
-        ui,
+    let mut fit = args(&[
         "fit",
-        &args(&[
-            "fit",
-            &s(&dir.join("meas")),
-            "--epochs",
-            epochs,
-            "--seed",
-            &seed_s,
-            "-o",
-            &s(&dir.join("fit")),
-        ]),
-    )?;
+        &s(&dir.join("meas")),
+        "--epochs",
+        epochs,
+        "--seed",
+        &seed_s,
+        "-o",
+        &s(&dir.join("fit")),
+    ]);
+    // A method fit leaves out by default (joint-inversion) is fitted when
+    // it is the one to print with.
+    if method.is_some() {
+        let all: Vec<&str> = skincal::fit::MethodName::ALL
+            .iter()
+            .map(|m| m.as_str())
+            .collect();
+        fit.extend(["--methods".to_string(), all.join(",")]);
+    }
+    stage(ui, "fit", &fit)?;
     let registry = dir.join("registry");
-    stage(
-        ui,
+    let mut publish = args(&[
         "publish",
-        &args(&[
-            "publish",
-            &s(&dir.join("fit")),
-            "--registry",
-            &s(&registry),
-            "--name",
-            DEMO_CALIBRATION,
-            "--printer-model",
-            "virtual ujf-like",
-            "--note",
-            "skincal demo",
-        ]),
-    )?;
+        &s(&dir.join("fit")),
+        "--registry",
+        &s(&registry),
+        "--name",
+        DEMO_CALIBRATION,
+        "--printer-model",
+        "virtual ujf-like",
+        "--note",
+        "skincal demo",
+    ]);
+    if let Some(m) = method {
+        publish.extend(["--method".to_string(), m.to_string()]);
+    }
+    stage(ui, "publish", &publish)?;
     let mockup = dir.join("mockup");
     stage(
         ui,
