@@ -368,7 +368,7 @@ fn a_labs_own_pairs_go_through_the_sheet_to_the_evaluation_without_flags() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("holds no other stack"),
+        stderr(&o).contains("holds models for clear stack(s) 1,2,4 only: 5 of the samples"),
         "{}",
         stderr(&o)
     );
