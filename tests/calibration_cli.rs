@@ -909,20 +909,9 @@ fn a_skin_darker_than_the_chart_is_compressed_counted_and_warned_about() {
 /// A chart printed with clear stack `clear` (N1,N2,N3), photographed,
 /// ingested and fitted into `dir/fit`.
 fn fitted_at_stack(dir: &Path, clear: &str) -> std::path::PathBuf {
-    let basis = fitted().join("basis.json");
-    let chart = dir.join("chart");
-    let o = skincal(&[
-        "target",
-        "--basis",
-        path(&basis),
-        "--dpi",
-        "180,300",
-        "--clear",
-        clear,
-        "-o",
-        path(&chart),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::create_dir_all(dir).unwrap();
+    let chart = common::make_target_with(dir, "180,300", &["--clear", clear]);
+    let basis = dir.join("basis.json");
     let photo = dir.join("photo");
     print_photo(
         &chart,

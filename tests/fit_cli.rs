@@ -51,6 +51,16 @@ fn rmse_from_loo(df: &DataFrame, method: &str, layer: Option<&str>) -> f64 {
     (sum / n as f64).sqrt()
 }
 
+/// Every method `skincal fit` knows (joint-inversion only when named).
+const ALL_METHODS: [&str; 6] = [
+    "lut",
+    "regression",
+    "mlp",
+    "lut-idw",
+    "regression-joint",
+    "joint-inversion",
+];
+
 #[test]
 fn fit_writes_figures_anyone_can_recompute() {
     let dir = tempfile::tempdir().unwrap();
@@ -62,7 +72,7 @@ fn fit_writes_figures_anyone_can_recompute() {
         "fit",
         path(&meas.join("measurements.parquet")),
         "--methods",
-        "lut,regression,mlp,lut-idw,regression-joint,joint-inversion",
+        &ALL_METHODS.join(","),
         "--epochs",
         "3",
         "-o",
@@ -71,14 +81,7 @@ fn fit_writes_figures_anyone_can_recompute() {
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("leave-one-out RMSE"), "{stdout}");
-    for m in [
-        "lut",
-        "regression",
-        "mlp",
-        "lut-idw",
-        "regression-joint",
-        "joint-inversion",
-    ] {
+    for m in ALL_METHODS {
         assert!(stdout.contains(m), "{stdout}");
     }
 
@@ -140,14 +143,7 @@ fn fit_writes_figures_anyone_can_recompute() {
     assert_eq!(curves.lines().count(), 1 + 2 * 3);
 
     // Every model reloads and predicts the training patches like the LUT stored them.
-    for m in [
-        "lut",
-        "regression",
-        "mlp",
-        "lut-idw",
-        "regression-joint",
-        "joint-inversion",
-    ] {
+    for m in ALL_METHODS {
         for layer in ["melanin", "hemoglobin"] {
             let text =
                 std::fs::read_to_string(fit.join(format!("models/{m}-{layer}.json"))).unwrap();

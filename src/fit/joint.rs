@@ -37,13 +37,14 @@
 use std::collections::BTreeMap;
 
 use nalgebra::{Cholesky, DMatrix, Dyn};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::FitError;
 use super::data::{LayerData, PatchInputs};
 use super::folds::Folds;
-use super::method::{CvPredictions, FittedModel, Method, MethodName, Progress};
+use super::method::{
+    CvPredictions, FittedModel, Method, MethodName, Predictor, Progress, per_fold_predictions,
+};
 
 /// Ridge penalty on the forward model's non-constant terms, in squared ink
 /// units summed over patches. The chart's CMYK lie on a 2-D surface in the
@@ -343,33 +344,15 @@ impl Method for JointInversion {
         self.check(data)?;
         let (own_curve, other_curve) = Self::curves(data)?;
         let solve = ForwardSolve::new(data, self.lambda)?;
-        let done = std::sync::atomic::AtomicU64::new(0);
-        let total = folds.count() as u64;
-        let per_fold: Vec<Vec<(usize, [f64; 4])>> = (0..folds.count())
-            .into_par_iter()
-            .map(|f| {
-                let rows = folds.held_out(f);
-                let (beta, _) = solve.without(&rows)?;
-                let model = Inversion {
-                    coefficients: coefficients_of(&beta),
-                    lambda: self.lambda,
-                    own_curve: own_curve.clone(),
-                    other_curve: other_curve.clone(),
-                };
-                let inputs: Vec<PatchInputs> = rows.iter().map(|&i| data.inputs[i]).collect();
-                let predicted = model.predict(&inputs);
-                progress(
-                    done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
-                    total,
-                );
-                Ok(rows.iter().copied().zip(predicted).collect())
+        per_fold_predictions(data, folds, progress, |f| {
+            let (beta, _) = solve.without(&folds.held_out(f))?;
+            Ok(Inversion {
+                coefficients: coefficients_of(&beta),
+                lambda: self.lambda,
+                own_curve: own_curve.clone(),
+                other_curve: other_curve.clone(),
             })
-            .collect::<Result<_, FitError>>()?;
-        let mut predictions = vec![[f64::NAN; 4]; data.len()];
-        for (i, p) in per_fold.into_iter().flatten() {
-            predictions[i] = p;
-        }
-        Ok(CvPredictions::new(predictions))
+        })
     }
 }
 
@@ -380,6 +363,12 @@ impl JointModel {
     /// Predicted CMYK (0..1) of the own layer per input.
     pub fn predict(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
         self.inversion.predict(inputs)
+    }
+}
+
+impl Predictor for Inversion {
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
+        self.predict(inputs)
     }
 }
 

@@ -179,15 +179,28 @@ pub fn naive_cross_validation<M: Method + ?Sized>(
     folds: &Folds,
     progress: Progress<'_>,
 ) -> Result<CvPredictions, FitError> {
+    per_fold_predictions(data, folds, progress, |f| {
+        method.fit(&data.subset(&folds.training(f)))
+    })
+}
+
+/// Held-out predictions of the folds in parallel: `model_without(f)` gives
+/// a model that never saw fold `f`, which then predicts the fold's patches.
+pub fn per_fold_predictions<P: Predictor>(
+    data: &LayerData,
+    folds: &Folds,
+    progress: Progress<'_>,
+    model_without: impl Fn(usize) -> Result<P, FitError> + Sync,
+) -> Result<CvPredictions, FitError> {
     let done = std::sync::atomic::AtomicU64::new(0);
     let total = folds.count() as u64;
     let per_fold: Vec<Vec<(usize, [f64; 4])>> = (0..folds.count())
         .into_par_iter()
         .map(|f| {
             let held_out = folds.held_out(f);
-            let model = method.fit(&data.subset(&folds.training(f)))?;
+            let model = model_without(f)?;
             let inputs: Vec<PatchInputs> = held_out.iter().map(|&i| data.inputs[i]).collect();
-            let predicted = model.predict(&inputs);
+            let predicted = model.predict_cmyk(&inputs);
             progress(
                 done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                 total,
@@ -200,4 +213,16 @@ pub fn naive_cross_validation<M: Method + ?Sized>(
         predictions[i] = p;
     }
     Ok(CvPredictions::new(predictions))
+}
+
+/// Anything that predicts a layer's CMYK from its inputs.
+pub trait Predictor {
+    /// Predicted CMYK per input (not clamped).
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]>;
+}
+
+impl Predictor for FittedModel {
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
+        self.predict(inputs)
+    }
 }

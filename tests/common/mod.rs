@@ -45,17 +45,17 @@ pub fn assert_user_error(o: &Output, hint: &str, output: &Path) {
 /// Writes the reference basis and a default-spec target at `dpi` ("X,Y")
 /// into `dir/chart`; returns the chart directory.
 pub fn make_target(dir: &Path, dpi: &str) -> PathBuf {
+    make_target_with(dir, dpi, &[])
+}
+
+/// As [`make_target`], with `extra` `skincal target` arguments.
+pub fn make_target_with(dir: &Path, dpi: &str, extra: &[&str]) -> PathBuf {
     let basis = write_basis(dir);
     let chart = dir.join("chart");
-    let o = skincal(&[
-        "target",
-        "--basis",
-        path(&basis),
-        "--dpi",
-        dpi,
-        "-o",
-        path(&chart),
-    ]);
+    let mut args = vec!["target", "--basis", path(&basis), "--dpi", dpi];
+    args.extend_from_slice(extra);
+    args.extend(["-o", path(&chart)]);
+    let o = skincal(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     chart
 }
