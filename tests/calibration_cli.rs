@@ -1016,6 +1016,48 @@ fn a_stack_aware_calibration_renders_each_stack_with_its_own_models() {
         assert_eq!(bytes(&at_deep), bytes(&alone), "{plate}");
         assert_ne!(bytes(&at_deep), bytes(&at_first), "{plate}");
     }
+    // study clear prints each sample with its own stack's models where the
+    // file has them (n2-6-n3-6 as the render at 1,6,6) and names the others.
+    let study = d.join("study");
+    let [photo, white, dark] = ["skin.tiff", "white.tiff", "dark.tiff"].map(|f| skin.join(f));
+    let o = skincal(&[
+        "study",
+        "clear",
+        "--calibration",
+        "cal@1",
+        "--registry",
+        path(&both),
+        "--photo",
+        path(&photo),
+        "--white",
+        path(&white),
+        "--dark",
+        path(&dark),
+        "--n2",
+        "2,6",
+        "--n3",
+        "4,6",
+        "--width-mm",
+        "20",
+        "-o",
+        path(&study),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "holds models for clear stack(s) 1,2,4 and 1,6,6 only: 3 of the samples (n2-2-n3-6, n2-6-n3-4, single-clear)"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    for (sample, rendered) in [("n2-6-n3-6", &at_deep), ("n2-2-n3-4", &at_first)] {
+        let bytes = |dir: &Path| std::fs::read(dir.join("melanin-cmyk.tiff")).unwrap();
+        assert_eq!(
+            bytes(&study.join("samples").join(sample)),
+            bytes(rendered),
+            "{sample}"
+        );
+    }
     // A stack the file holds no models for is refused, naming those it has.
     let refused = d.join("refused");
     let o = render(&both, "1,4,4", &refused);
