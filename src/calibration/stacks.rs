@@ -57,6 +57,11 @@ impl Calibration {
             .collect()
     }
 
+    /// Whether the file holds models for clear counts `clear` (n1, n2, n3).
+    pub fn holds_stack(&self, clear: [u32; 3]) -> bool {
+        self.stacks_held().iter().any(|s| same_clear(s, clear))
+    }
+
     /// The calibration of the stack with clear counts `clear` (n1, n2, n3):
     /// that stack's models, range, baked table, validation, provenance and
     /// grey at the top level, no other stacks. Refused, naming the stacks
@@ -131,7 +136,7 @@ impl Calibration {
                 other.device.stack.n2,
                 other.device.stack.n3,
             ];
-            if self.stacks_held().iter().any(|s| same_clear(s, clear)) {
+            if self.holds_stack(clear) {
                 return Err(invalid(format!(
                     "two fits are for the same clear stack {}: give each stack once",
                     clear_label(&other.device.stack)

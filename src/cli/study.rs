@@ -136,9 +136,7 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
         .iter()
         .filter(|s| {
             s.kind == SampleKind::TwoLayer
-                && calibration
-                    .for_stack([s.stack.n1, s.stack.n2, s.stack.n3])
-                    .is_err()
+                && !calibration.holds_stack([s.stack.n1, s.stack.n2, s.stack.n3])
         })
         .map(|s| s.id.clone())
         .collect();

@@ -224,6 +224,47 @@ fn line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     Some((mk - beta * mg, beta))
 }
 
+/// The shading a measured chart's patches carry: how far its print's
+/// lightness is off the skin's along the grey axis (0 = calibrated
+/// lightness), and its linear dependence on the measured pigments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShadingFigures {
+    /// Patches used.
+    pub patches: usize,
+    /// Mean and RMS of `k`, density units.
+    pub mean: f64,
+    pub rms: f64,
+    /// `k ≈ intercept + melanin c_m + hemoglobin c_h`, least squares.
+    pub model: [f64; 3],
+    /// RMS residual of that model.
+    pub model_rmse: f64,
+}
+
+/// [`ShadingFigures`] of the patches with finite `(c_m, c_h, k)`; `None`
+/// with fewer than 4. The three-coefficient least squares is solved by
+/// nalgebra's SVD: smaller than setting up a linfa dataset.
+pub fn shading_figures(c_m: &[f64], c_h: &[f64], k: &[f64]) -> Option<ShadingFigures> {
+    let rows: Vec<[f64; 3]> = (0..k.len().min(c_m.len()).min(c_h.len()))
+        .map(|i| [c_m[i], c_h[i], k[i]])
+        .filter(|r| r.iter().all(|v| v.is_finite()))
+        .collect();
+    let n = rows.len();
+    if n < 4 {
+        return None;
+    }
+    let a = nalgebra::DMatrix::from_fn(n, 3, |i, j| if j == 0 { 1.0 } else { rows[i][j - 1] });
+    let b = nalgebra::DVector::from_iterator(n, rows.iter().map(|r| r[2]));
+    let x = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
+    let residual = &a * &x - &b;
+    Some(ShadingFigures {
+        patches: n,
+        mean: b.mean(),
+        rms: (b.norm_squared() / n as f64).sqrt(),
+        model: [x[0], x[1], x[2]],
+        model_rmse: (residual.norm_squared() / n as f64).sqrt(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,52 +317,6 @@ mod tests {
         let e = fit_grey_balance(&[chart([0.0, 0.0], g0), other]).unwrap_err();
         assert!(e.contains("other melanin levels"), "{e}");
     }
-}
-
-/// The shading a measured chart's patches carry: how far its print's
-/// lightness is off the skin's along the grey axis (0 = calibrated
-/// lightness), and its linear dependence on the measured pigments.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ShadingFigures {
-    /// Patches used.
-    pub patches: usize,
-    /// Mean and RMS of `k`, density units.
-    pub mean: f64,
-    pub rms: f64,
-    /// `k ≈ intercept + melanin c_m + hemoglobin c_h`, least squares.
-    pub model: [f64; 3],
-    /// RMS residual of that model.
-    pub model_rmse: f64,
-}
-
-/// [`ShadingFigures`] of the patches with finite `(c_m, c_h, k)`; `None`
-/// with fewer than 4. The three-coefficient least squares is solved by
-/// nalgebra's SVD: smaller than setting up a linfa dataset.
-pub fn shading_figures(c_m: &[f64], c_h: &[f64], k: &[f64]) -> Option<ShadingFigures> {
-    let rows: Vec<[f64; 3]> = (0..k.len().min(c_m.len()).min(c_h.len()))
-        .map(|i| [c_m[i], c_h[i], k[i]])
-        .filter(|r| r.iter().all(|v| v.is_finite()))
-        .collect();
-    let n = rows.len();
-    if n < 4 {
-        return None;
-    }
-    let a = nalgebra::DMatrix::from_fn(n, 3, |i, j| if j == 0 { 1.0 } else { rows[i][j - 1] });
-    let b = nalgebra::DVector::from_iterator(n, rows.iter().map(|r| r[2]));
-    let x = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
-    let residual = &a * &x - &b;
-    Some(ShadingFigures {
-        patches: n,
-        mean: b.mean(),
-        rms: (b.norm_squared() / n as f64).sqrt(),
-        model: [x[0], x[1], x[2]],
-        model_rmse: (residual.norm_squared() / n as f64).sqrt(),
-    })
-}
-
-#[cfg(test)]
-mod shading_tests {
-    use super::*;
 
     #[test]
     fn a_linear_shading_is_recovered() {
