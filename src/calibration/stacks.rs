@@ -76,7 +76,7 @@ impl Calibration {
         let Some(s) = self.stacks.iter().find(|s| same_clear(&s.stack, clear)) else {
             let held: Vec<String> = self.stacks_held().iter().map(clear_label).collect();
             return Err(invalid(format!(
-                "{} holds no models for clear stack {},{},{} (n1,n2,n3); it holds {}: print and fit a chart with that stack (`skincal target --clear-series`) and publish it with the others",
+                "{} holds no models for clear stack {},{},{} (n1,n2,n3); it holds {}: print and fit a chart with that stack (`skincal target --clear N1,N2,N3`) and publish it with the others",
                 self.id(),
                 clear[0],
                 clear[1],
