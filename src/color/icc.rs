@@ -268,9 +268,12 @@ mod tests {
     #[test]
     fn matches_a_direct_littlecms_transform() {
         let Some(path) = installed_cmyk_profile() else {
+            // CI sets SKINCAL_REQUIRE_ALL=1: there a missing profile fails
+            // the test, as a missing tool fails the integration tests
+            // (tests/it/common.rs `missing_tool`); unset, empty or 0 is off.
             let why = "no CMYK ICC profile installed (apt-get install libgs-common)";
-            // CI sets SKINCAL_REQUIRE_ALL=1: there a missing tool fails the test.
-            assert!(std::env::var_os("SKINCAL_REQUIRE_ALL").is_none(), "{why}");
+            let required = std::env::var("SKINCAL_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0");
+            assert!(!required, "SKINCAL_REQUIRE_ALL is set and {why}");
             eprintln!("SKIPPED: {why}");
             return;
         };

@@ -174,6 +174,7 @@ fn read_bilevel(path: &Path, width: usize, height: usize) -> Result<Vec<u8>, Sim
 }
 
 /// The noise-free print as camera RGB relative to a perfect white, on the grid.
+#[derive(Clone)]
 pub struct PrintImage {
     /// Grid width, cells.
     pub width: usize,
@@ -868,6 +869,13 @@ pub fn print_and_photograph(
     planes: &LayerPlanes,
     options: &PrintPhotoOptions,
 ) -> PrintPhoto {
+    photograph(manifest, print(manifest, planes, options), options)
+}
+
+/// Photographs `printed`, the [`print`] of `manifest` with the same
+/// `options`: one print can be photographed many times (other placements,
+/// another camera noise), as a real print is.
+pub fn photograph(manifest: &Manifest, mut printed: PrintImage, options: &PrintPhotoOptions) -> PrintPhoto {
     let cam = &options.camera;
     let frame = (cam.width, cam.height);
     let h = Homography::place(
@@ -884,7 +892,6 @@ pub fn print_and_photograph(
     let [u0, v0] = h.apply(cx, cy);
     let [u1, v1] = h.apply(cx + 1.0, cy);
     let mm_per_px = 1.0 / (u1 - u0).hypot(v1 - v0);
-    let mut printed = print(manifest, planes, options);
     // The truth: each patch's inner 60 % as printed, before the camera.
     let patch_means: Vec<[f64; 3]> = manifest
         .patches

@@ -101,7 +101,7 @@ pub fn read_index(dir: &Path, name: &str) -> Result<Index, CalibrationError> {
 /// Writes `NAME/index.json` atomically.
 pub fn write_index(dir: &Path, index: &Index) -> Result<(), CalibrationError> {
     let bytes = serde_json::to_vec_pretty(index).expect("an index serialises");
-    safe_fs::replace(dir, INDEX_FILE, &bytes)
+    safe_fs::replace(dir, INDEX_FILE, &bytes, "index-temp-written")
 }
 
 /// The index the version files call for, and what differs from the one on

@@ -15,6 +15,7 @@
 //!   name directory checked to be a real directory inside the registry
 //!   ([`safe_fs`]), and stray ones are removed.
 
+pub mod hold;
 pub mod index;
 pub mod lock;
 pub mod names;
@@ -95,6 +96,7 @@ pub fn publish(
     let root = safe_fs::registry_root(registry)?;
     let dir = safe_fs::name_dir(&root, name)?;
     let _lock = lock::Lock::acquire(dir.join(".lock"), LOCK_WAIT)?;
+    hold::reached("locked");
     // Under the lock no temporary file belongs to a running publish.
     let mut repairs: Vec<String> = safe_fs::remove_stray_temps(&dir)
         .into_iter()
@@ -103,12 +105,14 @@ pub fn publish(
     let reconciled = index::reconcile(&dir, name, index::Depth::Unlisted)?;
     repairs.extend(reconciled.changes);
     let mut index = reconciled.index;
+    hold::reached("reconciled");
     let next = versions(&dir)?.last().copied().unwrap_or(0) + 1;
     calibration.calibration = name.to_string();
     calibration.version = next;
     calibration.created = crate::io::utc_timestamp();
     let bytes = calibration.seal();
-    let file = safe_fs::write_new(&dir, &version_file(next), &bytes)?;
+    let file = safe_fs::write_new(&dir, &version_file(next), &bytes, "version-temp-written")?;
+    hold::reached("version-linked");
     index.versions.push(IndexEntry::of(&calibration));
     if let Err(e) = index::write_index(&dir, &index) {
         // The version file alone would be repaired by the next publish, but a
@@ -116,6 +120,7 @@ pub fn publish(
         let _ = fs::remove_file(&file);
         return Err(e);
     }
+    hold::reached("indexed");
     Ok(Published {
         file,
         calibration,

@@ -135,9 +135,16 @@ fn write_temp(dir: &Path, target: &str, bytes: &[u8]) -> std::io::Result<PathBuf
 /// Writes `dir/name` as a new file: fails (and writes nothing) if `name`
 /// exists in any form, a planted link included. The file appears complete
 /// or not at all (written under a temporary name, then hard-linked).
-pub fn write_new(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, CalibrationError> {
+/// `hold` names the [`super::hold`] point between the two.
+pub fn write_new(
+    dir: &Path,
+    name: &str,
+    bytes: &[u8],
+    hold: &str,
+) -> Result<PathBuf, CalibrationError> {
     let target = dir.join(name);
     let temp = write_temp(dir, name, bytes).map_err(|e| write_err(&target, e))?;
+    super::hold::reached(hold);
     // link(2) never follows or replaces an existing target.
     let linked = fs::hard_link(&temp, &target);
     let _ = fs::remove_file(&temp);
@@ -148,9 +155,16 @@ pub fn write_new(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, Calibr
 
 /// Replaces `dir/name` atomically: readers see the old or the new content.
 /// A link of that name is replaced itself (rename(2) does not follow it).
-pub fn replace(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), CalibrationError> {
+/// `hold` names the [`super::hold`] point between writing and renaming.
+pub fn replace(
+    dir: &Path,
+    name: &str,
+    bytes: &[u8],
+    hold: &str,
+) -> Result<(), CalibrationError> {
     let target = dir.join(name);
     let temp = write_temp(dir, name, bytes).map_err(|e| write_err(&target, e))?;
+    super::hold::reached(hold);
     if let Err(e) = fs::rename(&temp, &target) {
         let _ = fs::remove_file(&temp);
         return Err(write_err(&target, e));
@@ -223,10 +237,10 @@ mod tests {
         let outside = d.join("outside");
         fs::write(&outside, b"keep").unwrap();
         symlink(&outside, d.join("v0001.json")).unwrap();
-        assert!(write_new(d, "v0001.json", b"new").is_err());
+        assert!(write_new(d, "v0001.json", b"new", "test").is_err());
         assert_eq!(fs::read(&outside).unwrap(), b"keep");
         symlink(&outside, d.join("index.json")).unwrap();
-        replace(d, "index.json", b"{}").unwrap();
+        replace(d, "index.json", b"{}", "test").unwrap();
         assert_eq!(fs::read(&outside).unwrap(), b"keep");
         assert_eq!(fs::read(d.join("index.json")).unwrap(), b"{}");
         assert!(!is_link(&d.join("index.json")));
