@@ -4,7 +4,7 @@
 //! inputs and over-long or input-quoting messages, per loader and in all. Exit code 1 when
 //! any of those is not 0.
 
-#[path = "../tests/support/fuzz.rs"]
+#[path = "../tests/it/fuzz_support.rs"]
 mod fuzz;
 
 use std::time::Instant;

@@ -2,7 +2,7 @@
 //! the virtual printer is written, LittleCMS, skincal's own converter and
 //! ArgyllCMS read it, and bad input is refused with nothing written.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 

@@ -1,7 +1,7 @@
 //! `skincal camera`: the camera characterised from a photographed colour
 //! checker, end to end through the command line.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

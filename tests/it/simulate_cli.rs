@@ -2,7 +2,7 @@
 //! truth, determinism, bad manifests; the spectral skin separated by the
 //! foundation's commands.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
@@ -20,9 +20,15 @@ fn codes(p: &Path) -> (usize, usize, Vec<u16>) {
 #[test]
 fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
     let dir = tempfile::tempdir().unwrap();
-    let chart = make_target(dir.path(), "180,300");
-    let run = |seed: &str, size: &str, out: &Path| {
-        print_photo(&chart, out, &["--camera-size", size, "--seed", seed])
+    // Determinism on a small chart (8 x 8 levels): the same seed gives the
+    // same files, another seed other files.
+    let small = common::make_target_with(
+        &dir.path().join("small"),
+        "180,300",
+        &["--spec", path(&common::small_spec(dir.path(), 8))],
+    );
+    let shoot = |chart: &Path, seed: &str, size: &str, out: &Path| {
+        print_photo(chart, out, &["--camera-size", size, "--seed", seed])
     };
     let (a, b, c, d) = (
         dir.path().join("a"),
@@ -30,9 +36,9 @@ fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
         dir.path().join("c"),
         dir.path().join("d"),
     );
-    run("5", "400x300", &b);
-    run("5", "400x300", &c);
-    run("6", "400x300", &d);
+    shoot(&small, "5", "400x300", &b);
+    shoot(&small, "5", "400x300", &c);
+    shoot(&small, "6", "400x300", &d);
     for f in ["chart.tiff", "white.tiff", "dark.tiff"] {
         assert_eq!(
             std::fs::read(b.join(f)).unwrap(),
@@ -45,6 +51,9 @@ fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
         std::fs::read(d.join("chart.tiff")).unwrap()
     );
 
+    // Flat-field accuracy on the default chart (900 patches).
+    let chart = common::chart_180().join("chart");
+    let run = |seed: &str, size: &str, out: &Path| shoot(&chart, seed, size, out);
     run("5", "1600x1200", &a);
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("truth.json")).unwrap()).unwrap();
@@ -88,7 +97,8 @@ fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
 #[test]
 fn bad_manifests_name_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let chart = make_target(dir.path(), "180,300");
+    let spec = common::small_spec(dir.path(), 6);
+    let chart = common::make_target_with(dir.path(), "180,300", &["--spec", path(&spec)]);
     let manifest = chart.join("manifest.json");
     let out = dir.path().join("photo");
     let args = |m: &Path| {
@@ -215,8 +225,7 @@ fn simulated_skin_separates_into_maps_that_follow_the_truth() {
 #[test]
 fn more_clear_layers_blur_the_lower_layer_with_a_small_optical_dot_gain() {
     use skincal::sim::print_photo::{PrintPhotoOptions, print, read_manifest, read_planes};
-    let dir = tempfile::tempdir().unwrap();
-    let chart = make_target(dir.path(), "180,300");
+    let chart = common::chart_180().join("chart");
     let manifest = read_manifest(&chart.join("manifest.json")).unwrap();
     let planes = read_planes(&manifest, &chart).unwrap();
     let mut options = PrintPhotoOptions::default();
@@ -369,7 +378,7 @@ fn corrupted_manifests_are_refused_naming_the_field() {
 #[test]
 fn a_print_photo_too_large_for_memory_is_refused_up_front() {
     let dir = tempfile::tempdir().unwrap();
-    let chart = common::make_target(dir.path(), "90,150");
+    let chart = common::chart_90().join("chart");
     let out = dir.path().join("photo");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
         .env("SKINCAL_MEMORY_LIMIT_MB", "500")
@@ -410,17 +419,10 @@ fn the_print_does_not_depend_on_the_camera_that_photographs_it() {
     // The same chart photographed at 2400 x 1800 and at 4800 x 3600, each
     // pixel coarser than the printer's 0.05 mm grid in the first and about
     // as fine in the second (the chart fills 30 % of the frame): the
-    // flat-fielded patch means agree within 0.002 in every channel. On the
-    // virtual lab's first edition, whose print grid followed the camera,
-    // the default chart read up to 0.0128 apart.
+    // flat-fielded patch means agree within 0.002 in every channel (a print
+    // grid that followed the camera would fail this).
     let dir = tempfile::tempdir().unwrap();
-    let spec = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("patches/skin-30x30.toml"),
-    )
-    .unwrap()
-    .replace("count = 30", "count = 8");
-    let spec_path = dir.path().join("small.toml");
-    std::fs::write(&spec_path, spec).unwrap();
+    let spec_path = common::small_spec(dir.path(), 8);
     let basis = common::write_basis(dir.path());
     let chart = dir.path().join("chart");
     let o = skincal(&[

@@ -2,16 +2,13 @@
 //! other tools read, that every summary figure is recomputable from
 //! loo.parquet, that models reload, and the error cases.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
 use common::{assert_user_error, path, skincal, stderr};
 use polars::prelude::*;
 
-fn measured_chart(dir: &Path) -> PathBuf {
-    common::measured_chart(dir, "5")
-}
 
 fn read_parquet(p: &Path) -> DataFrame {
     ParquetReader::new(std::fs::File::open(p).unwrap())
@@ -64,7 +61,7 @@ const ALL_METHODS: [&str; 6] = [
 #[test]
 fn fit_writes_figures_anyone_can_recompute() {
     let dir = tempfile::tempdir().unwrap();
-    let meas = measured_chart(dir.path());
+    let meas = common::measured().join("meas");
     let fit = dir.path().join("fit");
     // Leave-one-out with all methods; a short network schedule keeps the test quick
     // (the full 30 epochs are the benchmark's).
@@ -156,7 +153,7 @@ fn fit_writes_figures_anyone_can_recompute() {
 #[test]
 fn k_fold_and_methods_subset() {
     let dir = tempfile::tempdir().unwrap();
-    let meas = measured_chart(dir.path());
+    let meas = common::measured().join("meas");
     let fit = dir.path().join("fit");
     let o = skincal(&[
         "fit",
@@ -255,7 +252,7 @@ fn bad_tables_and_arguments_are_user_errors() {
 #[test]
 fn corrupted_parquet_never_ends_in_a_panic_report() {
     let dir = tempfile::tempdir().unwrap();
-    let meas = measured_chart(dir.path());
+    let meas = common::measured().join("meas");
     let bytes = std::fs::read(meas.join("measurements.parquet")).unwrap();
     let mut state = 2026u64;
     let mut next = |n: usize| {
@@ -302,7 +299,7 @@ fn corrupted_parquet_never_ends_in_a_panic_report() {
 #[test]
 fn grey_balance_refuses_charts_that_cannot_fit_it() {
     let dir = tempfile::tempdir().unwrap();
-    let meas = measured_chart(dir.path());
+    let meas = common::measured().join("meas");
     let out = dir.path().join("grey-balance.json");
     let o = skincal(&["grey-balance", path(&meas), path(&meas), "-o", path(&out)]);
     common::assert_user_error(&o, "print at least two different", &out);

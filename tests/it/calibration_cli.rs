@@ -2,25 +2,22 @@
 //! round trip, tamper detection, versioning under concurrency, bad names and
 //! registries, and rendering a skin photo that the virtual lab can print.
 
-mod common;
+use crate::common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use common::{assert_user_error, measured_chart, path, print_photo, skincal, stderr};
+use common::{assert_user_error, path, print_photo, skincal, stderr};
 use skincal::calibration::Calibration;
 use skincal::fit::{FittedModel, PatchInputs};
 
 /// One measured and fitted virtual-lab chart shared by the tests of this file.
 fn fitted() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let d = dir.path();
-        measured_chart(d, "3");
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    common::fixture(&CELL, "fitted", |d| {
         let o = skincal(&[
             "fit",
-            path(&d.join("meas")),
+            path(&common::measured().join("meas")),
             "--methods",
             "lut,regression,mlp",
             "--epochs",
@@ -29,9 +26,7 @@ fn fitted() -> &'static Path {
             path(&d.join("fit")),
         ]);
         assert!(o.status.success(), "{}", stderr(&o));
-        dir
     })
-    .path()
 }
 
 fn publish(registry: &Path, name: &str, extra: &[&str]) -> std::process::Output {
@@ -266,7 +261,13 @@ fn two_publishes_at_once_get_two_versions() {
 }
 
 fn spawn_publish(reg: &Path, name: &str) -> std::process::Child {
+    spawn_publish_held(reg, name, "SKINCAL_UNUSED", "")
+}
+
+/// As [`spawn_publish`], with the environment variable `key` set to `value`.
+fn spawn_publish_held(reg: &Path, name: &str, key: &str, value: &str) -> std::process::Child {
     std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+        .env(key, value)
         .args([
             "publish",
             path(&fitted().join("fit")),
@@ -324,21 +325,19 @@ fn sixteen_publishes_at_once_get_distinct_versions_round_after_round() {
     }
 }
 
-/// Publishes killed (SIGKILL) at seeded random moments: the next publish is
-/// never blocked, no published version is lost or overwritten, and one
-/// `verify --repair` (or the next publish) leaves a registry that verifies.
+/// Publishes killed (SIGKILL) at each point a crash can stop one
+/// (`skincal::calibration::registry::hold`: lock held, version file half
+/// written, linked but not indexed, index half written, indexed with the
+/// lock still held), each twice: the next publish is never blocked, no
+/// published version is lost or overwritten, and one `verify --repair` (or
+/// the next publish) leaves a registry that verifies.
 #[test]
 fn killed_publishes_never_leave_the_registry_unverifiable() {
-    use rand::{Rng, SeedableRng};
+    use skincal::calibration::registry::hold::{HOLD_ENV, HOLD_POINTS};
+    use std::io::BufRead;
     let dir = tempfile::tempdir().unwrap();
     let reg = dir.path().join("reg");
-    // How long one publish takes here (the shared fit made first), to
-    // spread the kills over it.
-    fitted();
-    let started = std::time::Instant::now();
     assert!(publish(&reg, "killed", &[]).status.success());
-    let span_ms = started.elapsed().as_millis().max(20) as u64;
-    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(40);
     let mut published: std::collections::BTreeMap<u64, String> = Default::default();
     let checksum_of = |v: u64| {
         Calibration::load(&reg.join(format!("killed/v{v:04}.json")))
@@ -346,41 +345,38 @@ fn killed_publishes_never_leave_the_registry_unverifiable() {
             .checksum
     };
     published.insert(1, checksum_of(1));
-    let mut killed = 0;
-    for round in 0..30 {
-        let mut child = spawn_publish(&reg, "killed");
-        std::thread::sleep(std::time::Duration::from_millis(
-            rng.gen_range(0..span_ms * 6 / 5),
-        ));
-        let _ = child.kill();
-        let o = child.wait_with_output().unwrap();
-        killed += usize::from(!o.status.success());
-        if o.status.success() {
-            let out = String::from_utf8_lossy(&o.stdout).into_owned();
-            let v: u64 = out
-                .split("killed@")
-                .nth(1)
-                .and_then(|r| r.split(' ').next())
-                .and_then(|v| v.parse().ok())
-                .unwrap_or_else(|| panic!("round {round}: {out}"));
-            published.insert(v, checksum_of(v));
+    let version_of = |o: &std::process::Output| -> u64 {
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        out.split("killed@")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no version in: {out}"))
+    };
+    for (round, point) in HOLD_POINTS.iter().chain(HOLD_POINTS.iter()).enumerate() {
+        let mut child = spawn_publish_held(&reg, "killed", HOLD_ENV, point);
+        // Wait for the publish to say it holds there; then kill it.
+        let mut said = String::new();
+        let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+        for line in lines.by_ref() {
+            let line = line.unwrap();
+            said.push_str(&line);
+            said.push('\n');
+            if line == format!("publish: holding at {point}") {
+                break;
+            }
         }
+        child.kill().unwrap();
+        let status = child.wait().unwrap();
+        assert!(
+            !status.success() && said.contains("holding at"),
+            "round {round}: the publish never held at {point}: {said}"
+        );
         if round % 3 == 2 {
             // The next publish after kills is not blocked, and repairs.
-            let t = std::time::Instant::now();
             let o = publish(&reg, "killed", &[]);
             assert!(o.status.success(), "round {round}: {}", stderr(&o));
-            assert!(t.elapsed().as_secs() < 20, "blocked by a dead lock");
-            let out = String::from_utf8_lossy(&o.stdout).into_owned();
-            let v: u64 = out
-                .split("killed@")
-                .nth(1)
-                .unwrap()
-                .split(' ')
-                .next()
-                .unwrap()
-                .parse()
-                .unwrap();
+            let v = version_of(&o);
             published.insert(v, checksum_of(v));
             let o = skincal(&["verify", path(&reg)]);
             assert!(
@@ -390,11 +386,6 @@ fn killed_publishes_never_leave_the_registry_unverifiable() {
             );
         }
     }
-    eprintln!("{killed} of 30 publishes killed before they finished (one takes {span_ms} ms here)");
-    assert!(
-        killed >= 10,
-        "too few publishes were interrupted to test anything"
-    );
     let o = skincal(&["verify", "--repair", path(&reg)]);
     assert!(o.status.success(), "{}", stderr(&o));
     eprintln!("{}", String::from_utf8_lossy(&o.stdout));
@@ -413,9 +404,10 @@ fn killed_publishes_never_leave_the_registry_unverifiable() {
     crash_states_are_repaired(&reg.join("killed"));
 }
 
-/// The states a kill can leave, made exactly (a random kill rarely lands in
-/// the microseconds between a version's link and its index): a version the
-/// index does not list, stray temporary files and a lock file nobody holds.
+/// The states a kill can leave, made by hand as well (beside the kills at
+/// each hold point, a leftover from another host or an older skincal): a
+/// version the index does not list, stray temporary files and a lock file
+/// nobody holds.
 fn crash_states_are_repaired(dir: &Path) {
     let reg = dir.parent().unwrap();
     let index_path = dir.join("index.json");
@@ -451,13 +443,11 @@ fn crash_states_are_repaired(dir: &Path) {
     std::fs::write(&index_path, serde_json::to_vec_pretty(&index).unwrap()).unwrap();
     std::fs::write(dir.join(".lock"), b"pid 4242\nhost gone\n").unwrap();
     std::fs::write(dir.join(".v0998.json.tmp-4242-1"), b"{").unwrap();
-    let t = std::time::Instant::now();
+    // A lock nobody holds blocks nobody: a publish waiting on a held lock
+    // gives up with an error (after 30 s), so success means it was not
+    // blocked — no clock needed.
     let o = publish(reg, "killed", &[]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        t.elapsed().as_secs() < 10,
-        "an abandoned lock file blocked the publish"
-    );
     assert!(stderr(&o).contains("repaired:"), "{}", stderr(&o));
     let o = skincal(&["verify", path(reg)]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -2,7 +2,7 @@
 //! its files, and the error cases (exit 2, a message that says what to fix,
 //! nothing written).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -1,33 +1,49 @@
 //! Registration of virtual-lab photos: the chart found at any rotation, the
 //! fiducials within a pixel of where the lab put them.
 
-mod common;
+use crate::common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
-use common::{load_photo, make_target, print_photo};
+use common::{load_photo, photo_options, photograph_print};
 use skincal::capture::radiometry::densities;
 use skincal::capture::registration::{luminance, register};
 
+/// The 90 x 150 dpi chart printed once and photographed at six rotations
+/// (`rotation-R/`, 1600x1200, 70 % fill) and pushed into two corners of the
+/// frame at 40 % and 30 % fill, rotated 8° (`corner/`, `far-corner/`).
+fn photos_90() -> &'static Path {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    common::fixture(&CELL, "registration-photos", |d| {
+        let mut shots: Vec<_> = ROTATIONS
+            .iter()
+            .map(|r| {
+                let options = photo_options((1600, 1200), r.parse().unwrap(), 0.7);
+                (d.join(format!("rotation-{r}")), options)
+            })
+            .collect();
+        for (name, offset, fill) in CORNERS {
+            let mut options = photo_options((1600, 1200), 8.0, fill);
+            options.placement.offset = offset;
+            shots.push((d.join(name), options));
+        }
+        photograph_print(&common::chart_90().join("chart"), &shots);
+    })
+}
+
+const ROTATIONS: [&str; 6] = ["0", "90", "180", "270", "17", "-133"];
+const CORNERS: [(&str, [f64; 2], f64); 2] = [
+    ("corner", [-0.42, -0.27], 0.4),
+    ("far-corner", [0.4, 0.3], 0.3),
+];
+
 #[test]
 fn finds_the_chart_at_any_rotation_within_a_pixel() {
-    let dir = tempfile::tempdir().unwrap();
-    let chart = make_target(dir.path(), "90,150");
+    let chart = common::chart_90().join("chart");
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
-    for rotation in ["0", "90", "180", "270", "17", "-133"] {
-        let photos = dir.path().join(format!("photo{rotation}"));
-        print_photo(
-            &chart,
-            &photos,
-            &[
-                "--camera-size",
-                "1600x1200",
-                "--rotation",
-                rotation,
-                "--fill",
-                "0.7",
-            ],
-        );
+    for rotation in ROTATIONS {
+        let photos = photos_90().join(format!("rotation-{rotation}"));
         let reg = register_photo(&photos, &manifest)
             .unwrap_or_else(|e| panic!("rotation {rotation}: {e}"));
         let truth = truth(&photos);
@@ -79,28 +95,10 @@ fn finds_the_chart_at_any_rotation_within_a_pixel() {
 /// masked, and used to count as bright), and one at 30 % fill.
 #[test]
 fn a_chart_in_a_corner_of_the_frame_registers() {
-    let dir = tempfile::tempdir().unwrap();
-    let chart = make_target(dir.path(), "90,150");
+    let chart = common::chart_90().join("chart");
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
-    for (name, offset, fill) in [
-        ("corner", "-0.42,-0.27", "0.4"),
-        ("far-corner", "0.4,0.3", "0.3"),
-    ] {
-        let photos = dir.path().join(name);
-        print_photo(
-            &chart,
-            &photos,
-            &[
-                "--camera-size",
-                "1600x1200",
-                "--rotation",
-                "8",
-                "--fill",
-                fill,
-                "--offset",
-                offset,
-            ],
-        );
+    for (name, _, _) in CORNERS {
+        let photos = photos_90().join(name);
         let reg = register_photo(&photos, &manifest).unwrap_or_else(|e| panic!("{name}: {e}"));
         let worst = reg.residuals_px.iter().copied().fold(0.0, f64::max);
         assert!(worst < 1.0, "{name}: fiducial residual {worst}");
@@ -139,8 +137,7 @@ fn masked_holes_take_their_neighbours_value() {
 
 #[test]
 fn a_photo_without_a_chart_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let chart = make_target(dir.path(), "60,100");
+    let chart = common::chart_90().join("chart");
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     let blank = vec![0.8f32; 400 * 300];
     assert!(register(&blank, 400, 300, &manifest.fiducials).is_err());
@@ -160,29 +157,17 @@ fn truth(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap()
 }
 
-/// Registers and reads a virtual-lab photo of a 180 x 300 dpi chart; returns
-/// the readings, the truth and the raw photo pieces for tampering.
+/// Registers and reads the shared photo of the 180 x 300 dpi chart
+/// ([`common::photo_180`]`(1)`: 1600x1200, rotated 17°, 70 % fill) after
+/// `tamper` edits it in memory; returns the readings and the truth.
 fn photograph_and_read(
-    dir: &Path,
     tamper: impl Fn(&mut skincal::capture::RgbImage, &serde_json::Value),
 ) -> (
     Vec<skincal::capture::patches::PatchReading>,
     serde_json::Value,
 ) {
-    let chart = make_target(dir, "180,300");
-    let photos = dir.join("photos");
-    print_photo(
-        &chart,
-        &photos,
-        &[
-            "--camera-size",
-            "1600x1200",
-            "--rotation",
-            "17",
-            "--fill",
-            "0.7",
-        ],
-    );
+    let chart = common::chart_180().join("chart");
+    let photos = common::photo_180(1);
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     let truth = truth(&photos);
     let (mut image, r) = load_photo(&photos);
@@ -210,8 +195,7 @@ fn photograph_and_read(
 
 #[test]
 fn patch_means_match_the_lab_truth_and_clean_patches_are_not_flagged() {
-    let dir = tempfile::tempdir().unwrap();
-    let (readings, truth) = photograph_and_read(dir.path(), |_, _| {});
+    let (readings, truth) = photograph_and_read(|_, _| {});
     assert_eq!(readings.len(), 900);
     // The arithmetic mean is compared: the print's truth is an area mean, and
     // where the camera resolves the halftone dots the pixel distribution is
@@ -244,12 +228,10 @@ fn patch_means_match_the_lab_truth_and_clean_patches_are_not_flagged() {
 
 #[test]
 fn dust_over_a_few_patches_flags_those_patches() {
-    let dir = tempfile::tempdir().unwrap();
     // A dark dust speck over the centre of the three darkest patches and of
     // three mid-tones (chosen from the lab's truth by mean linear RGB).
     let dusty: Vec<usize> = {
-        let probe = tempfile::tempdir().unwrap();
-        let (_, truth) = photograph_and_read(probe.path(), |_, _| {});
+        let (_, truth) = photograph_and_read(|_, _| {});
         let mut by_level: Vec<(f64, usize)> = truth["patches"]
             .as_array()
             .unwrap()
@@ -268,7 +250,7 @@ fn dust_over_a_few_patches_flags_those_patches() {
             .map(|&k| by_level[k].1)
             .collect()
     };
-    let (readings, _) = photograph_and_read(dir.path(), |image, truth| {
+    let (readings, _) = photograph_and_read(|image, truth| {
         let w = image.width;
         let skincal::capture::Samples::U16 { data, .. } = &mut image.samples else {
             unreachable!()

@@ -2,12 +2,12 @@
 //! chart, its fit and a published calibration. `cargo test` builds the
 //! examples before it runs the tests.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{measured_chart, path, skincal, stderr};
+use common::{path, skincal, stderr};
 
 /// `target/<profile>/examples/<name>`, beside the skincal binary.
 fn example(name: &str) -> PathBuf {
@@ -25,7 +25,7 @@ fn example(name: &str) -> PathBuf {
 fn the_examples_read_a_measurement_table_and_a_published_calibration() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let meas = measured_chart(d, "5");
+    let meas = common::measured().join("meas");
     let o = skincal(&[
         "fit",
         path(&meas),

@@ -1,7 +1,7 @@
 //! Whole commands through the `skincal` binary: results, `--help`, and every
 //! user error (exit code 2, a message that says what to fix, no output file).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

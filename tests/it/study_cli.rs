@@ -2,30 +2,28 @@
 //! sheet, the virtual lab's objective measures, the evaluation of filled
 //! sheets, and sheets with mistakes refused with their lines named.
 
-mod common;
+use crate::common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use common::{assert_user_error, measured_chart, path, skincal, stderr};
+use common::{assert_user_error, path, skincal, stderr};
 use serde_json::Value;
 
 /// A published calibration, a synthetic skin photo and a small study of
 /// them (n2, n3 in {2, 6}, with the virtual lab), shared by the tests.
 fn studied() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let d = dir.path();
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    common::fixture(&CELL, "studied", |d| {
         let run = |args: &[&str]| {
             let o = skincal(args);
             assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         };
-        measured_chart(d, "7");
+        let meas = common::measured().join("meas");
         let (fit, reg, skin) = (d.join("fit"), d.join("reg"), d.join("skin"));
         run(&[
             "fit",
-            path(&d.join("meas")),
+            path(&meas),
             "--methods",
             "lut,regression",
             "-o",
@@ -63,9 +61,7 @@ fn studied() -> &'static Path {
             "-o",
             path(&d.join("study")),
         ]);
-        dir
     })
-    .path()
 }
 
 fn study() -> Value {

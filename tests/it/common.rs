@@ -1,8 +1,9 @@
-//! Helpers shared by the command-line tests. Each test crate uses a subset.
+//! Helpers and shared fixtures of the integration tests.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::OnceLock;
 
 use skincal::pigment::BasisFile;
 
@@ -50,6 +51,7 @@ pub fn make_target(dir: &Path, dpi: &str) -> PathBuf {
 
 /// As [`make_target`], with `extra` `skincal target` arguments.
 pub fn make_target_with(dir: &Path, dpi: &str, extra: &[&str]) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
     let basis = write_basis(dir);
     let chart = dir.join("chart");
     let mut args = vec!["target", "--basis", path(&basis), "--dpi", dpi];
@@ -71,6 +73,39 @@ pub fn print_photo(chart: &Path, out: &Path, args: &[&str]) {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// What `simulate print-photo --camera-size WxH --rotation R --fill F`
+/// sets (the virtual lab's default printer and industrial camera, seed 1).
+pub fn photo_options(
+    (width, height): (usize, usize),
+    rotation_deg: f64,
+    fill: f64,
+) -> skincal::sim::print_photo::PrintPhotoOptions {
+    let mut o = skincal::sim::print_photo::PrintPhotoOptions::default();
+    (o.camera.width, o.camera.height) = (width, height);
+    o.placement.rotation_deg = rotation_deg;
+    o.placement.fill = fill;
+    o
+}
+
+/// Prints the chart in `chart` once and photographs that one print once
+/// per `(dir, options)` into `dir`, writing what `simulate print-photo`
+/// writes (the same library calls). Each shot's options may differ from
+/// the first only in the camera's frame, placement and noise seed: the
+/// print is made with the first's printer, seed and camera bands.
+pub fn photograph_print(chart: &Path, shots: &[(PathBuf, skincal::sim::print_photo::PrintPhotoOptions)]) {
+    use skincal::sim::photo_files::print_photo_files;
+    use skincal::sim::print_photo::{photograph, print, read_manifest, read_planes};
+    let manifest = read_manifest(&chart.join("manifest.json")).unwrap();
+    let planes = read_planes(&manifest, chart).unwrap();
+    let printed = print(&manifest, &planes, &shots[0].1);
+    for (dir, options) in shots {
+        assert_eq!(options.seed, shots[0].1.seed, "one print, one printer seed");
+        let photo = photograph(&manifest, printed.clone(), options);
+        let files = print_photo_files(dir, &photo, options.camera.exposure).unwrap();
+        skincal::io::write_all_atomic(&files).unwrap();
+    }
+}
+
 /// The `chart.tiff` of a print-photo directory and its radiometry (linear,
 /// the directory's white reference and dark frame).
 pub fn load_photo(dir: &Path) -> (skincal::capture::RgbImage, skincal::capture::Radiometry) {
@@ -80,6 +115,110 @@ pub fn load_photo(dir: &Path) -> (skincal::capture::RgbImage, skincal::capture::
     r.white = WhiteReference::Image(load("white.tiff"));
     r.dark = Some(load("dark.tiff"));
     (load("chart.tiff"), r)
+}
+
+/// The folder the shared fixtures are built in: `target/tmp/it-fixtures`
+/// (Cargo's scratch folder for integration tests, inside the build
+/// directory), emptied when a run first asks for it. A run leaves its one
+/// set of fixtures there (for a failed test's files to be looked at) and
+/// nothing in the system's temporary folder.
+pub fn fixture_root() -> &'static Path {
+    static ROOT: OnceLock<PathBuf> = OnceLock::new();
+    ROOT.get_or_init(|| {
+        let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("it-fixtures");
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(&root).unwrap();
+        root
+    })
+}
+
+/// The fixture `name`: built once per run by `build` in its own folder
+/// under [`fixture_root`], then shared, read-only, by every test that asks.
+pub fn fixture(cell: &'static OnceLock<PathBuf>, name: &str, build: impl FnOnce(&Path)) -> &'static Path {
+    cell.get_or_init(|| {
+        let dir = fixture_root().join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        build(&dir);
+        dir
+    })
+}
+
+/// A per-test scratch folder, removed when dropped (also when the test fails).
+pub fn scratch() -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix("skincal-it-")
+        .tempdir()
+        .unwrap()
+}
+
+/// Writes the default chart spec with `n` × `n` levels (same ranges,
+/// layout, stack, colour and screen) to `dir/spec-NxN.toml`: the small
+/// charts of the tests where 900 patches are not the point.
+pub fn small_spec(dir: &Path, n: usize) -> PathBuf {
+    use skincal::chart::spec::{ChartSpec, DEFAULT_SPEC_TOML};
+    let mut spec = ChartSpec::from_toml(DEFAULT_SPEC_TOML, "default").unwrap();
+    spec.levels.melanin.count = n;
+    spec.levels.hemoglobin.count = n;
+    let p = dir.join(format!("spec-{n}x{n}.toml"));
+    std::fs::write(&p, toml::to_string(&spec).unwrap()).unwrap();
+    p
+}
+
+/// The shared default chart (900 patches) at 180 x 300 dpi: `chart/` and
+/// its `basis.json`.
+pub fn chart_180() -> &'static Path {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    fixture(&CELL, "chart-180", |d| {
+        make_target(d, "180,300");
+    })
+}
+
+/// The shared default chart (900 patches) at 90 x 150 dpi: `chart/` and
+/// its `basis.json`.
+pub fn chart_90() -> &'static Path {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    fixture(&CELL, "chart-90", |d| {
+        make_target(d, "90,150");
+    })
+}
+
+/// The photo set of [`chart_180`] as `simulate print-photo --camera-size
+/// 1600x1200 --rotation 17 --fill 0.7 --seed SEED` takes it, for seed 1 or
+/// 2 (`photo-1/`, `photo-2/`: two prints, two photos). Built once per run.
+pub fn photo_180(seed: u64) -> PathBuf {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    assert!(seed == 1 || seed == 2, "photo_180 has seeds 1 and 2");
+    let d = fixture(&CELL, "photo-180", |d| {
+        let chart = chart_180().join("chart");
+        for seed in ["1", "2"] {
+            print_photo(
+                &chart,
+                &d.join(format!("photo-{seed}")),
+                &[
+                    "--camera-size",
+                    "1600x1200",
+                    "--rotation",
+                    "17",
+                    "--fill",
+                    "0.7",
+                    "--seed",
+                    seed,
+                ],
+            );
+        }
+    });
+    d.join(format!("photo-{seed}"))
+}
+
+/// The shared measured chart: [`chart_180`]'s photo [`photo_180`]`(1)`
+/// ingested into `meas/` (as `skincal ingest` with no options). Built once
+/// per run.
+pub fn measured() -> &'static Path {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    fixture(&CELL, "measured", |d| {
+        let chart = chart_180();
+        ingest(&chart.join("chart"), &chart.join("basis.json"), &photo_180(1), &d.join("meas"));
+    })
 }
 
 /// A 180 x 300 dpi default chart in `dir/chart`, photographed at 1600x1200
@@ -119,13 +258,12 @@ pub fn ingest(chart: &Path, basis: &Path, photo: &Path, meas: &Path) {
 }
 
 /// A test that needs a tool this machine lacks: skipped with a note, or —
-/// where `SKINCAL_REQUIRE_ALL` is set, as `.ci/run` sets it — failed, so a
-/// green CI cannot hide a test that never ran.
+/// where `SKINCAL_REQUIRE_ALL` is on (set to anything but empty or `0`, as
+/// `.ci/run` sets it to 1) — failed, so a green CI cannot hide a test that
+/// never ran. The ICC unit test in `src/color/icc.rs` reads it the same way.
 pub fn missing_tool(why: &str) {
-    assert!(
-        std::env::var_os("SKINCAL_REQUIRE_ALL").is_none(),
-        "SKINCAL_REQUIRE_ALL is set and {why}"
-    );
+    let required = std::env::var("SKINCAL_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0");
+    assert!(!required, "SKINCAL_REQUIRE_ALL is set and {why}");
     eprintln!("SKIPPED: {why}");
 }
 

@@ -3,7 +3,7 @@
 //! profile describes a fresh print of the same printer (and not another
 //! printer), and bad input is refused with nothing written.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -2,30 +2,28 @@
 //! summary.json, self-contained, each plot also as SVG, renders in headless
 //! Chromium (where installed), and bad input is refused.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use common::{assert_user_error, measured_chart, path, skincal, stderr};
+use common::{assert_user_error, path, skincal, stderr};
 use serde_json::Value;
 
 /// One measured, fitted and published chart with its report, shared by the tests.
 fn reported() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let d = dir.path();
-        measured_chart(d, "5");
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    common::fixture(&CELL, "reported", |d| {
+        let meas = common::measured().join("meas");
         let run = |args: &[&str]| {
             let o = skincal(args);
             assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         };
         run(&[
             "fit",
-            path(&d.join("meas")),
+            path(&meas),
             "--epochs",
             "2",
             "-o",
@@ -79,9 +77,7 @@ fn reported() -> &'static Path {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
-        dir
     })
-    .path()
 }
 
 fn html() -> String {
@@ -503,7 +499,7 @@ fn bad_input_is_refused_without_output() {
     assert_user_error(&o, "--registry", &out);
 
     // --target is the chart's manifest, as in ingest and publish.
-    let chart = reported().join("chart/manifest.json");
+    let chart = common::chart_180().join("chart/manifest.json");
     let fine = dir.path().join("with-target.html");
     let o = skincal(&[
         "report",

@@ -1,17 +1,25 @@
 //! `skincal ingest` on virtual-lab photos: outputs that other tools open,
 //! merging photos, the manual fallback, and the error cases.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use common::{assert_user_error, make_target, path, print_photo, skincal, stderr, write_basis};
+use common::{assert_user_error, path, print_photo, skincal, stderr, write_basis};
 
-/// A 180 x 300 dpi chart (or `levels` x `levels`) and its photo(s) in `dir`.
+/// The shared 180 x 300 dpi default chart and its photos with `seeds` (1, 2)
+/// at 1600x1200, rotated 17°, 70 % fill ([`common::photo_180`]).
+fn shared_chart_and_photos(seeds: &[u64]) -> (PathBuf, Vec<PathBuf>) {
+    let chart = common::chart_180().join("chart");
+    (chart, seeds.iter().map(|&s| common::photo_180(s)).collect())
+}
+
+/// A 180 x 300 dpi chart of `spec` and its photo(s) in `dir`, taken as
+/// [`shared_chart_and_photos`] takes them.
 fn chart_and_photo(
     dir: &Path,
     name: &str,
-    spec: Option<&str>,
+    spec: Option<&Path>,
     seeds: &[&str],
 ) -> (PathBuf, Vec<PathBuf>) {
     let basis = write_basis(dir);
@@ -25,10 +33,8 @@ fn chart_and_photo(
         "-o",
         path(&chart),
     ];
-    let spec_path = dir.join(format!("{name}.toml"));
-    if let Some(text) = spec {
-        std::fs::write(&spec_path, text).unwrap();
-        args.extend(["--spec", path(&spec_path)]);
+    if let Some(spec) = spec {
+        args.extend(["--spec", path(spec)]);
     }
     let o = skincal(&args);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -89,7 +95,7 @@ fn floats(df: &polars::prelude::DataFrame, name: &str) -> Vec<f64> {
 #[test]
 fn ingest_writes_tables_that_other_tools_read() {
     let dir = tempfile::tempdir().unwrap();
-    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1"]);
+    let (chart, photos) = shared_chart_and_photos(&[1]);
     let out = dir.path().join("meas");
     let o = ingest(&chart, &photos, &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -148,7 +154,7 @@ fn ingest_writes_tables_that_other_tools_read() {
 #[test]
 fn two_photos_merge_and_manual_corners_agree_with_detection() {
     let dir = tempfile::tempdir().unwrap();
-    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1", "2"]);
+    let (chart, photos) = shared_chart_and_photos(&[1, 2]);
     let out = dir.path().join("meas");
     let o = ingest(&chart, &photos, &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -221,7 +227,7 @@ fn two_photos_merge_and_manual_corners_agree_with_detection() {
 #[test]
 fn ingest_errors_are_user_errors() {
     let dir = tempfile::tempdir().unwrap();
-    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1"]);
+    let (chart, photos) = shared_chart_and_photos(&[1]);
     let out = dir.path().join("meas");
 
     // A photo with no chart in it: the white reference itself.
@@ -238,7 +244,7 @@ fn ingest_errors_are_user_errors() {
     );
 
     // The photo of another chart (20 x 20 levels) ingested against this manifest.
-    let other_spec = skincal::chart::spec::DEFAULT_SPEC_TOML.replace("count = 30", "count = 20");
+    let other_spec = common::small_spec(dir.path(), 20);
     let (_, other) = chart_and_photo(dir.path(), "other", Some(&other_spec), &["1"]);
     assert_user_error(&ingest(&chart, &other, &[], &out), "--corners", &out);
 
@@ -276,25 +282,25 @@ fn ingest_errors_are_user_errors() {
 fn flat_field_removes_uneven_light_between_corner_and_centre() {
     // The same chart photographed small, once at the frame centre and once
     // in a corner, where vignetting and the light gradient are strongest.
+    // One print (without the printer's defects), two photos of it
+    // (`simulate print-photo --camera-size 2000x1500 --fill 0.4 --rotation 3
+    // --offset X,Y --no-defects`).
     let dir = tempfile::tempdir().unwrap();
-    let chart = make_target(dir.path(), "180,300");
-    let shoot = |name: &str, offset: &str| {
-        let out = dir.path().join(name);
-        let args = [
-            "--camera-size",
-            "2000x1500",
-            "--fill",
-            "0.4",
-            "--rotation",
-            "3",
-            "--offset",
-            offset,
-            "--no-defects",
-        ];
-        print_photo(&chart, &out, &args);
-        out
+    let chart = common::chart_180().join("chart");
+    let (centre, corner) = (dir.path().join("centre"), dir.path().join("corner"));
+    let shot = |offset: [f64; 2]| {
+        let mut options = common::photo_options((2000, 1500), 3.0, 0.4);
+        options.placement.offset = offset;
+        options.printer.defects = skincal::sim::printer::PrinterDefects::none();
+        options
     };
-    let (centre, corner) = (shoot("centre", "0,0"), shoot("corner", "-0.36,-0.2"));
+    common::photograph_print(
+        &chart,
+        &[
+            (centre.clone(), shot([0.0, 0.0])),
+            (corner.clone(), shot([-0.36, -0.2])),
+        ],
+    );
     let read = |photo: &PathBuf, name: &str| {
         let out = dir.path().join(name);
         let o = ingest(&chart, std::slice::from_ref(photo), &[], &out);
@@ -323,7 +329,7 @@ fn flat_field_removes_uneven_light_between_corner_and_centre() {
 #[test]
 fn a_saturated_white_reference_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let (chart, photos) = chart_and_photo(dir.path(), "chart", None, &["1"]);
+    let (chart, photos) = shared_chart_and_photos(&[1]);
     let sat = dir.path().join("sat");
     std::fs::create_dir(&sat).unwrap();
     std::fs::copy(photos[0].join("chart.tiff"), sat.join("chart.tiff")).unwrap();
@@ -379,7 +385,7 @@ fn patches_are_read_in_the_light_domain_and_the_density_domain_reads_darker() {
     let dir = tempfile::tempdir().unwrap();
     // 6 x 6 levels at 180 x 300 dpi filling 70 % of a 1600 x 1200 frame:
     // about 0.04 mm a pixel against 0.14 x 0.085 mm dots.
-    let spec = skincal::chart::spec::DEFAULT_SPEC_TOML.replace("count = 30", "count = 6");
+    let spec = common::small_spec(dir.path(), 6);
     let (chart, photos) = chart_and_photo(dir.path(), "chart", Some(&spec), &["1"]);
     let out = dir.path().join("meas");
     let o = ingest(&chart, &photos, &[], &out);

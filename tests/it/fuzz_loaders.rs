@@ -1,13 +1,12 @@
-//! Every file loader under seeded mutation (`support/fuzz.rs`): a few
+//! Every file loader under seeded mutation (`fuzz_support.rs`): a few
 //! thousand mutated manifests, calibrations (resealed with a valid checksum
 //! and not), basis, closed-loop, ingest, summary and index files,
 //! measurement tables (CSV and Parquet), adjective pairs, rating sheets and
 //! PNG/JPEG/TIFF images. None may panic or hang, no refusal may quote a
-//! run of 300 characters of its input (or exceed 4000), and each known-bad edit (the hardening issue's
-//! reproducers) must be refused. The longer run is `cargo bench --bench fuzz`.
+//! run of 300 characters of its input (or exceed 4000), and each known-bad edit
+//! must be refused. The longer run is `cargo bench --bench fuzz`.
 
-#[path = "support/fuzz.rs"]
-mod fuzz;
+use crate::fuzz_support as fuzz;
 
 use std::sync::OnceLock;
 

@@ -2,7 +2,7 @@
 //! registration marks at any rotation, compared with its recorded
 //! original; the metric's floor (one print, two photos); bad inputs.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
@@ -101,21 +101,18 @@ fn finds_a_print_job_by_its_marks_at_any_rotation() {
     let job_dir = job.parent().unwrap();
     let manifest = Manifest::read(&job).unwrap();
     assert_eq!(manifest.fiducials.len(), 5);
-    for rotation in ["0", "90", "180", "17"] {
-        let photo = dir.path().join(format!("photo{rotation}"));
-        // Every photo has the lab's default perspective tilt (3 %).
-        print_photo(
-            job_dir,
-            &photo,
-            &[
-                "--camera-size",
-                "1200x900",
-                "--rotation",
-                rotation,
-                "--fill",
-                "0.7",
-            ],
-        );
+    // One print photographed at four rotations (`simulate print-photo
+    // --camera-size 1200x900 --rotation R --fill 0.7`); every photo has the
+    // lab's default perspective tilt (3 %).
+    const ROTATIONS: [&str; 4] = ["0", "90", "180", "17"];
+    let photo_of = |rotation: &str| dir.path().join(format!("photo{rotation}"));
+    let shots: Vec<_> = ROTATIONS
+        .iter()
+        .map(|r| (photo_of(r), common::photo_options((1200, 900), r.parse().unwrap(), 0.7)))
+        .collect();
+    common::photograph_print(job_dir, &shots);
+    for rotation in ROTATIONS {
+        let photo = photo_of(rotation);
         let out = dir.path().join(format!("cmp{rotation}"));
         let o = compare(&job, &photo, &out, &["--write-maps"]);
         assert!(o.status.success(), "rotation {rotation}: {}", stderr(&o));
@@ -269,7 +266,7 @@ fn refuses_what_it_cannot_compare() {
     );
 
     // A chart's manifest is not a print job.
-    let chart = common::make_target(dir.path(), "90,150");
+    let chart = common::chart_90().join("chart");
     let out = dir.path().join("out");
     let o = compare(&chart.join("manifest.json"), &photo, &out, &[]);
     assert_user_error(&o, "not a print job", &out);
