@@ -15,7 +15,9 @@ use skincal::fit::joint::JointInversion;
 use skincal::fit::lut::{Lut, LutIdw};
 use skincal::fit::mlp::Mlp;
 use skincal::fit::regression::Regression;
-use skincal::fit::{FitData, Folds, Layer, LayerData, Method, MethodName, PatchInputs, fit_data};
+use skincal::fit::{
+    AnyMethod, FitData, Folds, Layer, LayerData, MethodName, PatchInputs, fit_data,
+};
 
 /// 30 x 30 levels with a saturating ink response and noisy measurement.
 fn synthetic_chart() -> FitData {
@@ -98,7 +100,7 @@ fn main() {
     );
     let folds = Folds::leave_one_out(data.len());
 
-    let methods: Vec<Box<dyn Method>> = vec![
+    let methods: Vec<Box<dyn AnyMethod>> = vec![
         Box::new(Lut),
         Box::new(Regression::own()),
         Box::new(Mlp::default()),

@@ -8,10 +8,11 @@ use serde::{Deserialize, Serialize};
 
 use super::FitError;
 use super::data::{FitData, Layer, LayerData};
+use super::fitted::{AnyMethod, FittedModel};
 use super::folds::{Folds, Scheme};
 use super::joint::JointInversion;
 use super::lut::{Lut, LutIdw};
-use super::method::{CvPredictions, FittedModel, Method, MethodName};
+use super::method::{CvPredictions, MethodName};
 use super::mlp::{Mlp, MlpConfig, ValidationCurve};
 use super::regression::Regression;
 use crate::stats::{TTest, TTestKind, holm, percentile, t_test};
@@ -69,7 +70,7 @@ impl FitPlan {
         Ok(())
     }
 
-    fn method(&self, name: MethodName) -> Box<dyn Method + '_> {
+    fn method(&self, name: MethodName) -> Box<dyn AnyMethod + '_> {
         match name {
             MethodName::Lut => Box::new(Lut),
             MethodName::LutIdw => Box::new(self.idw),

@@ -42,9 +42,7 @@ use serde::{Deserialize, Serialize};
 use super::FitError;
 use super::data::{LayerData, PatchInputs};
 use super::folds::Folds;
-use super::method::{
-    CvPredictions, FittedModel, Method, MethodName, Predictor, Progress, per_fold_predictions,
-};
+use super::method::{CvPredictions, Method, MethodName, Predictor, Progress, per_fold_predictions};
 
 /// Ridge penalty on the forward model's non-constant terms, in squared ink
 /// units summed over patches. The chart's CMYK lie on a 2-D surface in the
@@ -312,15 +310,17 @@ impl JointInversion {
 }
 
 impl Method for JointInversion {
+    type Model = JointModel;
+
     fn name(&self) -> MethodName {
         MethodName::JointInversion
     }
 
-    fn fit(&self, data: &LayerData) -> Result<FittedModel, FitError> {
+    fn fit(&self, data: &LayerData) -> Result<JointModel, FitError> {
         self.check(data)?;
         let (own_curve, other_curve) = Self::curves(data)?;
         let solve = ForwardSolve::new(data, self.lambda)?;
-        Ok(FittedModel::JointInversion(JointModel {
+        Ok(JointModel {
             inversion: Inversion {
                 coefficients: coefficients_of(&solve.beta),
                 lambda: self.lambda,
@@ -328,7 +328,7 @@ impl Method for JointInversion {
                 other_curve,
             },
             forward: solve.leave_one_out_figures()?,
-        }))
+        })
     }
 
     /// Exact held-out predictions from one solve: per fold, the forward
@@ -363,6 +363,12 @@ impl JointModel {
     /// Predicted CMYK (0..1) of the own layer per input.
     pub fn predict(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
         self.inversion.predict(inputs)
+    }
+}
+
+impl Predictor for JointModel {
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
+        self.predict(inputs)
     }
 }
 
@@ -572,15 +578,15 @@ mod tests {
     /// The closed loop of these tests: each target `(c_m, c_h)` through both
     /// layers' models to CMYK, printed by the virtual printer, measured; the
     /// RMS error of the measured pigments against the targets.
-    fn closed_loop_rmse(mel: &FittedModel, hem: &FittedModel, targets: &[(f64, f64)]) -> f64 {
+    fn closed_loop_rmse<P: Predictor>(mel: &P, hem: &P, targets: &[(f64, f64)]) -> f64 {
         let mut sum = 0.0;
         for &(c_m, c_h) in targets {
             let (own_m, own_h) = colours(c_m, c_h);
-            let m = mel.predict(&[PatchInputs {
+            let m = mel.predict_cmyk(&[PatchInputs {
                 own: own_m,
                 other: own_h,
             }])[0];
-            let h = hem.predict(&[PatchInputs {
+            let h = hem.predict_cmyk(&[PatchInputs {
                 own: own_h,
                 other: own_m,
             }])[0];
@@ -615,10 +621,7 @@ mod tests {
     #[test]
     fn inverting_the_forward_model_recovers_the_printed_design() {
         let (mel, _) = chart(12, 0.0, 1);
-        let FittedModel::JointInversion(model) = JointInversion::default().fit(&mel).unwrap()
-        else {
-            panic!("wrong variant")
-        };
+        let model = JointInversion::default().fit(&mel).unwrap();
         assert_eq!(model.inversion.own_curve.len(), 12);
         assert_eq!(
             model.inversion.own_curve[0],
@@ -644,10 +647,7 @@ mod tests {
     #[test]
     fn a_target_out_of_gamut_ends_on_the_chart_edge() {
         let (mel, _) = chart(10, 0.0, 2);
-        let FittedModel::JointInversion(model) = JointInversion::default().fit(&mel).unwrap()
-        else {
-            panic!("wrong variant")
-        };
+        let model = JointInversion::default().fit(&mel).unwrap();
         let (own, other) = colours(5.0, -1.0);
         let t = model
             .inversion

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::FitError;
 use super::data::{LayerData, PatchInputs};
 use super::folds::Folds;
-use super::method::{CvPredictions, FittedModel, Method, MethodName, Progress};
+use super::method::{CvPredictions, Method, MethodName, Predictor, Progress};
 
 /// Euclidean distance between two component colours (linear RGB).
 fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -183,16 +183,30 @@ fn cross_validate_neighbours(
     CvPredictions::new(predictions)
 }
 
+impl Predictor for LutModel {
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
+        self.predict(inputs)
+    }
+}
+
+impl Predictor for IdwModel {
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
+        self.predict(inputs)
+    }
+}
+
 impl Method for Lut {
+    type Model = LutModel;
+
     fn name(&self) -> MethodName {
         MethodName::Lut
     }
 
-    fn fit(&self, data: &LayerData) -> Result<FittedModel, FitError> {
-        Ok(FittedModel::Lut(LutModel {
+    fn fit(&self, data: &LayerData) -> Result<LutModel, FitError> {
+        Ok(LutModel {
             features: features(data),
             targets: data.targets.clone(),
-        }))
+        })
     }
 
     fn cross_validate(
@@ -212,18 +226,20 @@ impl Method for Lut {
 }
 
 impl Method for LutIdw {
+    type Model = IdwModel;
+
     fn name(&self) -> MethodName {
         MethodName::LutIdw
     }
 
-    fn fit(&self, data: &LayerData) -> Result<FittedModel, FitError> {
+    fn fit(&self, data: &LayerData) -> Result<IdwModel, FitError> {
         self.validate()?;
-        Ok(FittedModel::LutIdw(IdwModel {
+        Ok(IdwModel {
             k: self.k,
             power: self.power,
             features: features(data),
             targets: data.targets.clone(),
-        }))
+        })
     }
 
     fn cross_validate(
@@ -303,13 +319,15 @@ mod tests {
             points.push([v, (t * 3.1).sin().abs(), 0.5 + 0.1 * (i % 3) as f64]);
         }
         let d = data(&points);
-        let none = |_: u64, _: u64| {};
+        fn check<M: Method>(method: &M, d: &LayerData, folds: &Folds) {
+            let none = |_: u64, _: u64| {};
+            let fast = method.cross_validate(d, folds, &none).unwrap();
+            let slow = naive_cross_validation(method, d, folds, &none).unwrap();
+            assert_eq!(fast.predictions, slow.predictions, "{}", method.name());
+        }
         for folds in [Folds::leave_one_out(40), Folds::k_fold(40, 6, 3)] {
-            for method in [&Lut as &dyn Method, &LutIdw::default()] {
-                let fast = method.cross_validate(&d, &folds, &none).unwrap();
-                let slow = naive_cross_validation(method, &d, &folds, &none).unwrap();
-                assert_eq!(fast.predictions, slow.predictions, "{}", method.name());
-            }
+            check(&Lut, &d, &folds);
+            check(&LutIdw::default(), &d, &folds);
         }
     }
 

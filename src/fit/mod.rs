@@ -2,8 +2,10 @@
 //! comparison by cross-validation.
 //!
 //! - [`data`]: the training set read from ingest's measurement table.
-//! - [`method`]: the [`Method`] trait (fit, cross-validate) and the fitted,
-//!   serialisable [`FittedModel`].
+//! - [`method`]: the [`Method`] trait (fit, cross-validate), each method
+//!   with its own model type; [`method_name`]: the methods' names.
+//! - [`fitted`]: every method's model in one serialisable [`FittedModel`],
+//!   and [`AnyMethod`], a method held by name.
 //! - [`lut`], [`regression`], [`mlp`]: the paper's three methods (5.1–5.3)
 //!   and the `lut-idw` / `regression-joint` variants.
 //! - [`joint`]: `joint-inversion`, a forward model of both layers inverted.
@@ -15,11 +17,13 @@
 
 pub mod data;
 pub mod evaluate;
+pub mod fitted;
 pub mod folds;
 pub mod grey_balance;
 pub mod joint;
 pub mod lut;
 pub mod method;
+pub mod method_name;
 pub mod mlp;
 pub mod model_check;
 pub mod regression;
@@ -30,8 +34,9 @@ pub use data::{FitData, Layer, LayerData, PatchInputs, fit_data};
 pub use evaluate::{
     FitPlan, MethodComparison, MethodEvaluation, MethodResult, Scores, evaluate_methods,
 };
+pub use fitted::{AnyMethod, FittedModel};
 pub use folds::{Folds, Scheme};
-pub use method::{CvPredictions, FittedModel, Method, MethodName};
+pub use method::{CvPredictions, Method, MethodName, Predictor};
 
 /// Why a fit could not run.
 #[derive(Debug, thiserror::Error)]

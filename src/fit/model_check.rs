@@ -3,9 +3,9 @@
 //! hand-edited calibration is refused on loading instead of panicking (or
 //! predicting nonsense) in production.
 
+use super::fitted::FittedModel;
 use super::joint::{FORWARD_FEATURES, JointModel, MAX_CURVE_LEVELS};
 use super::lut::{IdwModel, LutModel};
-use super::method::FittedModel;
 use super::mlp::MlpModel;
 use super::regression::RegressionModel;
 

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use super::FitError;
 use super::data::{LayerData, PatchInputs};
 use super::folds::Folds;
-use super::method::{CvPredictions, FittedModel, Method, MethodName, Progress};
+use super::method::{CvPredictions, Method, MethodName, Predictor, Progress};
 
 /// Ridge penalty on the slope coefficients, in squared natural-log units
 /// summed over patches. Directions of the design that carry signal have
@@ -250,7 +250,15 @@ impl Regression {
     }
 }
 
+impl Predictor for RegressionModel {
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
+        self.predict(inputs)
+    }
+}
+
 impl Method for Regression {
+    type Model = RegressionModel;
+
     fn name(&self) -> MethodName {
         match self.feature_set {
             FeatureSet::Own => MethodName::Regression,
@@ -258,7 +266,9 @@ impl Method for Regression {
         }
     }
 
-    fn fit(&self, data: &LayerData) -> Result<FittedModel, FitError> {
+    /// The model's `feature_set` says which method made it (`regression`
+    /// or `regression-joint`).
+    fn fit(&self, data: &LayerData) -> Result<RegressionModel, FitError> {
         self.validate()?;
         let s = solve(&self.design(data), &data.targets, self.lambda)?;
         let intercepts: [f64; 4] = std::array::from_fn(|c| {
@@ -269,16 +279,12 @@ impl Method for Regression {
                     .map(|(a, m)| a * m)
                     .sum::<f64>()
         });
-        let model = RegressionModel {
+        Ok(RegressionModel {
             feature_set: self.feature_set,
             feature_names: self.feature_set.names(),
             slopes: s.slopes,
             intercepts,
             diagnostics: s.diagnostics,
-        };
-        Ok(match self.feature_set {
-            FeatureSet::Own => FittedModel::Regression(model),
-            FeatureSet::Joint => FittedModel::RegressionJoint(model),
         })
     }
 
@@ -394,9 +400,7 @@ mod tests {
     #[test]
     fn collinear_design_is_reported_and_does_not_blow_up() {
         let data = collinear_data(200, 2);
-        let FittedModel::Regression(model) = Regression::own().fit(&data).unwrap() else {
-            panic!("wrong variant")
-        };
+        let model = Regression::own().fit(&data).unwrap();
         // Three log features that are multiples of one concentration: rank 1.
         assert_eq!(model.diagnostics.effective_rank, 1);
         assert!(model.diagnostics.condition_number.is_none_or(|c| c > 1e10));
@@ -417,7 +421,7 @@ mod tests {
     fn joint_regression_sees_the_other_pigment() {
         // Channel Y depends on the other pigment: only the joint model fits it.
         let data = collinear_data(200, 3);
-        let rmse_y = |m: &FittedModel| {
+        let rmse_y = |m: &RegressionModel| {
             let p = m.predict(&data.inputs);
             (p.iter()
                 .zip(&data.targets)
@@ -454,9 +458,7 @@ mod tests {
             targets,
             other_targets: Vec::new(),
         };
-        let FittedModel::Regression(m) = Regression::own().fit(&data).unwrap() else {
-            panic!()
-        };
+        let m = Regression::own().fit(&data).unwrap();
         assert_eq!(m.diagnostics.effective_rank, 3);
         for (a, want) in m.slopes[0].iter().zip([0.1, -0.2, 0.05]) {
             assert!((a - want).abs() < 1e-6, "{:?}", m.slopes[0]);

@@ -7,9 +7,10 @@ use serde::{Deserialize, Serialize};
 
 use super::data::{Excluded, FitData, Layer};
 use super::evaluate::{FitPlan, MethodComparison, MethodEvaluation, Scores};
+use super::fitted::FittedModel;
 use super::folds::Scheme;
 use super::joint::ForwardFigures;
-use super::method::{FittedModel, MethodName};
+use super::method::MethodName;
 use super::mlp::{MlpConfig, ValidationCurve};
 use super::regression::RegressionDiagnostics;
 use crate::stats::TTestKind;

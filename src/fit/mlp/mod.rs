@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::FitError;
 use super::data::{LayerData, PatchInputs};
 use super::folds::Folds;
-use super::method::{CvPredictions, FittedModel, Method, MethodName, Progress};
+use super::method::{CvPredictions, Method, MethodName, Predictor, Progress};
 use ensemble::{Member, NetWeights};
 
 /// The network and its training schedule.
@@ -178,12 +178,20 @@ impl Mlp {
     }
 }
 
+impl Predictor for MlpModel {
+    fn predict_cmyk(&self, inputs: &[PatchInputs]) -> Vec<[f64; 4]> {
+        self.predict(inputs)
+    }
+}
+
 impl Method for Mlp {
+    type Model = MlpModel;
+
     fn name(&self) -> MethodName {
         MethodName::Mlp
     }
 
-    fn fit(&self, data: &LayerData) -> Result<FittedModel, FitError> {
+    fn fit(&self, data: &LayerData) -> Result<MlpModel, FitError> {
         self.config.validate()?;
         let out = ensemble::train(
             &self.config,
@@ -193,10 +201,10 @@ impl Method for Mlp {
             false,
             &|_| {},
         );
-        Ok(FittedModel::Mlp(MlpModel {
+        Ok(MlpModel {
             config: self.config.clone(),
             net: out.nets.into_iter().next().expect("one member"),
-        }))
+        })
     }
 
     /// All folds' networks as one batched ensemble; the held-out predictions
@@ -336,9 +344,10 @@ mod tests {
     #[test]
     fn reloaded_model_predicts_bit_identically() {
         let d = data(30);
-        let model = Mlp { config: small() }.fit(&d).unwrap();
+        // Through the form models/*.json hold.
+        let model = crate::fit::FittedModel::from(Mlp { config: small() }.fit(&d).unwrap());
         let json = serde_json::to_string(&model).unwrap();
-        let back: FittedModel = serde_json::from_str(&json).unwrap();
+        let back: crate::fit::FittedModel = serde_json::from_str(&json).unwrap();
         assert_eq!(back, model);
         assert_eq!(back.predict(&d.inputs), model.predict(&d.inputs));
     }
