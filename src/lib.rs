@@ -9,6 +9,7 @@
 //! `docs/architecture.md` describes the whole design):
 //!
 //! - [`color`]: transfer curves, optical density, CIELAB / CIEDE2000, ICC transforms.
+//! - [`roi`]: a rectangle of an image in pixels and its `X,Y,W,H` form.
 //! - [`pigment`]: the melanin/hemoglobin basis, its estimation (PCA + FastICA)
 //!   and the per-pixel decomposition (Tsumura et al.).
 //! - [`halftone`]: Floyd–Steinberg error diffusion to packed bit planes.
@@ -60,6 +61,7 @@ pub mod io;
 pub mod pigment;
 pub mod render;
 pub mod report;
+pub mod roi;
 pub mod sim;
 pub mod stats;
 pub mod study;

@@ -19,9 +19,10 @@ pub mod radiometry;
 pub mod region;
 pub mod registration;
 
+pub use crate::roi::{Roi, RoiParseError};
 pub use image_file::{RgbImage, Samples, load_rgb};
 pub use radiometry::{Densities, Radiometry, WhiteReference};
-pub use region::{Region, Roi};
+pub use region::Region;
 
 use std::path::PathBuf;
 
@@ -88,6 +89,12 @@ pub enum CaptureError {
         /// The encoder's reason.
         reason: String,
     },
+}
+
+impl From<RoiParseError> for CaptureError {
+    fn from(e: RoiParseError) -> Self {
+        CaptureError::Region(e.to_string())
+    }
 }
 
 impl CaptureError {

@@ -87,7 +87,7 @@ pub enum Component {
 
 impl PigmentMaps {
     /// The rectangle `roi` of the maps; `None` when it is not inside them.
-    pub fn crop(&self, roi: &crate::capture::Roi) -> Option<PigmentMaps> {
+    pub fn crop(&self, roi: &crate::roi::Roi) -> Option<PigmentMaps> {
         roi.fits(self.width, self.height).then(|| PigmentMaps {
             width: roi.w,
             height: roi.h,
