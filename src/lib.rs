@@ -10,6 +10,7 @@
 //!
 //! - [`color`]: transfer curves, optical density, CIELAB / CIEDE2000, ICC transforms.
 //! - [`roi`]: a rectangle of an image in pixels and its `X,Y,W,H` form.
+//! - `filter` (internal): the one separable filter (the lab's blurs, S-CIELAB).
 //! - [`pigment`]: the melanin/hemoglobin basis, its estimation (PCA + FastICA)
 //!   and the per-pixel decomposition (Tsumura et al.).
 //! - [`halftone`]: Floyd–Steinberg error diffusion to packed bit planes.
@@ -53,6 +54,7 @@ pub mod capture;
 pub mod chart;
 pub mod closed_loop;
 pub mod color;
+pub(crate) mod filter;
 pub mod fit;
 pub mod format;
 pub mod halftone;

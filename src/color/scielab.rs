@@ -17,12 +17,13 @@
 //! Gaussians with a discrete variant of that definition.
 //!
 //! Hand-written: no crate implements S-CIELAB; the convolutions are
-//! separable and run on rayon.
+//! separable (`crate::filter`) and run on rayon.
 
 use rayon::prelude::*;
 
 use super::camera_model::CameraColorimetry;
 use super::colorimetry::lab_of_xyz;
+use crate::filter::{Edge, separable};
 
 /// XYZ → opponent (luminance, red–green, blue–yellow), Poirson & Wandell
 /// (1993) as tabulated in Zhang's S-CIELAB code.
@@ -154,43 +155,7 @@ fn gaussian(fwhm_px: f64, radius: usize) -> Vec<f64> {
 /// Rows then columns, zero outside the image (such pixels are outside the
 /// interior anyway).
 fn convolve_separable(plane: &[f64], width: usize, height: usize, kernel: &[f64]) -> Vec<f64> {
-    let r = kernel.len() / 2;
-    let width = width.max(1);
-    // Along x: each tap adds its weight times the line shifted by it, over
-    // the outputs whose tap falls inside the line (taps past an edge are
-    // left out). Contiguous multiply-adds, which the compiler vectorises.
-    let mut rows = vec![0.0; plane.len()];
-    rows.par_chunks_mut(width)
-        .zip(plane.par_chunks(width))
-        .for_each(|(out, line)| {
-            for (t, &weight) in kernel.iter().enumerate() {
-                // out[x] += weight · line[x + t − r]
-                let (lo, hi) = (
-                    r.saturating_sub(t),
-                    (width + r).saturating_sub(t).min(width),
-                );
-                if lo >= hi {
-                    continue;
-                }
-                let from = lo + t - r;
-                for (o, v) in out[lo..hi].iter_mut().zip(&line[from..from + hi - lo]) {
-                    *o += weight * v;
-                }
-            }
-        });
-    // Along y: each output row adds the weighted rows within the kernel.
-    let mut out = vec![0.0; plane.len()];
-    out.par_chunks_mut(width).enumerate().for_each(|(y, line)| {
-        let lo = y.saturating_sub(r);
-        let hi = (y + r).min(height - 1);
-        for k in lo..=hi {
-            let weight = kernel[k + r - y];
-            for (o, v) in line.iter_mut().zip(&rows[k * width..(k + 1) * width]) {
-                *o += weight * v;
-            }
-        }
-    });
-    out
+    separable(plane, width, height, kernel, Edge::Zero)
 }
 
 /// Pixels whose whole `(2r + 1)²` window lies inside the image and is valid

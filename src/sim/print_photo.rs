@@ -774,34 +774,8 @@ pub fn gaussian_blur(map: &mut [f32], w: usize, h: usize, sigma: f64) {
     if sigma < 0.05 {
         return;
     }
-    let r = (3.0 * sigma).ceil() as isize;
-    let mut kernel: Vec<f32> = (-r..=r)
-        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32)
-        .collect();
-    let sum: f32 = kernel.iter().sum();
-    kernel.iter_mut().for_each(|k| *k /= sum);
-    let mut tmp = vec![0.0f32; map.len()];
-    tmp.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        let row = &map[y * w..(y + 1) * w];
-        for x in 0..w {
-            out[x] = (-r..=r)
-                .map(|i| {
-                    kernel[(i + r) as usize]
-                        * row[(x as isize + i).clamp(0, w as isize - 1) as usize]
-                })
-                .sum();
-        }
-    });
-    map.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        for x in 0..w {
-            out[x] = (-r..=r)
-                .map(|i| {
-                    kernel[(i + r) as usize]
-                        * tmp[(y as isize + i).clamp(0, h as isize - 1) as usize * w + x]
-                })
-                .sum();
-        }
-    });
+    use crate::filter::{Edge, Taps, gaussian_kernel, separable_in_place};
+    separable_in_place(map, w, h, &gaussian_kernel(sigma, Taps::F64), Edge::Clamp);
 }
 
 /// Where a fiducial or patch landed in the photo.

@@ -9,6 +9,7 @@ use super::camera::Camera;
 use super::skin::SkinMaps;
 use super::skin_model::SkinModel;
 use super::spectral::{BANDS, Spectrum};
+use crate::filter::{Edge, Taps, gaussian_kernel, separable};
 
 /// Skin tones of the synthetic skin photos: they differ in melanin (the
 /// maps' concentration between the spots and the epidermis's melanosome
@@ -162,7 +163,7 @@ pub fn dermis_psf_kernel(sigma_px: f64) -> Vec<f32> {
     if sigma_px < 0.2 {
         return vec![1.0];
     }
-    super::skin_texture::gaussian_kernel(sigma_px as f32)
+    gaussian_kernel((sigma_px as f32) as f64, Taps::F32)
 }
 
 /// Separable convolution of a `w` x `h` plane with `kernel` along both axes,
@@ -171,36 +172,7 @@ fn blur(plane: &[f32], w: usize, h: usize, kernel: &[f32]) -> Vec<f32> {
     if kernel.len() == 1 {
         return plane.to_vec();
     }
-    let r = (kernel.len() / 2) as isize;
-    let mirror = |i: isize, n: usize| -> usize {
-        let n = n as isize;
-        let mut i = i;
-        while i < 0 || i >= n {
-            i = if i < 0 { -i - 1 } else { 2 * n - i - 1 };
-        }
-        i as usize
-    };
-    let mut rows = vec![0.0f32; w * h];
-    rows.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        let src = &plane[y * w..(y + 1) * w];
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = kernel
-                .iter()
-                .enumerate()
-                .map(|(k, kv)| kv * src[mirror(x as isize + k as isize - r, w)])
-                .sum();
-        }
-    });
-    let mut out = vec![0.0f32; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-        for (k, kv) in kernel.iter().enumerate() {
-            let yy = mirror(y as isize + k as isize - r, h);
-            for (o, s) in out.iter_mut().zip(&rows[yy * w..(yy + 1) * w]) {
-                *o += kv * s;
-            }
-        }
-    });
-    out
+    separable(plane, w, h, kernel, Edge::Mirror)
 }
 
 /// Renders `maps` with the spectral model (see [`skin_rgb`]) and

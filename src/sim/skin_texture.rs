@@ -12,6 +12,8 @@ use rand::Rng;
 use rand_distr::{Distribution, Exp, LogNormal, StandardNormal};
 use serde::Serialize;
 
+use crate::filter::{Taps, gaussian_kernel, separable_valid};
+
 /// Pixel size of the synthetic skin photos, mm per pixel: 0.1 mm (254 dpi),
 /// so a 640 x 480 photo shows 64 x 48 mm of skin.
 pub const MM_PER_PIXEL: f64 = 0.1;
@@ -29,32 +31,19 @@ pub const MM_PER_PIXEL: f64 = 0.1;
 pub fn smooth_noise<R: Rng>(rng: &mut R, w: usize, h: usize, sigma: f32) -> Vec<f32> {
     let sigma = sigma.max(0.5);
     let step = (sigma / 3.0).floor().max(1.0) as usize;
-    let kernel = gaussian_kernel(sigma / step as f32);
+    let kernel = gaussian_kernel((sigma / step as f32) as f64, Taps::F32);
     let r = kernel.len() / 2;
     // Lattice nodes 0..cw map to pixels -step.. (one node of margin before,
     // two after, for the cubic).
     let (cw, ch) = (w.div_ceil(step) + 3, h.div_ceil(step) + 3);
     let (pw, ph) = (cw + 2 * r, ch + 2 * r);
     let white: Vec<f32> = (0..pw * ph).map(|_| rng.sample(StandardNormal)).collect();
-    let mut rows = vec![0.0f32; cw * ph];
-    for y in 0..ph {
-        let src = &white[y * pw..(y + 1) * pw];
-        for x in 0..cw {
-            rows[y * cw + x] = dot(&src[x..x + kernel.len()], &kernel);
-        }
-    }
     // Filtered white noise has variance (Σ k²)² for a separable unit-sum kernel.
     let norm = 1.0 / kernel.iter().map(|k| k * k).sum::<f32>();
-    let mut lattice = vec![0.0f32; cw * ch];
-    for y in 0..ch {
-        for x in 0..cw {
-            let mut s = 0.0;
-            for (k, kv) in kernel.iter().enumerate() {
-                s += rows[(y + k) * cw + x] * kv;
-            }
-            lattice[y * cw + x] = s * norm;
-        }
-    }
+    let lattice: Vec<f32> = separable_valid(&white, pw, ph, &kernel)
+        .into_iter()
+        .map(|s| s * norm)
+        .collect();
     if step == 1 {
         return (0..w * h)
             .map(|i| lattice[(i / w + 1) * cw + i % w + 1])
@@ -394,16 +383,6 @@ pub fn gradient_energy_axes_diagonals(map: &[f32], w: usize, h: usize) -> (f64, 
 pub fn axis_diagonal_ratio(map: &[f32], w: usize, h: usize) -> f64 {
     let (a, d) = gradient_energy_axes_diagonals(map, w, h);
     a / d
-}
-
-/// A unit-sum sampled Gaussian of σ `sigma` (taps), radius ⌈3σ⌉.
-pub fn gaussian_kernel(sigma: f32) -> Vec<f32> {
-    let r = (3.0 * sigma).ceil() as isize;
-    let k: Vec<f32> = (-r..=r)
-        .map(|i| (-(i * i) as f32 / (2.0 * sigma * sigma)).exp())
-        .collect();
-    let s: f32 = k.iter().sum();
-    k.into_iter().map(|v| v / s).collect()
 }
 
 fn dot(a: &[f32], b: &[f32]) -> f32 {
