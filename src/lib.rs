@@ -25,7 +25,7 @@
 //! - [`table`]: the measurement table (polars: Parquet, CSV) and its CGATS form.
 //! - [`fit`]: models from measured pigments to CMYK (LUT, regression, network),
 //!   leave-one-out scores and t-tests between methods; `summary.json`.
-//! - [`stats`]: order statistics, correlation, t-tests, Holm, factor analysis.
+//! - [`stats`]: medians, order statistics, correlation, t-tests, Holm, factor analysis.
 //! - [`calibration`]: the versioned, checksummed calibration file, its
 //!   loading and prediction, and the registry that publishes it.
 //! - [`render`]: a skin photo and a calibration become a print job.

@@ -9,14 +9,16 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::stats::high_median;
+
 /// The 10–90 % width of an edge and the plateaus it was measured between.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EdgeSpread {
     /// Distance between the 10 % and 90 % crossings, in the profile's unit (mm).
     pub width: f64,
-    /// Median of the profile's first plateau.
+    /// High median ([`crate::stats::high_median`]) of the profile's first plateau.
     pub start_level: f64,
-    /// Median of the profile's last plateau.
+    /// High median of the profile's last plateau.
     pub end_level: f64,
 }
 
@@ -41,12 +43,7 @@ pub fn edge_spread(
         return None;
     }
     let profile = box_smooth(profile, smooth.max(1));
-    let median = |s: &[f64]| {
-        let mut v = s.to_vec();
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let (a, b) = (median(&profile[..k]), median(&profile[n - k..]));
+    let (a, b) = (high_median(&profile[..k]), high_median(&profile[n - k..]));
     if (b - a).abs() < 1e-6 {
         return None;
     }

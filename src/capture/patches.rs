@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::homography::PlaneHomography;
 use crate::chart::manifest::ManifestPatch;
 use crate::pigment::{Decomposer, DensitySource, PigmentBasis};
+use crate::stats::median_of_sorted;
 
 /// Tuning of [`read_patches`].
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -127,7 +128,7 @@ impl ChannelStats {
             };
         }
         v.sort_unstable_by(f64::total_cmp);
-        let median = median_sorted(&v);
+        let median = median_of_sorted(&v);
         let mean = v.iter().sum::<f64>() / n as f64;
         let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
         let cut = ((n as f64) * trim.clamp(0.0, 0.49)).floor() as usize;
@@ -141,17 +142,8 @@ impl ChannelStats {
             median,
             trimmed_mean,
             sd,
-            mad: median_sorted(&dev),
+            mad: median_of_sorted(&dev),
         }
-    }
-}
-
-fn median_sorted(v: &[f64]) -> f64 {
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
     }
 }
 
@@ -258,7 +250,7 @@ fn flag_wide_spread(readings: &mut [PatchReading], factor: f64) {
         return;
     }
     spreads.sort_unstable_by(f64::total_cmp);
-    let typical = median_sorted(&spreads);
+    let typical = median_of_sorted(&spreads);
     for r in readings.iter_mut() {
         if r.spread > factor * typical {
             r.flags.nonuniform = true;
@@ -457,10 +449,10 @@ fn flag_outliers(readings: &mut [PatchReading], patches: &[ManifestPatch], sigma
             continue;
         }
         r.sort_unstable_by(f64::total_cmp);
-        let med = median_sorted(&r);
+        let med = median_of_sorted(&r);
         let mut dev: Vec<f64> = r.iter().map(|v| (v - med).abs()).collect();
         dev.sort_unstable_by(f64::total_cmp);
-        let scale = 1.4826 * median_sorted(&dev);
+        let scale = 1.4826 * median_of_sorted(&dev);
         if scale <= 0.0 {
             continue;
         }
@@ -504,7 +496,7 @@ pub fn merge_readings(photos: &[Vec<PatchReading>]) -> Vec<MergedReading> {
                 if v.is_empty() {
                     f64::NAN
                 } else {
-                    median_sorted(&v)
+                    median_of_sorted(&v)
                 }
             };
             let mut merged = used[0].clone();

@@ -44,9 +44,10 @@ pub struct GreyPatch {
     pub flagged: bool,
 }
 
-/// The printer's white in the charts' basis: the median over the charts of
-/// their blank patch's (both layers at level 0, design 0) `c_m`, `c_h`,
-/// `k`; `None` when no chart has an unflagged one.
+/// The printer's white in the charts' basis: the high median
+/// ([`crate::stats::high_median`]) over the charts of their blank patch's
+/// (both layers at level 0, design 0) `c_m`, `c_h`, `k`; `None` when no
+/// chart has an unflagged one.
 pub fn printer_white(charts: &[GreyChart]) -> Option<[f64; 3]> {
     let blanks: Vec<[f64; 3]> = charts
         .iter()
@@ -59,9 +60,8 @@ pub fn printer_white(charts: &[GreyChart]) -> Option<[f64; 3]> {
         return None;
     }
     Some(std::array::from_fn(|k| {
-        let mut v: Vec<f64> = blanks.iter().map(|b| b[k]).collect();
-        v.sort_unstable_by(f64::total_cmp);
-        v[v.len() / 2]
+        let v: Vec<f64> = blanks.iter().map(|b| b[k]).collect();
+        crate::stats::high_median(&v)
     }))
 }
 
