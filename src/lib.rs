@@ -9,6 +9,8 @@
 //! `docs/architecture.md` describes the whole design):
 //!
 //! - [`color`]: transfer curves, optical density, CIELAB / CIEDE2000, ICC transforms.
+//! - [`roi`]: a rectangle of an image in pixels and its `X,Y,W,H` form.
+//! - `filter` (internal): the one separable filter (the lab's blurs, S-CIELAB).
 //! - [`pigment`]: the melanin/hemoglobin basis, its estimation (PCA + FastICA)
 //!   and the per-pixel decomposition (Tsumura et al.).
 //! - [`halftone`]: Floyd–Steinberg error diffusion to packed bit planes.
@@ -23,7 +25,7 @@
 //! - [`table`]: the measurement table (polars: Parquet, CSV) and its CGATS form.
 //! - [`fit`]: models from measured pigments to CMYK (LUT, regression, network),
 //!   leave-one-out scores and t-tests between methods; `summary.json`.
-//! - [`stats`]: order statistics, correlation, t-tests, Holm, factor analysis.
+//! - [`stats`]: medians, order statistics, correlation, t-tests, Holm, factor analysis.
 //! - [`calibration`]: the versioned, checksummed calibration file, its
 //!   loading and prediction, and the registry that publishes it.
 //! - [`render`]: a skin photo and a calibration become a print job.
@@ -52,6 +54,7 @@ pub mod capture;
 pub mod chart;
 pub mod closed_loop;
 pub mod color;
+pub(crate) mod filter;
 pub mod fit;
 pub mod format;
 pub mod halftone;
@@ -60,6 +63,7 @@ pub mod io;
 pub mod pigment;
 pub mod render;
 pub mod report;
+pub mod roi;
 pub mod sim;
 pub mod stats;
 pub mod study;
