@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::spec::StackSpec;
+use super::spec::{MAX_CLEAR_LAYERS, StackSpec};
 
 /// One step of the stack.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -74,6 +74,39 @@ impl StackDescription {
     }
 }
 
+/// Parses one clear-layer count, a whole number `0..=MAX_CLEAR_LAYERS`
+/// (`study clear --n2 2,4,6` takes a list of them).
+pub fn parse_clear_count(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<u32>() {
+        Ok(n) if n <= MAX_CLEAR_LAYERS => Ok(n),
+        _ => Err(format!(
+            // The wording `0..50` (inclusive) is what `study clear` has
+            // always said; tests look for it.
+            "'{s}': a clear-layer count is a whole number 0..{MAX_CLEAR_LAYERS}, both included"
+        )),
+    }
+}
+
+/// Parses the clear layers of one stack, `N1,N2,N3` (top, between the
+/// pigment layers, under the hemoglobin layer), each `0..=MAX_CLEAR_LAYERS`:
+/// `target --clear`, `render --clear`, `demo --clear`, `simulate profile --stack`.
+pub fn parse_clear(s: &str) -> Result<[u32; 3], String> {
+    let bad = || {
+        format!(
+            "'{s}': expected N1,N2,N3, three whole numbers of clear layers, each 0..={MAX_CLEAR_LAYERS}, e.g. 1,4,2"
+        )
+    };
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    match v.as_slice() {
+        [a, b, c] if [a, b, c].iter().all(|&&n| n <= MAX_CLEAR_LAYERS) => Ok([*a, *b, *c]),
+        _ => Err(bad()),
+    }
+}
+
 /// Parses `--clear-series N2LIST x N3LIST`, e.g. `2,4,6x2,4,6`.
 pub fn parse_clear_series(s: &str) -> Result<(Vec<u32>, Vec<u32>), String> {
     let (a, b) = s
@@ -89,17 +122,8 @@ pub fn parse_clear_series(s: &str) -> Result<(Vec<u32>, Vec<u32>), String> {
             .collect()
     };
     let (n2, n3) = (list(a)?, list(b)?);
-    if n2.is_empty()
-        || n3.is_empty()
-        || n2
-            .iter()
-            .chain(&n3)
-            .any(|&n| n > super::spec::MAX_CLEAR_LAYERS)
-    {
-        return Err(format!(
-            "'{s}': each count must be 0..={}",
-            super::spec::MAX_CLEAR_LAYERS
-        ));
+    if n2.is_empty() || n3.is_empty() || n2.iter().chain(&n3).any(|&n| n > MAX_CLEAR_LAYERS) {
+        return Err(format!("'{s}': each count must be 0..={MAX_CLEAR_LAYERS}"));
     }
     Ok((n2, n3))
 }
@@ -144,5 +168,18 @@ mod tests {
         assert!(parse_clear_series("2,4,6").is_err());
         assert!(parse_clear_series("2,a x 3").is_err());
         assert!(parse_clear_series("2x999").is_err());
+    }
+
+    #[test]
+    fn clear_stacks_and_counts_parse_within_the_one_limit() {
+        assert_eq!(parse_clear("1, 4,2").unwrap(), [1, 4, 2]);
+        assert_eq!(parse_clear("0,0,50").unwrap(), [0, 0, 50]);
+        for bad in ["1,2", "1,2,3,4", "1,a,2", "1,51,2", "-1,0,0"] {
+            let e = parse_clear(bad).unwrap_err();
+            assert!(e.contains("0..=50"), "{bad}: {e}");
+        }
+        assert_eq!(parse_clear_count(" 6").unwrap(), 6);
+        assert!(parse_clear_count("51").unwrap_err().contains("0..50"));
+        assert!(parse_clear_count("x").is_err());
     }
 }

@@ -76,7 +76,7 @@ pub struct DemoArgs {
     /// Clear layers N1,N2,N3 of the grey-balance charts, the chart and the
     /// mockup (the spec's 1,2,4 by default): the closed loop of a
     /// calibration fitted at that stack.
-    #[arg(long, value_name = "N1,N2,N3", value_parser = super::render::parse_clear)]
+    #[arg(long, value_name = "N1,N2,N3", value_parser = skincal::chart::stack::parse_clear)]
     pub clear: Option<[u32; 3]>,
 }
 

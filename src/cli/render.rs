@@ -52,7 +52,7 @@ pub struct RenderArgs {
     /// Clear layers N1,N2,N3 (top, between the layers, under hemoglobin):
     /// prints with the calibration's models for that stack, refused when it
     /// holds none (the calibration's first stack by default).
-    #[arg(long, value_name = "N1,N2,N3", value_parser = parse_clear)]
+    #[arg(long, value_name = "N1,N2,N3", value_parser = skincal::chart::stack::parse_clear)]
     pub clear: Option<[u32; 3]>,
     /// With --clear: print a stack the calibration holds no models for with
     /// its first stack's models (an uncalibrated comparison, as the
@@ -195,17 +195,3 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
 
 /// Share of inked dots outside the calibrated range above which `render` warns.
 const OUT_OF_RANGE_WARNING_SHARE: f64 = 0.001;
-
-pub(super) fn parse_clear(s: &str) -> Result<[u32; 3], String> {
-    let v: Vec<u32> = s
-        .split(',')
-        .map(|p| p.trim().parse::<u32>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("'{s}': expected N1,N2,N3, three whole numbers, e.g. 1,4,2"))?;
-    match v.as_slice() {
-        [a, b, c] if [a, b, c].iter().all(|&&n| n <= 50) => Ok([*a, *b, *c]),
-        _ => Err(format!(
-            "'{s}': expected N1,N2,N3, three whole numbers 0..50"
-        )),
-    }
-}

@@ -96,10 +96,10 @@ struct ProfileArgs {
     printer: String,
 
     /// Clear layers N1,N2,N3 of the stack (top, between the layers, above
-    /// the white), each 0..50 [default: the conventional print's, 1,0,0].
+    /// the white), each 0..=50 [default: the conventional print's, 1,0,0].
     /// The CMYK layer sits in the melanin layer's place; for a uniform
     /// patch only the total of clear layers matters.
-    #[arg(long, value_name = "N1,N2,N3", value_parser = parse_stack)]
+    #[arg(long, value_name = "N1,N2,N3", value_parser = skincal::chart::stack::parse_clear)]
     stack: Option<[u32; 3]>,
 
     /// Total ink limit in percent (sum of C, M, Y, K), 100..400.
@@ -492,23 +492,6 @@ fn print_photo(args: PrintPhotoArgs, ui: &Ui) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     ));
     Ok(())
-}
-
-fn parse_stack(s: &str) -> Result<[u32; 3], String> {
-    let max = skincal::chart::spec::MAX_CLEAR_LAYERS;
-    let v: Vec<u32> = s
-        .split(',')
-        .map(|p| p.trim().parse::<u32>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
-            format!("'{s}': give N1,N2,N3, three whole numbers of clear layers, e.g. 1,0,0")
-        })?;
-    match v.as_slice() {
-        [a, b, c] if [a, b, c].iter().all(|&&n| n <= max) => Ok([*a, *b, *c]),
-        _ => Err(format!(
-            "'{s}': give N1,N2,N3, three whole numbers of clear layers, each 0..={max}, e.g. 1,0,0"
-        )),
-    }
 }
 
 fn parse_ink_limit(s: &str) -> Result<f64, String> {

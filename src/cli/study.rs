@@ -71,10 +71,10 @@ pub struct ClearArgs {
     #[command(flatten)]
     pub radiometry: RadiometryArgs,
     /// Clear layers between the melanin and hemoglobin layers, one sample per value.
-    #[arg(long, value_delimiter = ',', default_value = "2,4,6", value_parser = clear_count)]
+    #[arg(long, value_delimiter = ',', default_value = "2,4,6", value_parser = skincal::chart::stack::parse_clear_count)]
     pub n2: Vec<u32>,
     /// Clear layers under the hemoglobin layer, one sample per value.
-    #[arg(long, value_delimiter = ',', default_value = "2,4,6", value_parser = clear_count)]
+    #[arg(long, value_delimiter = ',', default_value = "2,4,6", value_parser = skincal::chart::stack::parse_clear_count)]
     pub n3: Vec<u32>,
     /// Printed width of every sample, mm.
     #[arg(long, value_name = "MM", default_value_t = 40.0)]
@@ -95,15 +95,6 @@ pub struct ClearArgs {
     /// Output directory.
     #[arg(short, long, value_name = "STUDY_DIR")]
     pub output: PathBuf,
-}
-
-fn clear_count(s: &str) -> Result<u32, String> {
-    match s.trim().parse::<u32>() {
-        Ok(n) if n <= 50 => Ok(n),
-        _ => Err(format!(
-            "'{s}': a clear-layer count is a whole number 0..50"
-        )),
-    }
 }
 
 /// Runs `skincal study`.

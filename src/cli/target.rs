@@ -96,7 +96,7 @@ pub struct TargetArgs {
     /// Clear layers N1,N2,N3 the chart is printed with (overrides the
     /// spec's `[stack]`): one chart per stack makes a stack-aware
     /// calibration (`skincal publish FIT_DIR...`, one fit per stack).
-    #[arg(long, value_name = "N1,N2,N3", value_parser = super::render::parse_clear)]
+    #[arg(long, value_name = "N1,N2,N3", value_parser = skincal::chart::stack::parse_clear)]
     pub clear: Option<[u32; 3]>,
 
     /// Stack variants for the clear-layer study: N2LIST x N3LIST, e.g. 2,4,6x2,4,6.
