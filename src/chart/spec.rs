@@ -12,6 +12,20 @@ use crate::halftone::{Modulation, Scan};
 /// The default spec, `patches/skin-30x30.toml`, built into the binary.
 pub const DEFAULT_SPEC_TOML: &str = include_str!("../../patches/skin-30x30.toml");
 
+/// Levels per pigment of the grey-balance charts ([`grey_balance_spec`]).
+pub const GREY_BALANCE_LEVELS: usize = 6;
+
+/// The spec of the small charts a grey balance is measured from (`skincal
+/// grey-balance`, the demo's first stage): the default spec with
+/// [`GREY_BALANCE_LEVELS`] levels per pigment (36 patches) over the same
+/// ranges.
+pub fn grey_balance_spec() -> ChartSpec {
+    let mut spec = ChartSpec::default_spec();
+    spec.levels.melanin.count = GREY_BALANCE_LEVELS;
+    spec.levels.hemoglobin.count = GREY_BALANCE_LEVELS;
+    spec
+}
+
 /// Most levels accepted per pigment.
 pub const MAX_LEVELS: usize = 100;
 /// Highest accepted printer resolution, dpi.
@@ -270,6 +284,12 @@ impl ChartSpec {
             .expect("the default spec parses")
     }
 
+    /// The spec as TOML text, which [`ChartSpec::from_toml`] reads back
+    /// into the same spec (for a command line that needs a spec file).
+    pub fn to_toml(&self) -> Result<String, ChartError> {
+        toml::to_string(self).map_err(|e| ChartError::Spec(format!("cannot write the spec: {e}")))
+    }
+
     /// Checks every number for sanity (sizes positive, counts within limits).
     /// Bed fit and memory are checked by the layout and the writer.
     pub fn validate(&self) -> Result<(), ChartError> {
@@ -364,6 +384,24 @@ mod tests {
         );
         assert_eq!(spec.layout.dpi, [720, 1200]);
         assert_eq!((spec.stack.n1, spec.stack.n2, spec.stack.n3), (1, 2, 4));
+    }
+
+    #[test]
+    fn the_grey_balance_spec_is_the_default_at_six_levels_and_reads_back() {
+        let spec = grey_balance_spec();
+        // What the demo wrote before the typed spec: the default text with
+        // each `count = 30` made 6.
+        let edited = DEFAULT_SPEC_TOML.replace("count = 30", "count = 6");
+        assert_eq!(spec, ChartSpec::from_toml(&edited, "t").unwrap());
+        let text = spec.to_toml().unwrap();
+        assert_eq!(ChartSpec::from_toml(&text, "t").unwrap(), spec);
+        // Every spec round-trips, the optional keys included.
+        let mut other = ChartSpec::default_spec();
+        other.color.grey_balance = [0.18, 0.2];
+        other.color.profile = Some("printer.icc".into());
+        other.levels.spacing = Spacing::Sqrt;
+        let back = ChartSpec::from_toml(&other.to_toml().unwrap(), "t").unwrap();
+        assert_eq!(back, other);
     }
 
     #[test]

@@ -57,8 +57,9 @@ fn s(p: &Path) -> String {
     p.display().to_string()
 }
 
-/// The grey balance fitted from two small charts (6 × 6 levels, the demo
-/// chart's conversion and resolution) printed at grey balance 0 and
+/// The grey balance fitted from two small charts
+/// (`chart::spec::grey_balance_spec`, 6 × 6 levels, at the demo chart's
+/// conversion and resolution) printed at grey balance 0 and
 /// [`GREY_BALANCE_PROBE`], photographed, ingested and given to
 /// `skincal grey-balance`: what a calibration engineer prints before the
 /// calibration chart.
@@ -72,12 +73,9 @@ pub fn grey_balance(
 ) -> Result<([f64; 2], [f64; 2]), Failure> {
     let work = dir.join("grey-balance");
     let spec = work.join("spec.toml");
-    skincal::io::write_all_atomic(&[(
-        spec.clone(),
-        skincal::chart::spec::DEFAULT_SPEC_TOML
-            .replace("count = 30", "count = 6")
-            .into_bytes(),
-    )])?;
+    // `target` takes its spec from a file.
+    let text = skincal::chart::spec::grey_balance_spec().to_toml()?;
+    skincal::io::write_all_atomic(&[(spec.clone(), text.into_bytes())])?;
     let seed_s = seed.to_string();
     let probe = format!("{GREY_BALANCE_PROBE},{GREY_BALANCE_PROBE}");
     let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
