@@ -80,6 +80,10 @@ pub enum CaptureError {
     /// A white reference (or dark frame) that cannot be used.
     #[error("{0}")]
     Reference(String),
+    /// A setting of how to read a photo that cannot be used (e.g. an
+    /// unknown transfer curve).
+    #[error("{0}")]
+    Setting(String),
     /// An output image could not be encoded.
     #[error("cannot encode {what}: {reason}")]
     Encode {

@@ -4,9 +4,11 @@
 
 use std::path::Path;
 
-use super::radiometry::box_filter;
+use super::radiometry::{box_filter, densities};
 use super::{CaptureError, Radiometry, RgbImage, WhiteReference, load_rgb};
+use crate::chart::spec::FromImage;
 use crate::color::Transfer;
+use crate::pigment::{Decomposer, PigmentBasis, PigmentMaps};
 
 /// Box-filter radius applied to a white-reference image before use, pixels
 /// (takes the camera noise off the flat field; `--white-smooth`'s default).
@@ -51,5 +53,40 @@ pub fn load_photo_set(
     Ok((
         image,
         radiometry_from_frames(&white, Some(dark), WHITE_SMOOTH_PX),
+    ))
+}
+
+/// The skin photo a chart spec's `levels.from_image` names, read with its
+/// white reference (a photo, used as taken, or a level) and dark frame
+/// (paths relative to `spec_dir`) at its transfer curve (by default the
+/// file's), and separated with `basis`: the maps
+/// `chart::levels::levels_from_maps` takes a chart's levels from
+/// (`skincal target --levels-from`).
+pub fn separate_levels_photo(
+    from: &FromImage,
+    spec_dir: &Path,
+    basis: &PigmentBasis,
+) -> Result<PigmentMaps, CaptureError> {
+    let image = load_rgb(&spec_dir.join(&from.image), "levels.from_image image")?;
+    let transfer = match &from.transfer {
+        Some(t) => t
+            .parse::<Transfer>()
+            .map_err(|e| CaptureError::Setting(format!("levels.from_image.transfer: {e}")))?,
+        None => image.default_transfer(),
+    };
+    let mut radiometry = Radiometry::new(transfer);
+    if let Some(w) = from.white_level {
+        radiometry.white = WhiteReference::Level([w; 3]);
+    }
+    if let Some(w) = &from.white {
+        radiometry.white = WhiteReference::Image(load_rgb(&spec_dir.join(w), "white reference")?);
+    }
+    if let Some(d) = &from.dark {
+        radiometry.dark = Some(load_rgb(&spec_dir.join(d), "dark frame")?);
+    }
+    Ok(densities(&image, &radiometry)?.decompose(
+        &Decomposer::new(basis),
+        image.width,
+        image.height,
     ))
 }

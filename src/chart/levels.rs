@@ -1,6 +1,7 @@
 //! Concentration levels of the chart's two pigments.
 
-use super::spec::Spacing;
+use super::ChartLevels;
+use super::spec::{FromImage, LevelsSpec, Spacing};
 
 /// `count` levels from `min` to `max` (both included; one level = `min`).
 ///
@@ -90,6 +91,50 @@ pub fn range_from_percentiles(low: f64, high: f64, margin: f64) -> (f64, f64) {
     let min = (low - margin * span).max(0.0);
     let max = (high + margin * span).max(min + 0.05);
     (min, max)
+}
+
+/// A chart's levels taken from a skin's maps by a spec's `from_image` rule.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkinLevels {
+    /// The levels of both pigments, density units above the printer's white.
+    pub levels: ChartLevels,
+    /// Per pigment (melanin, hemoglobin), the map's `from.percentiles`
+    /// above the printer's white, density units: the range before widening.
+    pub quantiles: [[f64; 2]; 2],
+}
+
+/// The levels of the spec's `from_image` rule from the skin's maps (the
+/// photo `from` names separated with the chart's basis): per pigment
+/// [`levels_from_map`] with `from`'s percentiles and margin, `levels`'
+/// count and spacing, counted from `from.printer_white` (else from the
+/// skin's origin). What `skincal target --levels-from` and the demo's
+/// chart print. `None` when every pixel of a map is masked.
+pub fn levels_from_maps(
+    levels: &LevelsSpec,
+    from: &FromImage,
+    melanin: &[f32],
+    hemoglobin: &[f32],
+) -> Option<SkinLevels> {
+    let white = from.printer_white.unwrap_or([0.0; 2]);
+    let pick = |map: &[f32], count: usize, white: f64| {
+        levels_from_map(
+            map,
+            count,
+            from.percentiles,
+            from.margin,
+            levels.spacing,
+            white,
+        )
+    };
+    let (m, qm) = pick(melanin, levels.melanin.count, white[0])?;
+    let (h, qh) = pick(hemoglobin, levels.hemoglobin.count, white[1])?;
+    Some(SkinLevels {
+        levels: ChartLevels {
+            melanin: m,
+            hemoglobin: h,
+        },
+        quantiles: [qm, qh],
+    })
 }
 
 #[cfg(test)]

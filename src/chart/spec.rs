@@ -150,6 +150,32 @@ pub const LEVELS_FROM_SKIN_PERCENTILES: [f64; 2] = [0.5, 99.9];
 /// The widening `target --levels-from` takes, fraction of the span.
 pub const LEVELS_FROM_SKIN_MARGIN: f64 = 0.05;
 
+impl FromImage {
+    /// The rule `target --levels-from` records: the skin photo `image`
+    /// (with its `white` reference and `dark` frame), its
+    /// [`LEVELS_FROM_SKIN_PERCENTILES`] widened by
+    /// [`LEVELS_FROM_SKIN_MARGIN`], counted from the printer's white
+    /// `printer_white` (`c_m`, `c_h`) when known. Pair it with
+    /// [`Spacing::Skin`].
+    pub fn skin(
+        image: PathBuf,
+        white: Option<PathBuf>,
+        dark: Option<PathBuf>,
+        printer_white: Option<[f64; 2]>,
+    ) -> Self {
+        FromImage {
+            image,
+            percentiles: LEVELS_FROM_SKIN_PERCENTILES,
+            margin: LEVELS_FROM_SKIN_MARGIN,
+            transfer: None,
+            white_level: None,
+            white,
+            dark,
+            printer_white,
+        }
+    }
+}
+
 fn default_percentiles() -> [f64; 2] {
     [1.0, 99.0]
 }

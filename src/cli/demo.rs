@@ -11,11 +11,9 @@ use std::path::PathBuf;
 use clap::Args;
 use skincal::capture::photo_set::{WHITE_SMOOTH_PX, radiometry_from_frames};
 use skincal::capture::{Region, RgbImage, Samples};
-use skincal::chart::levels::levels_from_map;
-use skincal::chart::spec::{
-    FromImage, LEVELS_FROM_SKIN_MARGIN, LEVELS_FROM_SKIN_PERCENTILES, Spacing,
-};
-use skincal::chart::{ChartLevels, ChartSpec, build_chart};
+use skincal::chart::levels::levels_from_maps;
+use skincal::chart::spec::{FromImage, Spacing};
+use skincal::chart::{ChartSpec, build_chart};
 use skincal::closed_loop::MapAgreement;
 use skincal::color::CmykConverter;
 use skincal::io::write_all_atomic;
@@ -227,38 +225,20 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
     // The levels from the skin itself, as `target --levels-from` chooses
     // them: measured, the default 0..0.9 stops below the skin's nevi
     // (melanin p99.9 1.94), whose clamping alone made the melanin map's
-    // top decile 29 % of range wrong.
-    let skin_levels = |map: &[f32], count: usize, white: f64| {
-        levels_from_map(
-            map,
-            count,
-            LEVELS_FROM_SKIN_PERCENTILES,
-            LEVELS_FROM_SKIN_MARGIN,
-            Spacing::Skin,
-            white,
-        )
-        .map(|(levels, _)| levels)
-        .ok_or_else(|| Failure::internal(anyhow::anyhow!("the demo skin's maps are all masked")))
-    };
-    let levels = ChartLevels {
-        melanin: skin_levels(&maps.melanin, spec.levels.melanin.count, printer_white[0])?,
-        hemoglobin: skin_levels(
-            &maps.hemoglobin,
-            spec.levels.hemoglobin.count,
-            printer_white[1],
-        )?,
-    };
+    // top decile 29 % of range wrong. The rule is target's
+    // (`levels_from_maps`) on the maps separated above, whose white
+    // reference was smoothed (`target --levels-from` reads it as taken).
     spec.levels.spacing = Spacing::Skin;
-    spec.levels.from_image = Some(FromImage {
-        image: skin_dir.join("skin.tiff"),
-        percentiles: LEVELS_FROM_SKIN_PERCENTILES,
-        margin: LEVELS_FROM_SKIN_MARGIN,
-        transfer: None,
-        white_level: None,
-        white: Some(skin_dir.join("white.tiff")),
-        dark: Some(skin_dir.join("dark.tiff")),
-        printer_white: Some(printer_white),
-    });
+    let from = FromImage::skin(
+        skin_dir.join("skin.tiff"),
+        Some(skin_dir.join("white.tiff")),
+        Some(skin_dir.join("dark.tiff")),
+        Some(printer_white),
+    );
+    let levels = levels_from_maps(&spec.levels, &from, &maps.melanin, &maps.hemoglobin)
+        .ok_or_else(|| Failure::internal(anyhow::anyhow!("the demo skin's maps are all masked")))?
+        .levels;
+    spec.levels.from_image = Some(from);
     let chart = build_chart(&spec, &levels, &basis, &CmykConverter::fallback(), &[])?;
 
     let chart_dir = dir.join("chart");

@@ -4,18 +4,15 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
-use skincal::capture::radiometry::densities;
-use skincal::capture::{Radiometry, WhiteReference, load_rgb};
-use skincal::chart::levels::levels_from_map;
-use skincal::chart::spec::{
-    DEFAULT_SPEC_TOML, FromImage, LEVELS_FROM_SKIN_MARGIN, LEVELS_FROM_SKIN_PERCENTILES, Spacing,
-};
+use skincal::capture::photo_set::separate_levels_photo;
+use skincal::chart::levels::levels_from_maps;
+use skincal::chart::spec::{DEFAULT_SPEC_TOML, FromImage, Spacing};
 use skincal::chart::stack::parse_clear_series;
 use skincal::chart::{ChartError, ChartLevels, ChartSpec, build_chart};
 use skincal::color::icc::FALLBACK_NAME;
-use skincal::color::{CmykConverter, RenderingIntent, Transfer};
+use skincal::color::{CmykConverter, RenderingIntent};
 use skincal::io::{read_text, write_all_atomic};
-use skincal::pigment::{Decomposer, PigmentBasis};
+use skincal::pigment::PigmentBasis;
 
 use super::Failure;
 use super::progress::Ui;
@@ -231,16 +228,12 @@ fn apply_overrides(
     if let Some(image) = &args.levels_from {
         // Paths as given on the command line, not relative to the spec.
         let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-        spec.levels.from_image = Some(FromImage {
-            image: absolute(image),
-            percentiles: LEVELS_FROM_SKIN_PERCENTILES,
-            margin: LEVELS_FROM_SKIN_MARGIN,
-            transfer: None,
-            white_level: None,
-            white: args.white.as_deref().map(absolute),
-            dark: args.dark.as_deref().map(absolute),
-            printer_white: None,
-        });
+        spec.levels.from_image = Some(FromImage::skin(
+            absolute(image),
+            args.white.as_deref().map(absolute),
+            args.dark.as_deref().map(absolute),
+            None,
+        ));
         spec.levels.spacing = Spacing::Skin;
     }
     if let Some(g) = args.grey_balance {
@@ -256,9 +249,8 @@ fn apply_overrides(
     Ok(())
 }
 
-/// The `from_image` rule: separate the photo with the basis (through its
-/// white reference and dark frame when given), take each map's percentile
-/// range, widen it and space the levels (see `chart::levels`).
+/// The `from_image` rule: separate the photo with the basis and take the
+/// levels from its maps (`chart::levels::levels_from_maps`).
 fn levels_from_image(
     spec: &ChartSpec,
     from: &FromImage,
@@ -271,54 +263,29 @@ fn levels_from_image(
         "separating {} for the level ranges",
         path.display()
     ));
-    let image = load_rgb(&path, "levels.from_image image")?;
-    let transfer = match &from.transfer {
-        Some(t) => t.parse::<Transfer>().map_err(|e| {
-            Failure::user(ChartError::Spec(format!("levels.from_image.transfer: {e}")))
-        })?,
-        None => image.default_transfer(),
-    };
-    let mut radiometry = Radiometry::new(transfer);
-    if let Some(w) = from.white_level {
-        radiometry.white = WhiteReference::Level([w; 3]);
-    }
-    if let Some(w) = &from.white {
-        radiometry.white = WhiteReference::Image(load_rgb(&spec_dir.join(w), "white reference")?);
-    }
-    if let Some(d) = &from.dark {
-        radiometry.dark = Some(load_rgb(&spec_dir.join(d), "dark frame")?);
-    }
-    let maps = densities(&image, &radiometry)?.decompose(
-        &Decomposer::new(basis),
-        image.width,
-        image.height,
-    );
+    let maps = separate_levels_photo(from, spec_dir, basis)?;
+    let skin =
+        levels_from_maps(&spec.levels, from, &maps.melanin, &maps.hemoglobin).ok_or_else(|| {
+            Failure::user(ChartError::Spec(format!(
+                "levels.from_image: every pixel of {} is masked",
+                path.display()
+            )))
+        })?;
     let [lo, hi] = from.percentiles;
-    let l = &spec.levels;
-    let white = from.printer_white.unwrap_or([0.0; 2]);
-    let pick = |map: &[f32], count: usize, name: &str, white: f64| -> Result<Vec<f64>, Failure> {
-        let (levels, q) =
-            levels_from_map(map, count, from.percentiles, from.margin, l.spacing, white)
-                .ok_or_else(|| {
-                    Failure::user(ChartError::Spec(format!(
-                        "levels.from_image: every pixel of {} is masked",
-                        path.display()
-                    )))
-                })?;
+    for (name, levels, q) in [
+        ("melanin", &skin.levels.melanin, skin.quantiles[0]),
+        ("hemoglobin", &skin.levels.hemoglobin, skin.quantiles[1]),
+    ] {
         ui.say(&format!(
             "{name} levels from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4} above the printer's white, {:?} spacing)",
             levels[0],
             levels[levels.len() - 1],
             q[0],
             q[1],
-            l.spacing
+            spec.levels.spacing
         ));
-        Ok(levels)
-    };
-    Ok(ChartLevels {
-        melanin: pick(&maps.melanin, l.melanin.count, "melanin", white[0])?,
-        hemoglobin: pick(&maps.hemoglobin, l.hemoglobin.count, "hemoglobin", white[1])?,
-    })
+    }
+    Ok(skin.levels)
 }
 
 fn parse_intent(s: &str) -> Result<RenderingIntent, String> {
