@@ -1,9 +1,15 @@
-//! `skincal demo`: the main job on the embedded default, with no input files.
+//! `skincal demo`: the whole calibration on the embedded default, with no
+//! input files.
 //!
-//! At this stage: a synthetic spectral skin photo with known maps (and its
-//! white reference and dark frame), basis estimation and separation on it, a
-//! comparison with the truth maps, and the printable chart made with the
-//! estimated basis (at a reduced resolution).
+//! A synthetic spectral skin photo (640 × 480, the studio camera's 14-bit
+//! noise, vignetting; with its white reference and dark frame), basis
+//! estimation and separation on it, a comparison with the truth maps, the
+//! grey balance from two 6 × 6 charts (photographed at 1200 × 900), and the
+//! 900-patch chart at the printer's 720 × 1200 dpi with levels from the
+//! skin; then the calibration loop of [`super::demo_loop`] (the chart
+//! photographed at 2400 × 1800, 1600 × 1200 with `--fast`; the camera
+//! characterised on a 1600 × 1200 photo of the colour checker; the
+//! mockups photographed at 2400 × 1800 with the studio sensor).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -37,10 +43,15 @@ const DEMO_SKIN_SIZE: (usize, usize) = (640, 480);
 /// Run the whole pipeline on a built-in synthetic skin photo (no input files needed).
 ///
 /// Renders a 640x480 palm-like skin photo with a spectral two-layer skin model
-/// from known melanin, hemoglobin and shading maps (seeded; 12-bit camera
-/// noise, vignetting, with white reference and dark frame), estimates the
-/// pigment basis from it, separates it, compares the maps with the truth, and
-/// makes the 900-patch chart.
+/// from known melanin, hemoglobin and shading maps (seeded; 14-bit studio
+/// camera noise, vignetting, with white reference and dark frame), estimates
+/// the pigment basis from it, separates it, compares the maps with the
+/// truth, fits the grey balance from two small charts, makes the 900-patch
+/// chart with levels from the skin, and runs the stages a user runs: print
+/// and photograph the chart (2400x1800), characterise the camera on the
+/// virtual colour checker (1600x1200), ingest, fit, publish, render the
+/// skin and the conventional one-layer print, photograph both (2400x1800,
+/// studio sensor) and compare them with the skin, and write the report.
 #[derive(Debug, Args)]
 #[command(after_help = "Example:\n  skincal demo -o demo-out")]
 pub struct DemoArgs {

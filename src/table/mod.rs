@@ -3,8 +3,10 @@
 //! for colour tools. Columns and units: `docs/measurements.md`.
 //!
 //! Computes no science: it lays out what ingest measured next to what the
-//! target designed. [`schema`] owns the column names; the fit's result
-//! tables (`loo.parquet`, `curves.csv`) are `fit::tables`.
+//! target designed. [`schema`] owns the column names. The fit's result
+//! tables (`loo.parquet`, `loo.csv`, `curves.csv`) are laid out by
+//! `fit::tables` with this module's encoders ([`to_parquet`], [`to_csv`]);
+//! the CLI writes them.
 
 pub mod columns;
 pub mod csv_shape;
