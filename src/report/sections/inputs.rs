@@ -28,6 +28,30 @@ fn changed_warning(w: &mut Writer, what: &str, unchanged: Option<bool>, path: &s
     }
 }
 
+/// The levels a chart printed (`levels`, the manifest's, density units):
+/// how many, the lowest and highest, the spacing, and where they came from
+/// when the spec took them from a skin photo.
+fn printed_levels(levels: &[f64], spec: &crate::chart::spec::LevelsSpec) -> String {
+    let (lo, hi) = match (levels.first(), levels.last()) {
+        (Some(lo), Some(hi)) => (*lo, *hi),
+        _ => return "none".into(),
+    };
+    let from = spec.from_image.as_ref().map_or(String::new(), |f| {
+        format!(
+            ", from the skin photo {} (p{} … p{}, widened {} %)",
+            f.image.display(),
+            f.percentiles[0],
+            f.percentiles[1],
+            100.0 * f.margin
+        )
+    });
+    format!(
+        "{} levels, {lo:.3} … {hi:.3} density units, {:?} spacing{from}",
+        levels.len(),
+        spec.spacing
+    )
+}
+
 /// 1. Inputs: target, photos, basis, flagged patches.
 pub(super) fn inputs(w: &mut Writer, sources: &Sources) {
     let s = &sources.summary;
@@ -53,15 +77,12 @@ pub(super) fn inputs(w: &mut Writer, sources: &Sources) {
             t.manifest_path.path.display().to_string(),
         ));
         for (name, levels) in [
-            ("melanin", &m.spec.levels.melanin),
-            ("hemoglobin", &m.spec.levels.hemoglobin),
+            ("melanin", &m.melanin_levels),
+            ("hemoglobin", &m.hemoglobin_levels),
         ] {
             rows.push(text_row(
                 &format!("{name} levels"),
-                format!(
-                    "{} levels, {:.3} … {:.3} density units, {:?} spacing",
-                    levels.count, levels.min, levels.max, m.spec.levels.spacing
-                ),
+                printed_levels(levels, &m.spec.levels),
             ));
         }
         let st = &m.stack.spec;
@@ -371,4 +392,30 @@ pub(super) fn separation(w: &mut Writer, sources: &Sources) -> Result<(), Report
         ),
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chart::spec::{FromImage, Spacing};
+
+    #[test]
+    fn the_levels_row_states_the_printed_levels_not_the_specs_range() {
+        let mut spec = crate::chart::ChartSpec::default_spec().levels;
+        let linear: Vec<f64> = (0..30).map(|i| 0.9 * i as f64 / 29.0).collect();
+        assert_eq!(
+            printed_levels(&linear, &spec),
+            "30 levels, 0.000 … 0.900 density units, Linear spacing"
+        );
+        // A chart whose levels came from the skin (the demo's): the spec's
+        // 0 … 0.9 stays in the spec, the manifest holds what was printed.
+        spec.spacing = Spacing::Skin;
+        spec.from_image = Some(FromImage::skin("skin.tiff".into(), None, None, None));
+        let skin = [0.012, 0.05, 0.4, 2.159];
+        assert_eq!(
+            printed_levels(&skin, &spec),
+            "4 levels, 0.012 … 2.159 density units, Skin spacing, from the skin photo skin.tiff (p0.5 … p99.9, widened 5 %)"
+        );
+        assert_eq!(printed_levels(&[], &spec), "none");
+    }
 }
