@@ -12,9 +12,7 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use skincal::table::columns::{bools, floats, ints};
 use skincal::table::read_measurements;
-use skincal::table::schema::FLAGS;
 
 fn main() -> ExitCode {
     let Some(path) = std::env::args().nth(1) else {
@@ -31,23 +29,20 @@ fn main() -> ExitCode {
 }
 
 fn run(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
-    let df = read_measurements(path)?;
-    let ids = ints(&df, "id")?;
-    let design = floats(&df, "design_melanin")?;
-    let melanin = floats(&df, "melanin")?;
-    let hemoglobin = floats(&df, "hemoglobin")?;
-    let flagged: Vec<bool> = {
-        let flags: Vec<Vec<bool>> = FLAGS
-            .iter()
-            .map(|f| bools(&df, f))
-            .collect::<Result<_, _>>()?;
-        (0..ids.len()).map(|i| flags.iter().any(|f| f[i])).collect()
-    };
+    let table = read_measurements(path)?;
+    let design: Vec<f64> = table
+        .rows
+        .iter()
+        .map(|r| r.design.map_or(f64::NAN, |d| d[0]))
+        .collect();
+    let melanin: Vec<f64> = table.rows.iter().map(|r| r.melanin).collect();
+    let hemoglobin: Vec<f64> = table.rows.iter().map(|r| r.hemoglobin).collect();
+    let flagged: Vec<bool> = table.rows.iter().map(|r| r.flags.any()).collect();
     println!(
         "{}: {} patches, {} columns, {} flagged",
         path.display(),
-        df.height(),
-        df.width(),
+        table.len(),
+        table.columns.len(),
         flagged.iter().filter(|f| **f).count()
     );
     let range = |v: &[f64]| {
@@ -62,8 +57,8 @@ fn run(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
     println!("measured c_m {mlo:.4} … {mhi:.4}, c_h {hlo:.4} … {hhi:.4} (density units)");
     // Mean measured melanin per designed melanin level (unflagged patches).
     let mut levels: Vec<(f64, f64, usize)> = Vec::new();
-    for i in 0..ids.len() {
-        if flagged[i] || !melanin[i].is_finite() {
+    for i in 0..table.len() {
+        if flagged[i] || !melanin[i].is_finite() || !design[i].is_finite() {
             continue;
         }
         match levels.iter_mut().find(|l| l.0 == design[i]) {

@@ -104,8 +104,8 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
         ..Default::default()
     };
     ui.step(&format!("reading {}", table.display()));
-    let df = skincal::table::read_measurements(&table)?;
-    let data = skincal::fit::fit_data(&df, args.exclude_flagged)?;
+    let rows = skincal::table::read_measurements(&table)?;
+    let data = skincal::fit::fit_data(&rows, args.exclude_flagged)?;
     plan.validate(data.len())?;
     let evaluation = evaluate_methods(&data, &plan, &|stage, done, total| {
         ui.progress(&format!("fitting {stage}"), done, total)
@@ -132,7 +132,7 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
             ingest_inputs,
             exclude_flagged: args.exclude_flagged,
             seconds_total: started.elapsed().as_secs_f64(),
-            shading: chart_shading(&df),
+            shading: skincal::fit::grey_chart::chart_shading(&rows),
         },
     );
     let files = fit_files(&args.output, &evaluation, &data, &summary)?;
@@ -145,29 +145,6 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     ));
     Ok(())
-}
-
-/// The shading figures of the table's unflagged patches (none for a table
-/// without the columns).
-fn chart_shading(
-    df: &polars::prelude::DataFrame,
-) -> Option<skincal::fit::grey_balance::ShadingFigures> {
-    use skincal::table::columns::{bools, floats};
-    let (m, h, k) = (
-        floats(df, "melanin").ok()?,
-        floats(df, "hemoglobin").ok()?,
-        floats(df, "shading").ok()?,
-    );
-    let flags: Vec<Vec<bool>> = skincal::table::schema::FLAGS
-        .iter()
-        .map(|f| bools(df, f))
-        .collect::<Result<_, _>>()
-        .ok()?;
-    let clean: Vec<usize> = (0..k.len())
-        .filter(|&i| flags.iter().all(|f| !f[i]))
-        .collect();
-    let pick = |v: &[f64]| clean.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    skincal::fit::grey_balance::shading_figures(&pick(&m), &pick(&h), &pick(&k))
 }
 
 fn print_table(ui: &Ui, summary: &FitSummary, evaluation: &MethodEvaluation) {

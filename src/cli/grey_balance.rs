@@ -1,18 +1,15 @@
 //! `skincal grey-balance`: the layers' grey balance from two or more
 //! measured charts printed with different `--grey-balance`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
-use skincal::chart::Manifest;
 use skincal::fit::grey_balance::{
-    GREY_BALANCE_FORMAT, GREY_BALANCE_SCHEMA_VERSION, GreyBalanceFile, GreyChart, GreyChartRecord,
-    GreyPatch, fit_grey_balance, printer_white,
+    GREY_BALANCE_FORMAT, GREY_BALANCE_SCHEMA_VERSION, GreyBalanceFile, fit_grey_balance,
+    printer_white,
 };
-use skincal::ingest::IngestRecord;
-use skincal::io::{InputFile, write_atomic};
-use skincal::table::columns;
-use skincal::table::schema::FLAGS;
+use skincal::fit::grey_chart::read_grey_chart;
+use skincal::io::write_atomic;
 
 use super::Failure;
 use super::progress::Ui;
@@ -48,7 +45,7 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
     let mut records = Vec::new();
     for dir in &args.measurements {
         ui.step(&format!("reading {}", dir.display()));
-        let (chart, record) = read_chart(dir)?;
+        let (chart, record) = read_grey_chart(dir)?;
         charts.push(chart);
         records.push(record);
     }
@@ -92,81 +89,4 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
         args.output.display()
     ));
     Ok(())
-}
-
-/// A measurement directory's patches and the grey balance of the chart it measured.
-fn read_chart(dir: &Path) -> Result<(GreyChart, GreyChartRecord), Failure> {
-    let user = |m: String| Failure::user(anyhow::anyhow!(m));
-    let table = dir.join("measurements.parquet");
-    let record = IngestRecord::read(&dir.join("ingest.json"))?;
-    let target = record.inputs.get("target").ok_or_else(|| {
-        user(format!(
-            "{}: ingest.json names no target manifest",
-            dir.display()
-        ))
-    })?;
-    let manifest_path = Path::new(&target.path);
-    let sha = skincal::io::sha256_file(manifest_path).map_err(|e| {
-        user(format!(
-            "{}: the chart's manifest {} (named by its ingest.json): {e}",
-            dir.display(),
-            manifest_path.display()
-        ))
-    })?;
-    if sha != target.sha256 {
-        return Err(user(format!(
-            "{}: {} changed since it was ingested (SHA-256 differs): ingest the chart again",
-            dir.display(),
-            manifest_path.display()
-        )));
-    }
-    let manifest = Manifest::read(manifest_path)?;
-    let df = skincal::table::read_measurements(&table)?;
-    let column = |name: &str| {
-        columns::floats(&df, name).map_err(|e| user(format!("{}: {e}", table.display())))
-    };
-    let index = |name: &str| {
-        columns::ints(&df, name).map_err(|e| user(format!("{}: {e}", table.display())))
-    };
-    let (mel, hem, shading, c_m, c_h) = (
-        index("melanin_index")?,
-        index("hemoglobin_index")?,
-        column("shading")?,
-        column("melanin")?,
-        column("hemoglobin")?,
-    );
-    let flags: Vec<Vec<bool>> = FLAGS
-        .iter()
-        .map(|f| columns::bools(&df, f).map_err(|e| user(format!("{}: {e}", table.display()))))
-        .collect::<Result<_, _>>()?;
-    let patches = (0..df.height())
-        .map(|i| GreyPatch {
-            melanin_index: mel[i].max(0) as usize,
-            hemoglobin_index: hem[i].max(0) as usize,
-            shading: shading[i],
-            pigments: [c_m[i], c_h[i]],
-            // The blank patch is always an outlier of its level-space
-            // neighbours (the first step off white is the largest), so
-            // that flag says nothing about its reading.
-            flagged: flags
-                .iter()
-                .zip(FLAGS)
-                .any(|(f, name)| f[i] && !(name == "flag_outlier" && mel[i] == 0 && hem[i] == 0)),
-        })
-        .collect();
-    let grey_balance = manifest.spec.color.grey_balance;
-    Ok((
-        GreyChart {
-            grey_balance,
-            levels: [
-                manifest.melanin_levels.clone(),
-                manifest.hemoglobin_levels.clone(),
-            ],
-            patches,
-        },
-        GreyChartRecord {
-            measurements: InputFile::hashed(&table)?,
-            grey_balance,
-        },
-    ))
 }

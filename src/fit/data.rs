@@ -2,12 +2,10 @@
 //! both pigments (inputs) and the CMYK that printed each layer (targets), read
 //! from ingest's measurement table.
 
-use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::FitError;
-use crate::table::columns;
-use crate::table::schema::{CHANNELS as RGB, FLAG_MISSING, FLAGS, INKS};
+use crate::table::MeasurementTable;
 
 /// Fewest usable patches a fit accepts: LOO, a 10 % validation hold-out and
 /// the regression's 4..10 coefficients all need a margin above the parameters.
@@ -32,13 +30,6 @@ impl Layer {
         match self {
             Layer::Melanin => "melanin",
             Layer::Hemoglobin => "hemoglobin",
-        }
-    }
-
-    fn cmyk_prefix(self) -> &'static str {
-        match self {
-            Layer::Melanin => crate::table::schema::MELANIN_CMYK,
-            Layer::Hemoglobin => crate::table::schema::HEMOGLOBIN_CMYK,
         }
     }
 }
@@ -161,80 +152,31 @@ impl FitData {
 /// with `exclude_flagged` every flagged patch is. Every remaining value must
 /// be finite and every component colour positive, else the offending patch
 /// ids are named.
-pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitError> {
-    let mut needed: Vec<String> = vec![
-        "id".into(),
-        "melanin_index".into(),
-        "hemoglobin_index".into(),
-        "melanin".into(),
-        "hemoglobin".into(),
-    ];
-    for pigment in ["melanin", "hemoglobin"] {
-        needed.extend(RGB.iter().map(|c| format!("{pigment}_{c}")));
-    }
-    for layer in Layer::BOTH {
-        needed.extend(INKS.iter().map(|c| format!("{}_{c}", layer.cmyk_prefix())));
-    }
-    needed.extend(FLAGS.iter().map(|s| s.to_string()));
-    let missing: Vec<&str> = needed
-        .iter()
-        .filter(|n| df.column(n.as_str()).is_err())
-        .map(String::as_str)
-        .collect();
-    if !missing.is_empty() {
-        return Err(FitError::Input(format!(
-            "the measurement table lacks the column(s) {}: is it a measurements.parquet written by `skincal ingest`?",
-            missing.join(", ")
-        )));
-    }
-    let ints = |name: &str| columns::ints(df, name).map_err(FitError::Input);
-    let floats = |name: &str| columns::floats(df, name).map_err(FitError::Input);
-    let bools = |name: &str| columns::bools(df, name).map_err(FitError::Input);
-    let ids = ints("id")?;
+pub fn fit_data(table: &MeasurementTable, exclude_flagged: bool) -> Result<FitData, FitError> {
+    let rows_in = &table.rows;
     let mut seen = std::collections::HashSet::new();
-    if let Some(dup) = ids.iter().find(|id| !seen.insert(**id)) {
+    if let Some(dup) = rows_in.iter().find(|r| !seen.insert(r.id)) {
         return Err(FitError::Input(format!(
-            "patch id {dup} appears more than once in the measurement table: one row per patch, as `skincal ingest` writes it"
+            "patch id {} appears more than once in the measurement table: one row per patch, as `skincal ingest` writes it",
+            dup.id
         )));
     }
-    let mel_idx = ints("melanin_index")?;
-    let hem_idx = ints("hemoglobin_index")?;
-    let rgb = |pigment: &str| -> Result<Vec<[f64; 3]>, FitError> {
-        let cols: Vec<Vec<f64>> = RGB
-            .iter()
-            .map(|c| floats(&format!("{pigment}_{c}")))
-            .collect::<Result<_, _>>()?;
-        Ok((0..ids.len())
-            .map(|i| [cols[0][i], cols[1][i], cols[2][i]])
-            .collect())
-    };
-    let cmyk = |layer: Layer| -> Result<Vec<[f64; 4]>, FitError> {
-        let cols: Vec<Vec<f64>> = INKS
-            .iter()
-            .map(|c| floats(&format!("{}_{c}", layer.cmyk_prefix())))
-            .collect::<Result<_, _>>()?;
-        Ok((0..ids.len())
-            .map(|i| [cols[0][i], cols[1][i], cols[2][i], cols[3][i]])
-            .collect())
-    };
-    let (mel_rgb, hem_rgb) = (rgb("melanin")?, rgb("hemoglobin")?);
-    let (c_m, c_h) = (floats("melanin")?, floats("hemoglobin")?);
-    let (mel_cmyk, hem_cmyk) = (cmyk(Layer::Melanin)?, cmyk(Layer::Hemoglobin)?);
-    let flags: Vec<Vec<bool>> = FLAGS.iter().map(|f| bools(f)).collect::<Result<_, _>>()?;
+    let ids: Vec<i64> = rows_in.iter().map(|r| r.id).collect();
+    let mel_rgb: Vec<[f64; 3]> = rows_in.iter().map(|r| r.melanin_rgb).collect();
+    let hem_rgb: Vec<[f64; 3]> = rows_in.iter().map(|r| r.hemoglobin_rgb).collect();
+    let mel_cmyk: Vec<[f64; 4]> = rows_in.iter().map(|r| r.melanin_cmyk).collect();
+    let hem_cmyk: Vec<[f64; 4]> = rows_in.iter().map(|r| r.hemoglobin_cmyk).collect();
+    let (c_m, c_h): (Vec<f64>, Vec<f64>) =
+        rows_in.iter().map(|r| (r.melanin, r.hemoglobin)).unzip();
 
     let mut keys = Vec::new();
     let mut excluded = Vec::new();
     let mut bad_rows = Vec::new();
     let mut bad_targets = Vec::new();
     let mut rows = Vec::new();
-    for i in 0..ids.len() {
-        let raised: Vec<String> = FLAGS
-            .iter()
-            .zip(&flags)
-            .filter(|(_, f)| f[i])
-            .map(|(name, _)| name.trim_start_matches("flag_").to_string())
-            .collect();
-        let is_missing = flags[FLAG_MISSING][i];
+    for (i, row) in rows_in.iter().enumerate() {
+        let raised = row.flags.raised();
+        let is_missing = row.flags.missing;
         if is_missing || (exclude_flagged && !raised.is_empty()) {
             excluded.push(Excluded {
                 id: ids[i],
@@ -260,8 +202,8 @@ pub fn fit_data(df: &DataFrame, exclude_flagged: bool) -> Result<FitData, FitErr
         }
         keys.push(PatchKey {
             id: ids[i],
-            melanin_index: mel_idx[i],
-            hemoglobin_index: hem_idx[i],
+            melanin_index: row.melanin_index,
+            hemoglobin_index: row.hemoglobin_index,
         });
         rows.push(i);
     }

@@ -11,12 +11,20 @@
 //! - [`evaluate`]: every method on both layers, scores, and paired t-tests.
 //! - [`summary`]: the `summary.json` schema.
 //!
-//! Writes no files: `table` lays out the results, the CLI writes them.
+//! - [`tables`]: the result files' bytes (`summary.json`, `loo.parquet`,
+//!   `loo.csv`, `curves.csv`, `models/`), laid out with `table`'s Parquet
+//!   and CSV encoders.
+//! - [`grey_balance`]: the grey balance and shading from measured charts;
+//!   [`grey_chart`]: those charts and a table's shading read from disk.
+//!
+//! Writes no files itself: [`tables::fit_files`] returns the result files
+//! as bytes and the CLI writes them.
 
 pub mod data;
 pub mod evaluate;
 pub mod folds;
 pub mod grey_balance;
+pub mod grey_chart;
 pub mod joint;
 pub mod lut;
 pub mod method;

@@ -15,9 +15,9 @@ use crate::fit::{Layer, MethodName};
 use crate::ingest::IngestRecord;
 use crate::io::{read_text, sha256_file};
 use crate::pigment::PigmentBasis;
-use crate::table::columns::{bools, floats, ints, strings};
-use crate::table::read_measurements;
-use crate::table::schema::{FLAGS, INKS};
+use crate::table::columns::{floats, ints, strings};
+use crate::table::schema::INKS;
+use crate::table::{MeasurementTable, read_measurements};
 
 use super::{ReportError, Tolerances};
 use crate::capture::characterisation::CameraFile;
@@ -257,8 +257,8 @@ fn find_measurements(
     let Some(table) = table else {
         return Ok(None);
     };
-    let df = read_measurements(&table).map_err(|e| ReportError::Input(e.to_string()))?;
-    let patches = measured_patches(&df)
+    let rows = read_measurements(&table).map_err(|e| ReportError::Input(e.to_string()))?;
+    let patches = measured_patches(&rows)
         .map_err(|e| ReportError::Input(format!("{}: {e}", table.display())))?;
     let dir = fit_parent(&table);
     let ingest_path = dir.join("ingest.json");
@@ -276,37 +276,30 @@ fn find_measurements(
     }))
 }
 
-fn measured_patches(df: &polars::prelude::DataFrame) -> Result<Vec<MeasuredPatch>, String> {
-    let ids = ints(df, "id")?;
-    let mi = ints(df, "melanin_index")?;
-    let hi = ints(df, "hemoglobin_index")?;
-    let f = |n: &str| floats(df, n);
-    let (dm, dh, cm, ch) = (
-        f("design_melanin")?,
-        f("design_hemoglobin")?,
-        f("melanin")?,
-        f("hemoglobin")?,
-    );
-    let (r, g, b) = (
-        f("r_trimmed_mean")?,
-        f("g_trimmed_mean")?,
-        f("b_trimmed_mean")?,
-    );
-    let flags: Vec<Vec<bool>> = FLAGS
+/// The report's view of the table's patches (it needs the design columns
+/// and the trimmed means besides what every table has).
+fn measured_patches(table: &MeasurementTable) -> Result<Vec<MeasuredPatch>, String> {
+    table
+        .rows
         .iter()
-        .map(|n| bools(df, n))
-        .collect::<Result<_, _>>()?;
-    Ok((0..ids.len())
-        .map(|i| MeasuredPatch {
-            id: ids[i],
-            melanin_index: mi[i].max(0) as usize,
-            hemoglobin_index: hi[i].max(0) as usize,
-            design: [dm[i], dh[i]],
-            measured: [cm[i], ch[i]],
-            rgb: [r[i], g[i], b[i]],
-            flagged: flags.iter().any(|f| f[i]),
+        .map(|r| {
+            let design = r
+                .design
+                .ok_or("the table has no columns 'design_melanin', 'design_hemoglobin'")?;
+            let rgb = r
+                .rgb
+                .ok_or("the table has no columns '{r,g,b}_trimmed_mean'")?;
+            Ok(MeasuredPatch {
+                id: r.id,
+                melanin_index: r.melanin_index.max(0) as usize,
+                hemoglobin_index: r.hemoglobin_index.max(0) as usize,
+                design,
+                measured: [r.melanin, r.hemoglobin],
+                rgb,
+                flagged: r.flags.any(),
+            })
         })
-        .collect())
+        .collect()
 }
 
 fn find_target(

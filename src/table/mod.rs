@@ -10,7 +10,10 @@
 
 pub mod columns;
 pub mod csv_shape;
+pub mod measurement;
 pub mod schema;
+
+pub use measurement::{MeasurementRow, MeasurementTable, PatchFlags};
 
 use polars::prelude::*;
 
@@ -39,8 +42,20 @@ impl TableError {
     }
 }
 
-/// Reads `measurements.parquet` (or `.csv`) written by `skincal ingest`.
-pub fn read_measurements(path: &std::path::Path) -> Result<DataFrame, TableError> {
+/// Reads `measurements.parquet` (or `.csv`) written by `skincal ingest`
+/// into typed rows, its schema checked ([`MeasurementTable::from_frame`];
+/// messages name the file).
+pub fn read_measurements(path: &std::path::Path) -> Result<MeasurementTable, TableError> {
+    let df = read_measurement_frame(path)?;
+    MeasurementTable::from_frame(&df).map_err(|e| match e {
+        TableError::Read(m) => TableError::Read(format!("{}: {m}", path.display())),
+        other => other,
+    })
+}
+
+/// Reads `measurements.parquet` (or `.csv`) as a polars frame, every column
+/// as written.
+fn read_measurement_frame(path: &std::path::Path) -> Result<DataFrame, TableError> {
     let bad = |e: PolarsError| {
         TableError::Read(format!(
             "cannot read '{}' as a measurement table: {}",

@@ -19,13 +19,3 @@ pub const FLAGS: [&str; 5] = [
 ];
 /// Index of `flag_missing` in [`FLAGS`].
 pub const FLAG_MISSING: usize = 4;
-
-/// The four CMYK column names under `prefix` ([`MELANIN_CMYK`] or [`HEMOGLOBIN_CMYK`]).
-pub fn cmyk_columns(prefix: &str) -> [String; 4] {
-    INKS.map(|ink| format!("{prefix}_{ink}"))
-}
-
-/// The three per-channel column names `{prefix}_{r,g,b}` (e.g. `melanin_r`).
-pub fn channel_columns(prefix: &str) -> [String; 3] {
-    CHANNELS.map(|c| format!("{prefix}_{c}"))
-}
