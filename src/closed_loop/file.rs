@@ -53,6 +53,37 @@ pub struct ClosedLoopFile {
 }
 
 impl ClosedLoopFile {
+    /// The file of a closed loop: the mockup printed with `calibration` (how
+    /// the file names it) at `mockup_width_mm`, its comparison with the
+    /// skin, the conventional print's, and the metric's floor.
+    pub fn new(
+        calibration: String,
+        mockup_width_mm: f64,
+        comparison: MockupComparison,
+        conventional: MockupComparison,
+        floor: Option<MockupComparison>,
+    ) -> Self {
+        ClosedLoopFile {
+            format: CLOSED_LOOP_FORMAT.into(),
+            schema_version: CLOSED_LOOP_SCHEMA_VERSION.into(),
+            calibration,
+            mockup_width_mm,
+            comparison,
+            conventional,
+            floor,
+        }
+    }
+
+    /// The file's JSON text, pretty-printed.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a closed-loop file serialises")
+    }
+
+    /// Writes the file to `path` (atomically).
+    pub fn write(&self, path: &Path) -> Result<(), crate::io::IoError> {
+        crate::io::write_atomic(path, self.to_json().as_bytes())
+    }
+
     /// Reads and checks a `closed-loop.json` (one of the first release,
     /// without a `schema_version`, reads as 1.0.0).
     pub fn read(path: &Path) -> Result<Self, FormatError> {
