@@ -298,8 +298,7 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
         "skin+chart",
         started.elapsed().as_secs_f64()
     ));
-    let closed =
-        super::demo_loop::calibration_loop(dir, &basis, args.fast, args.seed, args.method, ui)?;
+    let closed = super::demo_loop::calibration_loop(dir, args.fast, args.seed, args.method, ui)?;
     ui.clear();
     let line = |name: &str, a: &MapAgreement| {
         format!(

@@ -5,18 +5,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use skincal::capture::characterisation::CameraFile;
-use skincal::capture::photo_set::WHITE_SMOOTH_PX;
-use skincal::capture::photo_set::load_photo_set;
-use skincal::chart::Manifest;
-use skincal::closed_loop::{
-    CLOSED_LOOP_FORMAT, CLOSED_LOOP_SCHEMA_VERSION, ClosedLoopFile, ComparisonFile,
-    MockupComparison, OriginalFiles, record_original, reflectance,
-};
-use skincal::color::{CmykConverter, RenderingIntent};
+use skincal::closed_loop::{ClosedLoopFile, ComparisonFile, MockupComparison};
 use skincal::io::write_all_atomic;
-use skincal::pigment::PigmentBasis;
-use skincal::sim::lab::registration_error_px;
-use skincal::sim::photo_files::read_photo_truth;
+use skincal::sim::lab::{self, MOCKUP_CAMERA, PrintCamera};
 
 use super::progress::Ui;
 use super::{Failure, run_line};
@@ -177,7 +168,6 @@ const GREY_BALANCE_PROBE: f64 = 0.3;
 /// same for the conventional one-layer print.
 pub fn calibration_loop(
     dir: &Path,
-    basis: &PigmentBasis,
     fast: bool,
     seed: u64,
     method: Option<skincal::fit::MethodName>,
@@ -238,11 +228,10 @@ pub fn calibration_loop(
         publish.extend(["--method".to_string(), m.to_string()]);
     }
     stage(ui, "publish", &publish)?;
-    let mockup = dir.join("mockup");
-    stage(
-        ui,
-        "render",
-        &args(&[
+    // The skin through the calibration (or, `conventional`, through the
+    // printer's ICC profile alone) into `out`.
+    let render = |out: &Path, conventional: bool| {
+        let mut line = args(&[
             "render",
             &s(&skin.join("skin.tiff")),
             "--white",
@@ -257,77 +246,31 @@ pub fn calibration_loop(
             &s(&registry),
             "--width-mm",
             &MOCKUP_WIDTH_MM.to_string(),
-            "-o",
-            &s(&mockup),
-        ]),
-    )?;
-    let calibrated = photograph_and_compare(dir, "mockup", &seed_s, ui)?;
+        ]);
+        if conventional {
+            line.push("--conventional".to_string());
+        }
+        line.extend(["-o".to_string(), s(out)]);
+        line
+    };
+    stage(ui, "render", &render(&dir.join("mockup"), false))?;
+    let calibrated = photograph_and_compare(dir, "mockup", seed, ui)?;
 
     // The paper's comparison: the skin photo's colour through a printing
     // ICC profile (the paper's Japan Color 2011 Coated; here the virtual
-    // printer's vendor profile, perceptual) into one CMYK layer, no
-    // calibration.
-    ui.step("rendering the conventional single-layer mockup");
-    let t = Instant::now();
-    let (skin_image, radiometry) = load_photo_set(&skin, "skin.tiff", "skin photo")?;
-    let reflectance = reflectance(&skin_image, &radiometry)?;
-    let chart_manifest = Manifest::read(&chart.join("manifest.json"))?;
-    let stack = skincal::chart::spec::StackSpec {
-        n2: 0,
-        n3: 0,
-        ..chart_manifest.spec.stack
-    };
-    let converter = CmykConverter::virtual_printer(RenderingIntent::Perceptual);
-    let job = skincal::render::render_conventional(
-        &reflectance,
-        skin_image.width,
-        skin_image.height,
-        &converter,
-        *basis,
-        chart_manifest.chart.dpi,
-        &skincal::render::RenderSettings {
-            width_mm: MOCKUP_WIDTH_MM,
-            stack,
-            halftone: skincal::render::CONVENTIONAL_SCREEN,
-            source: s(&skin.join("skin.tiff")),
-            calibration_id: "conventional".into(),
-            original: Some(record_original(
-                &OriginalFiles::in_photo_set(&skin, "skin.tiff"),
-                &radiometry,
-                WHITE_SMOOTH_PX,
-                None,
-            )?),
-        },
-    )?;
-    let conventional_dir = dir.join("conventional");
-    write_all_atomic(
-        &job.files
-            .into_iter()
-            .map(|(n, b)| (conventional_dir.join(n), b))
-            .collect::<Vec<_>>(),
-    )?;
-    ui.say(&format!(
-        "{:<12} {:>5.1} s   the skin photo's sRGB through '{}' (perceptual) into one CMYK layer (the paper's comparison, through its printing profile) -> {}",
-        "conventional",
-        t.elapsed().as_secs_f64(),
-        converter.info().description,
-        conventional_dir.display()
-    ));
-    let conventional = photograph_and_compare(dir, "conventional", &seed_s, ui)?;
+    // printer's vendor profile, perceptual, since the demo chart's
+    // conversion is no profile file) into one CMYK layer, no calibration.
+    stage(ui, "conventional", &render(&dir.join("conventional"), true))?;
+    let conventional = photograph_and_compare(dir, "conventional", seed, ui)?;
     let floor = metric_floor(dir, "mockup", seed, ui)?;
-    let file = ClosedLoopFile {
-        format: CLOSED_LOOP_FORMAT.into(),
-        schema_version: CLOSED_LOOP_SCHEMA_VERSION.into(),
-        calibration: format!("{DEMO_CALIBRATION} (latest in {})", registry.display()),
-        mockup_width_mm: MOCKUP_WIDTH_MM,
-        comparison: calibrated,
+    let file = ClosedLoopFile::new(
+        format!("{DEMO_CALIBRATION} (latest in {})", registry.display()),
+        MOCKUP_WIDTH_MM,
+        calibrated,
         conventional,
-        floor: Some(floor),
-    };
-    write_all_atomic(&[(
-        dir.join("closed-loop.json"),
-        serde_json::to_vec_pretty(&file).map_err(Failure::internal)?,
-    )])?;
+        Some(floor),
+    );
+    file.write(&dir.join("closed-loop.json"))?;
     // Everything above is done and written; a report that cannot be drawn
     // (e.g. no font for the plots' labels) is a warning, not a lost demo.
     let report = stage(
@@ -363,7 +306,7 @@ pub fn calibration_loop(
 pub fn photograph_and_compare(
     dir: &Path,
     name: &str,
-    seed: &str,
+    seed: u64,
     ui: &Ui,
 ) -> Result<MockupComparison, Failure> {
     let print = dir.join(name);
@@ -371,7 +314,7 @@ pub fn photograph_and_compare(
     stage(
         ui,
         "print-photo",
-        &print_photo_args(&print, &photo, seed, &["--rotation", "3"]),
+        &print_photo_args(&print, &photo, seed, &MOCKUP_CAMERA, None),
     )?;
     let compared = dir.join(format!("{name}-compare"));
     stage(
@@ -379,13 +322,7 @@ pub fn photograph_and_compare(
         "compare",
         &compare_args(&print, &photo, &compared, &dir.join("camera"), &[]),
     )?;
-    let file = ComparisonFile::read(&compared.join("comparison.json"))?;
-    let truth = read_photo_truth(&photo.join("truth.json"))?;
-    let error = registration_error_px(
-        |x, y| truth.homography.apply(x, y),
-        &file.registration.homography,
-        &file.print.image_mm,
-    );
+    let (file, error) = lab::read_comparison(&compared, &photo)?;
     ui.say(&format!(
         "{:<12}         {name} found by its marks {error:.2} px from where the virtual lab put it (largest over the image; mark residuals up to {:.2} px)",
         "registration", file.registration.max_residual_px
@@ -461,36 +398,36 @@ fn characterise_camera(dir: &Path, seed: &str, ui: &Ui) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `simulate print-photo` of the job in `print` into `photo` as the demo
-/// photographs its prints (2400 × 1800, 90 % of the frame, the studio
-/// sensor the skin photo is taken with: with the 12-bit industrial one at
-/// 1600 × 1200 the metric's own floor was 2.2 % of the maps' range, above
-/// the 1 % the comparison needs), with `extra`.
-fn print_photo_args(print: &Path, photo: &Path, seed: &str, extra: &[&str]) -> Vec<String> {
+/// `simulate print-photo` of the job in `print` into `photo` with
+/// `camera` (the demo's mockups: [`MOCKUP_CAMERA`]), `seed` and, for a
+/// second photo of the same print, the camera noise's own `photo_seed`.
+fn print_photo_args(
+    print: &Path,
+    photo: &Path,
+    seed: u64,
+    camera: &PrintCamera,
+    photo_seed: Option<u64>,
+) -> Vec<String> {
     let mut args = vec![
-        "simulate",
-        "print-photo",
-        "--target",
-        &s(&print.join("manifest.json")),
-        "--camera-size",
-        "2400x1800",
-        "--sensor",
-        "studio",
-        "--fill",
-        "0.9",
-        "--seed",
-        seed,
-        "-o",
-        &s(photo),
-    ]
-    .into_iter()
-    .map(String::from)
-    .collect::<Vec<_>>();
-    args.extend(extra.iter().map(|a| a.to_string()));
+        "simulate".to_string(),
+        "print-photo".into(),
+        "--target".into(),
+        s(&print.join("manifest.json")),
+    ];
+    args.extend(camera.frame_flags());
+    args.extend([
+        "--seed".to_string(),
+        seed.to_string(),
+        "-o".into(),
+        s(photo),
+    ]);
+    args.extend(camera.rotation_flags());
+    if let Some(p) = photo_seed {
+        args.extend(["--photo-seed".to_string(), p.to_string()]);
+    }
     args
 }
 
-/// `compare` of the photo set in `photo` of the job in `print` into `out`, with `extra`.
 /// `compare` of the photo in `photo` of the job in `print` into `out`,
 /// through the camera characterised in `DIR/camera` (`camera`), with `extra`.
 fn compare_args(
@@ -521,24 +458,29 @@ fn compare_args(
 
 /// The metric's floor: the print `DIR/{name}` photographed a second time
 /// (the same print: the same seed for its defects, another camera noise,
-/// rotated −2° instead of 3°) into `DIR/{name}-photo-2` and compared with
-/// its first photo (`skincal compare --reference-photo`) into
-/// `DIR/{name}-floor`. What the closed loop reports for a perfect print.
+/// rotated [`lab::FLOOR_ROTATION_DEG`] instead of 3°) into
+/// `DIR/{name}-photo-2` and compared with its first photo (`skincal
+/// compare --reference-photo`) into `DIR/{name}-floor`. What the closed
+/// loop reports for a perfect print.
 fn metric_floor(dir: &Path, name: &str, seed: u64, ui: &Ui) -> Result<MockupComparison, Failure> {
     let print = dir.join(name);
     let (first, second) = (
         dir.join(format!("{name}-photo")),
         dir.join(format!("{name}-photo-2")),
     );
-    let photo_seed = seed.wrapping_add(1).to_string();
+    let camera = PrintCamera {
+        rotation_deg: lab::FLOOR_ROTATION_DEG,
+        ..MOCKUP_CAMERA
+    };
     stage(
         ui,
         "print-photo",
         &print_photo_args(
             &print,
             &second,
-            &seed.to_string(),
-            &["--rotation", "-2", "--photo-seed", &photo_seed],
+            seed,
+            &camera,
+            Some(lab::floor_photo_seed(seed)),
         ),
     )?;
     let out = dir.join(format!("{name}-floor"));

@@ -128,6 +128,8 @@ impl Blame for RenderError {
         match self {
             RenderError::Invalid(_) => true,
             RenderError::Target(t) => t.is_user_error(),
+            RenderError::Capture(c) => c.is_user_error(),
+            RenderError::Calibration(_) => true,
         }
     }
 }

@@ -11,7 +11,11 @@ use skincal::chart::spec::StackSpec;
 use skincal::closed_loop::record_original;
 use skincal::io::write_all_atomic;
 use skincal::pigment::PigmentMaps;
-use skincal::render::{RenderSettings, render};
+use skincal::render::conventional::conventional_stack;
+use skincal::render::{
+    CONVENTIONAL_SCREEN, MissingStack, RenderSettings, calibration_for_stack,
+    conventional_converter, render, render_conventional_job,
+};
 
 use super::Failure;
 use super::args::RadiometryArgs;
@@ -30,7 +34,7 @@ use super::separate::separate;
 /// pixels (background) get no ink.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal render face.tiff --white white.tiff --calibration ujf-skin@3 --registry /shared/calibrations --width-mm 100 -o print\n  skincal render hand.tiff --calibration cal/ujf-skin/v0001.json --roi 200,100,800,600 --width-mm 60 --clear 1,4,2 -o print"
+    after_help = "Examples:\n  skincal render face.tiff --white white.tiff --calibration ujf-skin@3 --registry /shared/calibrations --width-mm 100 -o print\n  skincal render hand.tiff --calibration cal/ujf-skin/v0001.json --roi 200,100,800,600 --width-mm 60 --clear 1,4,2 -o print\n  skincal render face.tiff --white white.tiff --calibration ujf-skin@3 --registry cal --width-mm 100 --conventional -o conventional"
 )]
 pub struct RenderArgs {
     /// The skin photo.
@@ -59,6 +63,16 @@ pub struct RenderArgs {
     /// clear-layer study's extra samples).
     #[arg(long, requires = "clear")]
     pub any_stack: bool,
+    /// The paper's conventional comparison instead, no calibration: the
+    /// photo's sRGB through the ICC profile into one CMYK layer (in the
+    /// melanin layer's place), no clear layers between or under it (n2 =
+    /// n3 = 0). The calibration names the printer: its resolution, top
+    /// clear layers, white and ICC profile (used when the file is on this
+    /// machine, else the virtual printer's vendor profile, perceptual); the
+    /// screen is plain Floyd-Steinberg, as the profile was measured with
+    /// (the screen flags override it).
+    #[arg(long, conflicts_with_all = ["clear", "any_stack", "roi"])]
+    pub conventional: bool,
     #[command(flatten)]
     pub screen: super::args::ScreenArgs,
     /// Output directory.
@@ -105,9 +119,14 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
     let started = Instant::now();
     let (calibration, id) = load_calibration(&args.calibration, args.registry.as_ref())?;
     let calibration = match args.clear {
-        Some(clear) => match calibration.for_stack(clear) {
-            Ok(c) => c,
-            Err(_) if args.any_stack => {
+        Some(clear) => {
+            let missing = if args.any_stack {
+                MissingStack::FirstStack
+            } else {
+                MissingStack::Refuse
+            };
+            let (chosen, own) = calibration_for_stack(&calibration, clear, missing)?;
+            if !own {
                 ui.warn(&format!(
                     "{id} holds no models for clear stack {},{},{}: printing it with those of {} (--any-stack)",
                     clear[0],
@@ -115,31 +134,49 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
                     clear[2],
                     skincal::calibration::stacks::clear_label(&calibration.device.stack)
                 ));
-                calibration
             }
-            Err(e) => return Err(Failure::user(e)),
-        },
+            chosen
+        }
         None => calibration,
     };
     let (image, radiometry, _) = args.radiometry.load(&args.image, ui)?;
-    let mut maps = separate(&image, &radiometry, &calibration.basis, ui)?;
-    if let Some(roi) = args.roi {
-        maps = crop(maps, roi)?;
-    }
-    let stack = match args.clear {
-        Some([n1, n2, n3]) => StackSpec {
-            n1,
-            n2,
-            n3,
-            ..calibration.device.stack
-        },
-        None => calibration.device.stack,
-    };
-    ui.step("predicting, resampling and halftoning the layers");
-    let job = render(
-        &maps,
-        &calibration,
-        &RenderSettings {
+    let original = record_original(
+        &args.radiometry.original_files(&args.image),
+        &radiometry,
+        args.radiometry.white_smooth,
+        args.roi.map(Roi::to_array),
+    )?;
+    let job = if args.conventional {
+        let (converter, warning) = conventional_converter(&calibration);
+        if let Some(w) = warning {
+            ui.warn(&w);
+        }
+        ui.step("converting, resampling and halftoning the conventional layer");
+        let settings = RenderSettings {
+            width_mm: args.width_mm,
+            stack: conventional_stack(calibration.device.stack),
+            halftone: args.screen.apply(CONVENTIONAL_SCREEN),
+            source: args.image.display().to_string(),
+            calibration_id: id.clone(),
+            original: Some(original),
+        };
+        render_conventional_job(&image, &radiometry, &calibration, &converter, &settings)?
+    } else {
+        let mut maps = separate(&image, &radiometry, &calibration.basis, ui)?;
+        if let Some(roi) = args.roi {
+            maps = crop(maps, roi)?;
+        }
+        let stack = match args.clear {
+            Some([n1, n2, n3]) => StackSpec {
+                n1,
+                n2,
+                n3,
+                ..calibration.device.stack
+            },
+            None => calibration.device.stack,
+        };
+        ui.step("predicting, resampling and halftoning the layers");
+        let settings = RenderSettings {
             width_mm: args.width_mm,
             stack,
             halftone: args
@@ -147,14 +184,10 @@ pub fn run(args: RenderArgs, ui: &Ui) -> Result<(), Failure> {
                 .apply(skincal::chart::ChartSpec::default_spec().halftone),
             source: args.image.display().to_string(),
             calibration_id: id.clone(),
-            original: Some(record_original(
-                &args.radiometry.original_files(&args.image),
-                &radiometry,
-                args.radiometry.white_smooth,
-                args.roi.map(Roi::to_array),
-            )?),
-        },
-    )?;
+            original: Some(original),
+        };
+        render(&maps, &calibration, &settings)?
+    };
     ui.step("writing the plates");
     let files: Vec<(PathBuf, Vec<u8>)> = job
         .files

@@ -1,23 +1,18 @@
 //! `skincal study clear`: the clear-layer study's print jobs, its rating
 //! sheet and (with the virtual lab) objective measures per sample.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::{Args, Subcommand};
-use skincal::calibration::Calibration;
-use skincal::closed_loop::{Original, record_original, reflectance};
-use skincal::color::{CmykConverter, RenderingIntent};
-use skincal::io::{utc_timestamp, write_all_atomic};
-use skincal::render::{
-    CONVENTIONAL_SCREEN, PrintJob, RenderSettings, render, render_conventional, render_edge_test,
-};
-use skincal::sim::lab;
-use skincal::study::clear::{
-    ObjectiveMeasures, STUDY_FORMAT, STUDY_SCHEMA_VERSION, SampleKind, StudyFile, StudySample, plan,
-};
+use skincal::closed_loop::{Original, record_original};
+use skincal::io::{write_all_atomic, write_atomic};
+use skincal::render::conventional_converter;
+use skincal::study::clear::StudyFile;
 use skincal::study::pairs::{paper_pairs, read_pairs_file};
-use skincal::study::ratings::template_csv;
+use skincal::study::samples::{
+    ClearStudy, ClearStudySettings, measure_samples, plan_samples, render_study,
+};
 
 use super::Failure;
 use super::args::RadiometryArgs;
@@ -118,25 +113,14 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
     let (calibration, id) = load_calibration(&args.calibration, args.registry.as_ref())?;
     let (image, radiometry, _) = args.radiometry.load(&args.image, ui)?;
     let maps = separate(&image, &radiometry, &calibration.basis, ui)?;
-    let samples = plan(&args.n2, &args.n3, calibration.device.stack);
-    // Each two-layer sample prints with its own stack's models where the
-    // calibration holds them; the others with the first stack's (their
-    // colour differs from the prediction), named in a warning.
-    let fitted = calibration.device.stack;
-    let other: Vec<String> = samples
-        .iter()
-        .filter(|s| {
-            s.kind == SampleKind::TwoLayer
-                && !calibration.holds_stack([s.stack.n1, s.stack.n2, s.stack.n3])
-        })
-        .map(|s| s.id.clone())
-        .collect();
+    let (samples, other) = plan_samples(&calibration, &args.n2, &args.n3);
     if !other.is_empty() {
         let held: Vec<String> = calibration
             .stacks_held()
             .iter()
             .map(skincal::calibration::stacks::clear_label)
             .collect();
+        let fitted = calibration.device.stack;
         ui.warn(&format!(
             "{id} holds models for clear stack(s) {} only: {} of the samples ({}) print with those of n2 = {}, n3 = {}",
             held.join(" and "),
@@ -146,82 +130,39 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
             fitted.n3
         ));
     }
-    let converter = conventional_converter(&calibration, ui);
-    let original_record = record_original(
-        &args.radiometry.original_files(&args.image),
-        &radiometry,
-        args.radiometry.white_smooth,
-        None,
-    )?;
-    let settings = |stack, what: &str| RenderSettings {
-        width_mm: args.width_mm,
-        stack,
-        halftone: skincal::chart::ChartSpec::default_spec().halftone,
-        source: what.to_string(),
-        calibration_id: id.clone(),
-        original: Some(original_record.clone()),
-    };
-    let source = args.image.display().to_string();
-    let photo_rgb = reflectance(&image, &radiometry)?;
-    let mut files = Vec::new();
-    for (i, sample) in samples.iter().enumerate() {
-        ui.progress(
-            &format!("rendering sample {}", sample.id),
-            i as u64,
-            samples.len() as u64,
-        );
-        let dir = args.output.join(&sample.dir);
-        let job = match sample.kind {
-            SampleKind::TwoLayer => {
-                let own = calibration
-                    .for_stack([sample.stack.n1, sample.stack.n2, sample.stack.n3])
-                    .unwrap_or_else(|_| calibration.clone());
-                render(&maps, &own, &settings(sample.stack, &source))?
-            }
-            SampleKind::Conventional => render_conventional(
-                &photo_rgb,
-                image.width,
-                image.height,
-                &converter,
-                calibration.basis,
-                calibration.device.dpi,
-                &RenderSettings {
-                    halftone: CONVENTIONAL_SCREEN,
-                    ..settings(sample.stack, &source)
-                },
-            )?,
-        };
-        push_job(&mut files, &dir, job);
-        if sample.kind == SampleKind::TwoLayer {
-            let mut s = settings(sample.stack, "edge test print (solid hemoglobin layer)");
-            s.width_mm = EDGE_PRINT_MM;
-            let job = render_edge_test(
-                &s,
-                calibration.device.dpi,
-                calibration.basis,
-                calibration.device.profile.clone(),
-            )?;
-            push_job(&mut files, &dir.join("edge"), job);
-        }
+    let (converter, warning) = conventional_converter(&calibration);
+    if let Some(w) = warning {
+        ui.warn(&w);
     }
-    let mut study = StudyFile {
-        format: STUDY_FORMAT.into(),
-        schema_version: STUDY_SCHEMA_VERSION.into(),
-        created: utc_timestamp(),
-        producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
-        source,
-        calibration: id,
+    let settings = ClearStudySettings {
+        n2: args.n2.clone(),
+        n3: args.n3.clone(),
         width_mm: args.width_mm,
-        samples,
-        pairs: pairs.iter().map(|p| p.id.clone()).collect(),
-        objective: Vec::new(),
+        pairs,
+        subjects: args.subjects as usize,
+        source: args.image.display().to_string(),
+        calibration_id: id,
+        original: record_original(
+            &args.radiometry.original_files(&args.image),
+            &radiometry,
+            args.radiometry.white_smooth,
+            None,
+        )?,
     };
-    let ids: Vec<String> = study.samples.iter().map(|s| s.id.clone()).collect();
-    files.push((
-        args.output.join("ratings-template.csv"),
-        template_csv(&ids, &pairs, args.subjects as usize).into_bytes(),
-    ));
-    files.push((args.output.join("study.json"), study_json(&study)?));
+    let ClearStudy { mut study, files } = render_study(
+        samples,
+        &maps,
+        &image,
+        &radiometry,
+        &calibration,
+        &converter,
+        &settings,
+        &|step, done, total| ui.progress(step, done, total),
+    )?;
+    let files: Vec<_> = files
+        .into_iter()
+        .map(|(name, bytes)| (args.output.join(name), bytes))
+        .collect();
     write_all_atomic(&files)?;
     ui.clear();
     ui.say(&format!(
@@ -230,12 +171,18 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
         args.width_mm,
         args.output.display(),
         args.output.display(),
-        pairs.len()
+        settings.pairs.len()
     ));
     if args.virtual_lab {
         let original = Original::from_photo(&image, &radiometry, &calibration.basis)?;
-        study.objective = measure(&args, &study.samples, &original, ui)?;
-        write_all_atomic(&[(args.output.join("study.json"), study_json(&study)?)])?;
+        study.objective = measure_samples(
+            &args.output,
+            &study.samples,
+            &original,
+            args.seed,
+            &|step, done, total| ui.progress(step, done, total),
+        )?;
+        write_atomic(&args.output.join("study.json"), study.to_json().as_bytes())?;
         print_measures(&study, ui);
     }
     ui.say(&format!(
@@ -244,84 +191,6 @@ fn run_clear(args: ClearArgs, ui: &Ui) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     ));
     Ok(())
-}
-
-/// Width of the edge test print, mm.
-const EDGE_PRINT_MM: f64 = 10.0;
-
-fn push_job(files: &mut Vec<(PathBuf, Vec<u8>)>, dir: &Path, job: PrintJob) {
-    files.extend(job.files.into_iter().map(|(n, b)| (dir.join(n), b)));
-}
-
-fn study_json(study: &StudyFile) -> Result<Vec<u8>, Failure> {
-    serde_json::to_vec_pretty(study).map_err(Failure::internal)
-}
-
-/// The conventional sample's conversion, the paper's (the photo's sRGB
-/// through the chart's printing profile): the calibration's ICC profile
-/// file when it is on this machine (with its intent), else the virtual
-/// printer's vendor profile, perceptual (with a warning when the
-/// calibration names a file that is not here or cannot be used).
-fn conventional_converter(calibration: &Calibration, ui: &Ui) -> CmykConverter {
-    let profile = &calibration.device.profile;
-    let embedded = || CmykConverter::virtual_printer(RenderingIntent::Perceptual);
-    match &profile.path {
-        Some(p) if p.is_file() => {
-            CmykConverter::from_profile(p, profile.intent).unwrap_or_else(|e| {
-                ui.warn(&format!(
-                    "the conventional sample uses the virtual printer's vendor profile: {e}"
-                ));
-                embedded()
-            })
-        }
-        Some(p) => {
-            ui.warn(&format!(
-                "the calibration's ICC profile {} is not on this machine: the conventional sample uses the virtual printer's vendor profile",
-                p.display()
-            ));
-            embedded()
-        }
-        None => embedded(),
-    }
-}
-
-/// Prints and photographs every sample (and its edge print) with the virtual lab.
-fn measure(
-    args: &ClearArgs,
-    samples: &[StudySample],
-    original: &Original,
-    ui: &Ui,
-) -> Result<Vec<ObjectiveMeasures>, Failure> {
-    let root = args.output.join("samples");
-    let mut out = Vec::new();
-    for (i, sample) in samples.iter().enumerate() {
-        ui.progress(
-            &format!("printing and photographing sample {}", sample.id),
-            i as u64,
-            samples.len() as u64,
-        );
-        let (print, photo) = (
-            root.join(&sample.id),
-            root.join(format!("{}-photo", sample.id)),
-        );
-        lab::photograph_job(&print, &photo, &lab::mockup_photo_options(args.seed))?;
-        let (compared, _) = lab::compare_photographed(&print, &photo, original)?;
-        let edge_spread = match sample.kind {
-            SampleKind::TwoLayer => {
-                let edge = print.join("edge");
-                let edge_photo = root.join(format!("{}-edge-photo", sample.id));
-                lab::photograph_job(&edge, &edge_photo, &lab::edge_photo_options(args.seed))?;
-                lab::measure_edge_photo(&edge, &edge_photo)?
-            }
-            SampleKind::Conventional => None,
-        };
-        out.push(ObjectiveMeasures {
-            sample: sample.id.clone(),
-            closed_loop: compared.compared.comparison,
-            edge_spread,
-        });
-    }
-    Ok(out)
 }
 
 fn print_measures(study: &StudyFile, ui: &Ui) {

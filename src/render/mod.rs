@@ -23,6 +23,12 @@ use crate::chart::stack::StackDescription;
 use crate::chart::{ChartSpec, Manifest};
 use crate::pigment::PigmentMaps;
 
+pub mod conventional;
+pub mod stacks;
+
+pub use conventional::{conventional_converter, render_conventional, render_conventional_job};
+pub use stacks::{MissingStack, calibration_for_stack};
+
 /// Most printer dots a render accepts per plane (about a 300 × 300 mm print at 720 × 1200 dpi).
 pub const MAX_DOTS: usize = 400_000_000;
 
@@ -34,7 +40,7 @@ pub const MAX_DOTS: usize = 400_000_000;
 pub const RENDER_BYTES_PER_DOT: u64 = 25;
 
 /// Refuses a print of `dots` that would not fit in memory now.
-fn check_render_memory(dots: usize) -> Result<(), RenderError> {
+pub(crate) fn check_render_memory(dots: usize) -> Result<(), RenderError> {
     crate::io::check_memory(
         &format!("a print of {dots} dots"),
         dots as u64 * RENDER_BYTES_PER_DOT + (80 << 20),
@@ -50,6 +56,12 @@ pub enum RenderError {
     Invalid(String),
     #[error(transparent)]
     Target(#[from] crate::chart::ChartError),
+    /// The photo cannot be read as light (e.g. a dark frame of another size).
+    #[error(transparent)]
+    Capture(#[from] crate::capture::CaptureError),
+    /// The calibration holds no models for the stack asked for.
+    #[error(transparent)]
+    Calibration(#[from] crate::calibration::CalibrationError),
 }
 
 /// The screen of a conventional print: plain Floyd–Steinberg, one screen
@@ -91,7 +103,7 @@ pub const FRAME_GAP_MM: f64 = 1.5;
 
 /// A job's plate: the image's dots and where they lie, and the
 /// registration marks around them.
-struct Frame {
+pub(crate) struct Frame {
     /// The plate's size block for the manifest.
     size: ChartSize,
     /// Offset of the image's first dot on the plate, dots (x, y).
@@ -109,7 +121,7 @@ struct Frame {
 impl Frame {
     /// A `wx × hy`-dot image of `width_mm × height_mm` inside a frame of
     /// registration marks (`with_marks`), or alone on its plate.
-    fn new(
+    pub(crate) fn new(
         width_mm: f64,
         height_mm: f64,
         dpi: [u32; 2],
@@ -158,7 +170,7 @@ impl Frame {
     }
 
     /// Dots of the whole plate, frame included.
-    fn plate_dots(&self) -> usize {
+    pub(crate) fn plate_dots(&self) -> usize {
         self.size.width_px * self.size.height_px
     }
 }
@@ -180,7 +192,7 @@ pub fn print_size(w: usize, h: usize, width_mm: f64, dpi: [u32; 2]) -> (f64, usi
 /// The `N` values of a `w × h` image at position `(x, y)` (pixel centres at
 /// integers): bilinear, or the nearest pixel when a neighbour is masked (any
 /// value not finite); `None` if that one is masked too.
-fn bilinear<const N: usize>(
+pub(crate) fn bilinear<const N: usize>(
     w: usize,
     h: usize,
     at: impl Fn(usize) -> [f32; N],
@@ -216,73 +228,6 @@ fn sample(maps: &PigmentMaps, x: f64, y: f64) -> Option<(f64, f64)> {
         y,
     )?;
     Some((m, h))
-}
-
-/// The paper's conventional comparison (no calibration): the photo's own
-/// colour — `reflectance`, linear RGB relative to white, NaN where masked —
-/// encoded as sRGB and taken through the ICC profile into one CMYK layer
-/// (printed in the melanin layer's place; the hemoglobin layer stays empty).
-pub fn render_conventional(
-    reflectance: &[[f32; 3]],
-    w: usize,
-    h: usize,
-    converter: &crate::color::CmykConverter,
-    basis: crate::pigment::PigmentBasis,
-    dpi: [u32; 2],
-    settings: &RenderSettings,
-) -> Result<PrintJob, RenderError> {
-    if reflectance.len() != w * h || w == 0 || h == 0 {
-        return Err(RenderError::Invalid("the photo has no pixels".into()));
-    }
-    let (height_mm, wx, hy) = print_size(w, h, settings.width_mm, dpi);
-    if settings.width_mm.is_nan() || settings.width_mm <= 0.0 || wx.saturating_mul(hy) > MAX_DOTS {
-        return Err(RenderError::Invalid(format!(
-            "a {} mm wide print is not possible here",
-            settings.width_mm
-        )));
-    }
-    // The conventional print holds each image dot's sRGB and CMYK besides
-    // (about 30 B more a dot); counted as a second render, not measured.
-    let frame = Frame::new(settings.width_mm, height_mm, dpi, [wx, hy], true);
-    check_render_memory(frame.plate_dots() + wx * hy)?;
-    let (sx, sy) = (w as f64 / wx as f64, h as f64 / hy as f64);
-    let srgb = crate::color::Transfer::Srgb;
-    let colours: Vec<Option<[u16; 3]>> = (0..wx * hy)
-        .into_par_iter()
-        .map(|i| {
-            let (x, y) = (i % wx, i / wx);
-            let (px, py) = ((x as f64 + 0.5) * sx - 0.5, (y as f64 + 0.5) * sy - 0.5);
-            let v = bilinear(w, h, |k| reflectance[k], px, py)?;
-            Some(v.map(|c| (srgb.from_linear(c.clamp(0.0, 1.0) as f32) * 65535.0).round() as u16))
-        })
-        .collect();
-    let known: Vec<[u16; 3]> = colours.iter().map(|c| c.unwrap_or([65535; 3])).collect();
-    let cmyk = converter.convert(&known);
-    let coverage = fill_planes(&frame, |x, y| {
-        let i = y * wx + x;
-        colours[i]?;
-        Some((cmyk[i].map(f64::from), [0.0; 4], false))
-    });
-    let info = RenderInfo {
-        calibration: "none (conventional: sRGB through the ICC profile, one layer)".into(),
-        calibration_checksum: String::new(),
-        method: "conventional".into(),
-        source: settings.source.clone(),
-        source_px: [w, h],
-        dots: wx * hy,
-        masked_dots: coverage.masked,
-        clamped_dots: 0,
-        image_mm: None,
-        original: settings.original.clone(),
-    };
-    encode_job(
-        coverage,
-        frame,
-        settings,
-        basis,
-        converter.info().clone(),
-        info,
-    )
 }
 
 /// A test print for the lateral light spread of a stack: the hemoglobin
@@ -413,7 +358,7 @@ pub fn soft_compress(v: f64, [lo, hi]: [f64; 2]) -> f64 {
 }
 
 /// Per-dot coverage of the eight pigment planes and the ink mask.
-struct Coverage {
+pub(crate) struct Coverage {
     /// 0..=65535 per dot: `[mel C, M, Y, K, hem C, M, Y, K]`.
     planes: Vec<Vec<u16>>,
     /// Dots that get ink (not background).
@@ -427,7 +372,7 @@ struct Coverage {
 /// input was clamped, `None` = background (no ink, counted as masked); the
 /// registration marks solid K in the melanin layer; the rest of the frame
 /// blank with white and clear ink under it (the marks' white surround).
-fn fill_planes(
+pub(crate) fn fill_planes(
     frame: &Frame,
     dot: impl Fn(usize, usize) -> Option<([f64; 4], [f64; 4], bool)> + Sync,
 ) -> Coverage {
@@ -484,7 +429,7 @@ fn fill_planes(
 }
 
 /// Halftones and encodes the planes and writes the manifest of the job.
-fn encode_job(
+pub(crate) fn encode_job(
     coverage: Coverage,
     frame: Frame,
     settings: &RenderSettings,
