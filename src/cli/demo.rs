@@ -1,9 +1,15 @@
-//! `skincal demo`: the main job on the embedded default, with no input files.
+//! `skincal demo`: the whole calibration on the embedded default, with no
+//! input files.
 //!
-//! At this stage: a synthetic spectral skin photo with known maps (and its
-//! white reference and dark frame), basis estimation and separation on it, a
-//! comparison with the truth maps, and the printable chart made with the
-//! estimated basis (at a reduced resolution).
+//! A synthetic spectral skin photo (640 × 480, the studio camera's 14-bit
+//! noise, vignetting; with its white reference and dark frame), basis
+//! estimation and separation on it, a comparison with the truth maps, the
+//! grey balance from two 6 × 6 charts (photographed at 1200 × 900), and the
+//! 900-patch chart at the printer's 720 × 1200 dpi with levels from the
+//! skin; then the calibration loop of [`super::demo_loop`] (the chart
+//! photographed at 2400 × 1800, 1600 × 1200 with `--fast`; the camera
+//! characterised on a 1600 × 1200 photo of the colour checker; the
+//! mockups photographed at 2400 × 1800 with the studio sensor).
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -11,11 +17,9 @@ use std::path::PathBuf;
 use clap::Args;
 use skincal::capture::photo_set::{WHITE_SMOOTH_PX, radiometry_from_frames};
 use skincal::capture::{Region, RgbImage, Samples};
-use skincal::chart::levels::levels_from_map;
-use skincal::chart::spec::{
-    FromImage, LEVELS_FROM_SKIN_MARGIN, LEVELS_FROM_SKIN_PERCENTILES, Spacing,
-};
-use skincal::chart::{ChartLevels, ChartSpec, build_chart};
+use skincal::chart::levels::levels_from_maps;
+use skincal::chart::spec::{FromImage, Spacing};
+use skincal::chart::{ChartSpec, build_chart};
 use skincal::closed_loop::MapAgreement;
 use skincal::color::CmykConverter;
 use skincal::io::write_all_atomic;
@@ -39,10 +43,15 @@ const DEMO_SKIN_SIZE: (usize, usize) = (640, 480);
 /// Run the whole pipeline on a built-in synthetic skin photo (no input files needed).
 ///
 /// Renders a 640x480 palm-like skin photo with a spectral two-layer skin model
-/// from known melanin, hemoglobin and shading maps (seeded; 12-bit camera
-/// noise, vignetting, with white reference and dark frame), estimates the
-/// pigment basis from it, separates it, compares the maps with the truth, and
-/// makes the 900-patch chart.
+/// from known melanin, hemoglobin and shading maps (seeded; 14-bit studio
+/// camera noise, vignetting, with white reference and dark frame), estimates
+/// the pigment basis from it, separates it, compares the maps with the
+/// truth, fits the grey balance from two small charts, makes the 900-patch
+/// chart with levels from the skin, and runs the stages a user runs: print
+/// and photograph the chart (2400x1800), characterise the camera on the
+/// virtual colour checker (1600x1200), ingest, fit, publish, render the
+/// skin and the conventional one-layer print, photograph both (2400x1800,
+/// studio sensor) and compare them with the skin, and write the report.
 #[derive(Debug, Args)]
 #[command(after_help = "Example:\n  skincal demo -o demo-out")]
 pub struct DemoArgs {
@@ -76,7 +85,7 @@ pub struct DemoArgs {
     /// Clear layers N1,N2,N3 of the grey-balance charts, the chart and the
     /// mockup (the spec's 1,2,4 by default): the closed loop of a
     /// calibration fitted at that stack.
-    #[arg(long, value_name = "N1,N2,N3", value_parser = super::render::parse_clear)]
+    #[arg(long, value_name = "N1,N2,N3", value_parser = skincal::chart::stack::parse_clear)]
     pub clear: Option<[u32; 3]>,
 }
 
@@ -227,38 +236,20 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
     // The levels from the skin itself, as `target --levels-from` chooses
     // them: measured, the default 0..0.9 stops below the skin's nevi
     // (melanin p99.9 1.94), whose clamping alone made the melanin map's
-    // top decile 29 % of range wrong.
-    let skin_levels = |map: &[f32], count: usize, white: f64| {
-        levels_from_map(
-            map,
-            count,
-            LEVELS_FROM_SKIN_PERCENTILES,
-            LEVELS_FROM_SKIN_MARGIN,
-            Spacing::Skin,
-            white,
-        )
-        .map(|(levels, _)| levels)
-        .ok_or_else(|| Failure::internal(anyhow::anyhow!("the demo skin's maps are all masked")))
-    };
-    let levels = ChartLevels {
-        melanin: skin_levels(&maps.melanin, spec.levels.melanin.count, printer_white[0])?,
-        hemoglobin: skin_levels(
-            &maps.hemoglobin,
-            spec.levels.hemoglobin.count,
-            printer_white[1],
-        )?,
-    };
+    // top decile 29 % of range wrong. The rule is target's
+    // (`levels_from_maps`) on the maps separated above, whose white
+    // reference was smoothed (`target --levels-from` reads it as taken).
     spec.levels.spacing = Spacing::Skin;
-    spec.levels.from_image = Some(FromImage {
-        image: skin_dir.join("skin.tiff"),
-        percentiles: LEVELS_FROM_SKIN_PERCENTILES,
-        margin: LEVELS_FROM_SKIN_MARGIN,
-        transfer: None,
-        white_level: None,
-        white: Some(skin_dir.join("white.tiff")),
-        dark: Some(skin_dir.join("dark.tiff")),
-        printer_white: Some(printer_white),
-    });
+    let from = FromImage::skin(
+        skin_dir.join("skin.tiff"),
+        Some(skin_dir.join("white.tiff")),
+        Some(skin_dir.join("dark.tiff")),
+        Some(printer_white),
+    );
+    let levels = levels_from_maps(&spec.levels, &from, &maps.melanin, &maps.hemoglobin)
+        .ok_or_else(|| Failure::internal(anyhow::anyhow!("the demo skin's maps are all masked")))?
+        .levels;
+    spec.levels.from_image = Some(from);
     let chart = build_chart(&spec, &levels, &basis, &CmykConverter::fallback(), &[])?;
 
     let chart_dir = dir.join("chart");
@@ -307,8 +298,7 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
         "skin+chart",
         started.elapsed().as_secs_f64()
     ));
-    let closed =
-        super::demo_loop::calibration_loop(dir, &basis, args.fast, args.seed, args.method, ui)?;
+    let closed = super::demo_loop::calibration_loop(dir, args.fast, args.seed, args.method, ui)?;
     ui.clear();
     let line = |name: &str, a: &MapAgreement| {
         format!(
