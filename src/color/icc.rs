@@ -272,7 +272,8 @@ mod tests {
             // the test, as a missing tool fails the integration tests
             // (tests/it/common.rs `missing_tool`); unset, empty or 0 is off.
             let why = "no CMYK ICC profile installed (apt-get install libgs-common)";
-            let required = std::env::var("SKINCAL_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0");
+            let required =
+                std::env::var("SKINCAL_REQUIRE_ALL").is_ok_and(|v| !v.is_empty() && v != "0");
             assert!(!required, "SKINCAL_REQUIRE_ALL is set and {why}");
             eprintln!("SKIPPED: {why}");
             return;

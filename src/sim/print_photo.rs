@@ -849,7 +849,11 @@ pub fn print_and_photograph(
 /// Photographs `printed`, the [`print`] of `manifest` with the same
 /// `options`: one print can be photographed many times (other placements,
 /// another camera noise), as a real print is.
-pub fn photograph(manifest: &Manifest, mut printed: PrintImage, options: &PrintPhotoOptions) -> PrintPhoto {
+pub fn photograph(
+    manifest: &Manifest,
+    mut printed: PrintImage,
+    options: &PrintPhotoOptions,
+) -> PrintPhoto {
     let cam = &options.camera;
     let frame = (cam.width, cam.height);
     let h = Homography::place(

@@ -896,17 +896,22 @@ fn a_skin_darker_than_the_chart_is_compressed_counted_and_warned_about() {
     );
 }
 
-/// A chart printed with clear stack `clear` (N1,N2,N3), photographed,
-/// ingested and fitted into `dir/fit`.
+/// A small chart printed with clear stack `clear` (N1,N2,N3),
+/// photographed, ingested and fitted into `dir/fit`.
 fn fitted_at_stack(dir: &Path, clear: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(dir).unwrap();
-    let chart = common::make_target_with(dir, "180,300", &["--clear", clear]);
+    // The small chart (10 x 10 levels), photographed as 1600x1200 sees the
+    // default chart.
+    let spec = common::small_spec(dir, 10);
+    let chart =
+        common::make_target_with(dir, "180,300", &["--clear", clear, "--spec", path(&spec)]);
     let basis = dir.join("basis.json");
     let photo = dir.join("photo");
+    let (w, h) = common::frame_like_default(&chart, (1600, 1200));
     print_photo(
         &chart,
         &photo,
-        &["--camera-size", "1600x1200", "--seed", "3"],
+        &["--camera-size", &format!("{w}x{h}"), "--seed", "3"],
     );
     let meas = dir.join("meas");
     common::ingest(&chart, &basis, &photo, &meas);

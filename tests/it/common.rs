@@ -92,7 +92,10 @@ pub fn photo_options(
 /// writes (the same library calls). Each shot's options may differ from
 /// the first only in the camera's frame, placement and noise seed: the
 /// print is made with the first's printer, seed and camera bands.
-pub fn photograph_print(chart: &Path, shots: &[(PathBuf, skincal::sim::print_photo::PrintPhotoOptions)]) {
+pub fn photograph_print(
+    chart: &Path,
+    shots: &[(PathBuf, skincal::sim::print_photo::PrintPhotoOptions)],
+) {
     use skincal::sim::photo_files::print_photo_files;
     use skincal::sim::print_photo::{photograph, print, read_manifest, read_planes};
     let manifest = read_manifest(&chart.join("manifest.json")).unwrap();
@@ -134,7 +137,11 @@ pub fn fixture_root() -> &'static Path {
 
 /// The fixture `name`: built once per run by `build` in its own folder
 /// under [`fixture_root`], then shared, read-only, by every test that asks.
-pub fn fixture(cell: &'static OnceLock<PathBuf>, name: &str, build: impl FnOnce(&Path)) -> &'static Path {
+pub fn fixture(
+    cell: &'static OnceLock<PathBuf>,
+    name: &str,
+    build: impl FnOnce(&Path),
+) -> &'static Path {
     cell.get_or_init(|| {
         let dir = fixture_root().join(name);
         std::fs::create_dir_all(&dir).unwrap();
@@ -182,6 +189,42 @@ pub fn chart_90() -> &'static Path {
     })
 }
 
+/// A small chart (10 x 10 levels of the default spec, 79 mm square) at 90 x
+/// 150 dpi: `chart/` and its `basis.json`. Photographed through
+/// [`frame_like_default`] it looks to the camera as the default chart does,
+/// patch for patch and mark for mark, on a frame 6 times smaller.
+pub fn small_chart_90() -> &'static Path {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    fixture(&CELL, "small-chart-90", |d| {
+        let spec = small_spec(d, 10);
+        make_target_with(d, "90,150", &["--spec", path(&spec)]);
+    })
+}
+
+/// The small chart of [`small_chart_90`] at 180 x 300 dpi.
+pub fn small_chart_180() -> &'static Path {
+    static CELL: OnceLock<PathBuf> = OnceLock::new();
+    fixture(&CELL, "small-chart-180", |d| {
+        let spec = small_spec(d, 10);
+        make_target_with(d, "180,300", &["--spec", path(&spec)]);
+    })
+}
+
+/// The camera frame that photographs the chart in `chart` at the scale a
+/// `(width, height)` frame photographs the default 900-patch chart
+/// ([`chart_90`], 199 mm square) at the same fill: the same millimetres per pixel, so marks and
+/// patches cover as many pixels (and as many printer cells per pixel) as
+/// on the default chart.
+pub fn frame_like_default(chart: &Path, (width, height): (usize, usize)) -> (usize, usize) {
+    let size = |c: &Path| {
+        let m = skincal::chart::Manifest::read(&c.join("manifest.json")).unwrap();
+        m.chart.width_mm.max(m.chart.height_mm)
+    };
+    let scale = size(chart) / size(&chart_90().join("chart"));
+    let s = |v: usize| (v as f64 * scale).round() as usize;
+    (s(width), s(height))
+}
+
 /// The photo set of [`chart_180`] as `simulate print-photo --camera-size
 /// 1600x1200 --rotation 17 --fill 0.7 --seed SEED` takes it, for seed 1 or
 /// 2 (`photo-1/`, `photo-2/`: two prints, two photos). Built once per run.
@@ -217,7 +260,12 @@ pub fn measured() -> &'static Path {
     static CELL: OnceLock<PathBuf> = OnceLock::new();
     fixture(&CELL, "measured", |d| {
         let chart = chart_180();
-        ingest(&chart.join("chart"), &chart.join("basis.json"), &photo_180(1), &d.join("meas"));
+        ingest(
+            &chart.join("chart"),
+            &chart.join("basis.json"),
+            &photo_180(1),
+            &d.join("meas"),
+        );
     })
 }
 

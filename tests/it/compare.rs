@@ -108,7 +108,12 @@ fn finds_a_print_job_by_its_marks_at_any_rotation() {
     let photo_of = |rotation: &str| dir.path().join(format!("photo{rotation}"));
     let shots: Vec<_> = ROTATIONS
         .iter()
-        .map(|r| (photo_of(r), common::photo_options((1200, 900), r.parse().unwrap(), 0.7)))
+        .map(|r| {
+            (
+                photo_of(r),
+                common::photo_options((1200, 900), r.parse().unwrap(), 0.7),
+            )
+        })
         .collect();
     common::photograph_print(job_dir, &shots);
     for rotation in ROTATIONS {

@@ -4,11 +4,10 @@
 
 use crate::common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use common::{assert_user_error, path, skincal, stderr};
 use polars::prelude::*;
-
 
 fn read_parquet(p: &Path) -> DataFrame {
     ParquetReader::new(std::fs::File::open(p).unwrap())

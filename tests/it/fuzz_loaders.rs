@@ -8,14 +8,17 @@
 
 use crate::fuzz_support as fuzz;
 
+use std::path::PathBuf;
 use std::sync::OnceLock;
 
-fn seeds() -> &'static (tempfile::TempDir, fuzz::SeedFiles) {
-    static SEEDS: OnceLock<(tempfile::TempDir, fuzz::SeedFiles)> = OnceLock::new();
+/// The loaders' seed files, made once per run in a shared fixture folder.
+fn seeds() -> &'static fuzz::SeedFiles {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    static SEEDS: OnceLock<fuzz::SeedFiles> = OnceLock::new();
     SEEDS.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let files = fuzz::seed_files(dir.path());
-        (dir, files)
+        let mut files = None;
+        crate::common::fixture(&DIR, "fuzz-seeds", |d| files = Some(fuzz::seed_files(d)));
+        files.expect("the seed files are made once")
     })
 }
 
@@ -31,7 +34,7 @@ fn report(name: &str, t: &fuzz::Tally) {
 
 #[test]
 fn known_bad_files_are_refused() {
-    let (_, files) = seeds();
+    let files = seeds();
     let loaders = fuzz::loaders(files);
     let work = tempfile::tempdir().unwrap();
     fuzz::check_seeds(&loaders, work.path());
@@ -45,13 +48,12 @@ fn known_bad_files_are_refused() {
 
 #[test]
 fn mutated_files_never_panic_hang_or_echo() {
-    let (_, files) = seeds();
+    let files = seeds();
     let loaders = fuzz::loaders(files);
     let work = tempfile::tempdir().unwrap();
     // Quiet: the panics being counted would otherwise print their messages.
-    std::panic::set_hook(Box::new(|_| {}));
+    fuzz::quiet_case_panics();
     let tally = fuzz::run_random(&loaders, 200, 20261217, work.path());
-    let _ = std::panic::take_hook();
     report("random", &tally);
     assert_eq!(tally.cases, 200 * loaders.len());
     assert!(tally.clean(), "see the cases above");

@@ -117,15 +117,33 @@ enum Outcome {
 fn guarded(load: fn(&Path) -> Result<(), String>, path: &Path) -> Outcome {
     let (tx, rx) = mpsc::channel();
     let path = path.to_path_buf();
-    std::thread::spawn(move || {
-        let r = std::panic::catch_unwind(|| load(&path));
-        let _ = tx.send(match r {
-            Ok(Ok(())) => Outcome::Accepted,
-            Ok(Err(m)) => Outcome::Refused(m),
-            Err(p) => Outcome::Panicked(skincal::io::panic_message(p.as_ref())),
+    let spawned = std::thread::Builder::new()
+        .name(CASE_THREAD.into())
+        .spawn(move || {
+            let r = std::panic::catch_unwind(|| load(&path));
+            let _ = tx.send(match r {
+                Ok(Ok(())) => Outcome::Accepted,
+                Ok(Err(m)) => Outcome::Refused(m),
+                Err(p) => Outcome::Panicked(skincal::io::panic_message(p.as_ref())),
+            });
         });
-    });
+    spawned.expect("a thread for the case");
     rx.recv_timeout(HANG_LIMIT).unwrap_or(Outcome::Hung)
+}
+
+/// The name of the threads the cases run on.
+pub const CASE_THREAD: &str = "fuzz-case";
+
+/// Silences the panics of the cases' threads (they are counted, not
+/// printed) and leaves every other thread's panic message as it was: the
+/// tests of other modules run beside the fuzz run in the same process.
+pub fn quiet_case_panics() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().name() != Some(CASE_THREAD) {
+            previous(info);
+        }
+    }));
 }
 
 /// Classifies one case (its `input` bytes) into `tally`; `must_refuse` for

@@ -243,8 +243,8 @@ fn ingest_errors_are_user_errors() {
         &out,
     );
 
-    // The photo of another chart (20 x 20 levels) ingested against this manifest.
-    let other_spec = common::small_spec(dir.path(), 20);
+    // The photo of another chart (8 x 8 levels) ingested against this manifest.
+    let other_spec = common::small_spec(dir.path(), 8);
     let (_, other) = chart_and_photo(dir.path(), "other", Some(&other_spec), &["1"]);
     assert_user_error(&ingest(&chart, &other, &[], &out), "--corners", &out);
 
@@ -282,14 +282,16 @@ fn ingest_errors_are_user_errors() {
 fn flat_field_removes_uneven_light_between_corner_and_centre() {
     // The same chart photographed small, once at the frame centre and once
     // in a corner, where vignetting and the light gradient are strongest.
-    // One print (without the printer's defects), two photos of it
-    // (`simulate print-photo --camera-size 2000x1500 --fill 0.4 --rotation 3
-    // --offset X,Y --no-defects`).
+    // One print of the small chart (without the printer's defects), two
+    // photos of it (`simulate print-photo --camera-size WxH --fill 0.4
+    // --rotation 3 --offset X,Y --no-defects`) on the frame that sees it as
+    // 2000x1500 sees the default chart.
     let dir = tempfile::tempdir().unwrap();
-    let chart = common::chart_180().join("chart");
+    let chart = common::small_chart_180().join("chart");
+    let frame = common::frame_like_default(&chart, (2000, 1500));
     let (centre, corner) = (dir.path().join("centre"), dir.path().join("corner"));
     let shot = |offset: [f64; 2]| {
-        let mut options = common::photo_options((2000, 1500), 3.0, 0.4);
+        let mut options = common::photo_options(frame, 3.0, 0.4);
         options.placement.offset = offset;
         options.printer.defects = skincal::sim::printer::PrinterDefects::none();
         options

@@ -10,26 +10,35 @@ use common::{load_photo, photo_options, photograph_print};
 use skincal::capture::radiometry::densities;
 use skincal::capture::registration::{luminance, register};
 
-/// The 90 x 150 dpi chart printed once and photographed at six rotations
-/// (`rotation-R/`, 1600x1200, 70 % fill) and pushed into two corners of the
-/// frame at 40 % and 30 % fill, rotated 8° (`corner/`, `far-corner/`).
+/// The small 90 x 150 dpi chart ([`common::small_chart_90`]) printed once
+/// and photographed at six rotations (`rotation-R/`, 70 % fill) and pushed
+/// into two corners of the frame at 40 % and 30 % fill, rotated 8°
+/// (`corner/`, `far-corner/`), each on the frame that sees it as a
+/// 1600x1200 frame sees the default chart (marks and patches as many
+/// pixels across).
 fn photos_90() -> &'static Path {
     static CELL: OnceLock<PathBuf> = OnceLock::new();
     common::fixture(&CELL, "registration-photos", |d| {
+        let chart = small_chart();
+        let frame = common::frame_like_default(&chart, (1600, 1200));
         let mut shots: Vec<_> = ROTATIONS
             .iter()
             .map(|r| {
-                let options = photo_options((1600, 1200), r.parse().unwrap(), 0.7);
+                let options = photo_options(frame, r.parse().unwrap(), 0.7);
                 (d.join(format!("rotation-{r}")), options)
             })
             .collect();
         for (name, offset, fill) in CORNERS {
-            let mut options = photo_options((1600, 1200), 8.0, fill);
+            let mut options = photo_options(frame, 8.0, fill);
             options.placement.offset = offset;
             shots.push((d.join(name), options));
         }
-        photograph_print(&common::chart_90().join("chart"), &shots);
+        photograph_print(&chart, &shots);
     })
+}
+
+fn small_chart() -> PathBuf {
+    common::small_chart_90().join("chart")
 }
 
 const ROTATIONS: [&str; 6] = ["0", "90", "180", "270", "17", "-133"];
@@ -40,7 +49,7 @@ const CORNERS: [(&str, [f64; 2], f64); 2] = [
 
 #[test]
 fn finds_the_chart_at_any_rotation_within_a_pixel() {
-    let chart = common::chart_90().join("chart");
+    let chart = small_chart();
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     for rotation in ROTATIONS {
         let photos = photos_90().join(format!("rotation-{rotation}"));
@@ -95,7 +104,7 @@ fn finds_the_chart_at_any_rotation_within_a_pixel() {
 /// masked, and used to count as bright), and one at 30 % fill.
 #[test]
 fn a_chart_in_a_corner_of_the_frame_registers() {
-    let chart = common::chart_90().join("chart");
+    let chart = small_chart();
     let manifest = skincal::sim::print_photo::read_manifest(&chart.join("manifest.json")).unwrap();
     for (name, _, _) in CORNERS {
         let photos = photos_90().join(name);

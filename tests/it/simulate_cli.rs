@@ -20,18 +20,13 @@ fn codes(p: &Path) -> (usize, usize, Vec<u16>) {
 #[test]
 fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
     let dir = tempfile::tempdir().unwrap();
-    // Determinism on a small chart (8 x 8 levels): the same seed gives the
-    // same files, another seed other files.
-    let small = common::make_target_with(
-        &dir.path().join("small"),
-        "180,300",
-        &["--spec", path(&common::small_spec(dir.path(), 8))],
-    );
+    // Determinism on the small chart (10 x 10 levels): the same seed gives
+    // the same files, another seed other files.
+    let small = common::small_chart_180().join("chart");
     let shoot = |chart: &Path, seed: &str, size: &str, out: &Path| {
         print_photo(chart, out, &["--camera-size", size, "--seed", seed])
     };
-    let (a, b, c, d) = (
-        dir.path().join("a"),
+    let (b, c, d) = (
         dir.path().join("b"),
         dir.path().join("c"),
         dir.path().join("d"),
@@ -51,10 +46,9 @@ fn print_photo_flat_fields_to_the_truth_and_is_deterministic() {
         std::fs::read(d.join("chart.tiff")).unwrap()
     );
 
-    // Flat-field accuracy on the default chart (900 patches).
-    let chart = common::chart_180().join("chart");
-    let run = |seed: &str, size: &str, out: &Path| shoot(&chart, seed, size, out);
-    run("5", "1600x1200", &a);
+    // Flat-field accuracy on the default chart (900 patches), photographed
+    // at 1600x1200 (the shared photo: rotated 17°, 70 % fill, seed 1).
+    let a = common::photo_180(1);
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("truth.json")).unwrap()).unwrap();
     let patches = truth["patches"].as_array().unwrap();
@@ -225,7 +219,8 @@ fn simulated_skin_separates_into_maps_that_follow_the_truth() {
 #[test]
 fn more_clear_layers_blur_the_lower_layer_with_a_small_optical_dot_gain() {
     use skincal::sim::print_photo::{PrintPhotoOptions, print, read_manifest, read_planes};
-    let chart = common::chart_180().join("chart");
+    // The small chart (10 x 10 levels) at 180 x 300 dpi.
+    let chart = common::small_chart_180().join("chart");
     let manifest = read_manifest(&chart.join("manifest.json")).unwrap();
     let planes = read_planes(&manifest, &chart).unwrap();
     let mut options = PrintPhotoOptions::default();

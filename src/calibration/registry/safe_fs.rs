@@ -156,12 +156,7 @@ pub fn write_new(
 /// Replaces `dir/name` atomically: readers see the old or the new content.
 /// A link of that name is replaced itself (rename(2) does not follow it).
 /// `hold` names the [`super::hold`] point between writing and renaming.
-pub fn replace(
-    dir: &Path,
-    name: &str,
-    bytes: &[u8],
-    hold: &str,
-) -> Result<(), CalibrationError> {
+pub fn replace(dir: &Path, name: &str, bytes: &[u8], hold: &str) -> Result<(), CalibrationError> {
     let target = dir.join(name);
     let temp = write_temp(dir, name, bytes).map_err(|e| write_err(&target, e))?;
     super::hold::reached(hold);
