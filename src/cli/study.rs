@@ -8,11 +8,10 @@ use clap::{Args, Subcommand};
 use skincal::closed_loop::{Original, record_original};
 use skincal::io::{write_all_atomic, write_atomic};
 use skincal::render::conventional_converter;
+use skincal::sim::lab::measure_samples;
 use skincal::study::clear::StudyFile;
 use skincal::study::pairs::{paper_pairs, read_pairs_file};
-use skincal::study::samples::{
-    ClearStudy, ClearStudySettings, measure_samples, plan_samples, render_study,
-};
+use skincal::study::samples::{ClearStudy, ClearStudySettings, plan_samples, render_study};
 
 use super::Failure;
 use super::args::RadiometryArgs;

@@ -20,6 +20,7 @@ use crate::closed_loop::{
 };
 use crate::format::FormatError;
 use crate::io::{IoError, write_all_atomic};
+use crate::study::clear::{ObjectiveMeasures, SampleKind, StudySample};
 
 /// Why a lab session failed.
 #[derive(Debug, thiserror::Error)]
@@ -36,44 +37,6 @@ pub enum LabError {
     ClosedLoop(#[from] ClosedLoopError),
     #[error(transparent)]
     Io(#[from] IoError),
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_print_camera_states_its_flags_and_options_alike() {
-        let flags = MOCKUP_CAMERA.frame_flags();
-        assert_eq!(
-            flags,
-            [
-                "--camera-size",
-                "2400x1800",
-                "--sensor",
-                "studio",
-                "--fill",
-                "0.9"
-            ]
-        );
-        assert_eq!(MOCKUP_CAMERA.rotation_flags(), ["--rotation", "3"]);
-        let floor = PrintCamera {
-            rotation_deg: FLOOR_ROTATION_DEG,
-            ..MOCKUP_CAMERA
-        };
-        assert_eq!(floor.rotation_flags(), ["--rotation", "-2"]);
-        let o = MOCKUP_CAMERA.options(7);
-        assert_eq!((o.camera.width, o.camera.height, o.seed), (2400, 1800, 7));
-        assert_eq!(o.camera.noise.bits, 14);
-        assert_eq!((o.placement.fill, o.placement.rotation_deg), (0.9, 3.0));
-        let sample = mockup_photo_options(1);
-        assert_eq!((sample.camera.width, sample.camera.height), (1600, 1200));
-        assert_eq!(sample.camera.noise.bits, 12);
-        assert_eq!(
-            SAMPLE_CAMERA.frame_flags(),
-            ["--camera-size", "1600x1200", "--fill", "0.9"]
-        );
-    }
 }
 
 /// How the virtual lab's camera photographs a print job: its frame, its
@@ -292,4 +255,86 @@ pub fn measure_edge_photo(
         [chart.width_mm, chart.height_mm],
         |x, y| truth.homography.apply(x, y),
     ))
+}
+
+/// Prints and photographs every sample written under `study_dir` (and a
+/// two-layer sample's edge print) with the virtual lab (photos beside
+/// them, `samples/<id>-photo`, `samples/<id>-edge-photo`, camera seed
+/// `seed`) and measures it: the closed loop against `original`, and the
+/// edge spread.
+pub fn measure_samples(
+    study_dir: &Path,
+    samples: &[StudySample],
+    original: &Original,
+    seed: u64,
+    progress: &dyn Fn(&str, u64, u64),
+) -> Result<Vec<ObjectiveMeasures>, LabError> {
+    let root = study_dir.join("samples");
+    let mut out = Vec::new();
+    for (i, sample) in samples.iter().enumerate() {
+        progress(
+            &format!("printing and photographing sample {}", sample.id),
+            i as u64,
+            samples.len() as u64,
+        );
+        let (print, photo) = (
+            root.join(&sample.id),
+            root.join(format!("{}-photo", sample.id)),
+        );
+        photograph_job(&print, &photo, &mockup_photo_options(seed))?;
+        let (compared, _) = compare_photographed(&print, &photo, original)?;
+        let edge_spread = match sample.kind {
+            SampleKind::TwoLayer => {
+                let edge = print.join("edge");
+                let edge_photo = root.join(format!("{}-edge-photo", sample.id));
+                photograph_job(&edge, &edge_photo, &edge_photo_options(seed))?;
+                measure_edge_photo(&edge, &edge_photo)?
+            }
+            SampleKind::Conventional => None,
+        };
+        out.push(ObjectiveMeasures {
+            sample: sample.id.clone(),
+            closed_loop: compared.compared.comparison,
+            edge_spread,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_print_camera_states_its_flags_and_options_alike() {
+        let flags = MOCKUP_CAMERA.frame_flags();
+        assert_eq!(
+            flags,
+            [
+                "--camera-size",
+                "2400x1800",
+                "--sensor",
+                "studio",
+                "--fill",
+                "0.9"
+            ]
+        );
+        assert_eq!(MOCKUP_CAMERA.rotation_flags(), ["--rotation", "3"]);
+        let floor = PrintCamera {
+            rotation_deg: FLOOR_ROTATION_DEG,
+            ..MOCKUP_CAMERA
+        };
+        assert_eq!(floor.rotation_flags(), ["--rotation", "-2"]);
+        let o = MOCKUP_CAMERA.options(7);
+        assert_eq!((o.camera.width, o.camera.height, o.seed), (2400, 1800, 7));
+        assert_eq!(o.camera.noise.bits, 14);
+        assert_eq!((o.placement.fill, o.placement.rotation_deg), (0.9, 3.0));
+        let sample = mockup_photo_options(1);
+        assert_eq!((sample.camera.width, sample.camera.height), (1600, 1200));
+        assert_eq!(sample.camera.noise.bits, 12);
+        assert_eq!(
+            SAMPLE_CAMERA.frame_flags(),
+            ["--camera-size", "1600x1200", "--fill", "0.9"]
+        );
+    }
 }

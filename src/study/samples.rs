@@ -1,27 +1,23 @@
 //! The clear-layer study's run (`skincal study clear`): every sample's
 //! print job (and a two-layer sample's edge test print), `study.json` and
-//! the rating sheet; with the virtual lab, every sample printed,
-//! photographed and measured.
+//! the rating sheet. The virtual lab's measurement of the samples is
+//! `sim::lab::measure_samples` (production code does not depend on the lab).
 
 use std::path::{Path, PathBuf};
 
-use super::clear::{
-    ObjectiveMeasures, STUDY_FORMAT, STUDY_SCHEMA_VERSION, SampleKind, StudyFile, StudySample, plan,
-};
+use super::clear::{STUDY_FORMAT, STUDY_SCHEMA_VERSION, SampleKind, StudyFile, StudySample, plan};
 use super::pairs::AdjectivePair;
 use super::ratings::template_csv;
 use crate::calibration::Calibration;
 use crate::capture::{Radiometry, RgbImage};
 use crate::chart::ChartSpec;
 use crate::chart::manifest::OriginalPhoto;
-use crate::closed_loop::Original;
 use crate::color::CmykConverter;
 use crate::pigment::PigmentMaps;
 use crate::render::{
     CONVENTIONAL_SCREEN, MissingStack, PrintJob, RenderError, RenderSettings,
     calibration_for_stack, render, render_conventional_job, render_edge_test,
 };
-use crate::sim::lab::{self, LabError};
 
 /// Width of the edge test print, mm.
 pub const EDGE_PRINT_MM: f64 = 10.0;
@@ -167,48 +163,4 @@ pub fn render_study(
     ));
     files.push((PathBuf::from("study.json"), study.to_json().into_bytes()));
     Ok(ClearStudy { study, files })
-}
-
-/// Prints and photographs every sample written under `study_dir` (and a
-/// two-layer sample's edge print) with the virtual lab (photos beside
-/// them, `samples/<id>-photo`, `samples/<id>-edge-photo`, camera seed
-/// `seed`) and measures it: the closed loop against `original`, and the
-/// edge spread.
-pub fn measure_samples(
-    study_dir: &Path,
-    samples: &[StudySample],
-    original: &Original,
-    seed: u64,
-    progress: &dyn Fn(&str, u64, u64),
-) -> Result<Vec<ObjectiveMeasures>, LabError> {
-    let root = study_dir.join("samples");
-    let mut out = Vec::new();
-    for (i, sample) in samples.iter().enumerate() {
-        progress(
-            &format!("printing and photographing sample {}", sample.id),
-            i as u64,
-            samples.len() as u64,
-        );
-        let (print, photo) = (
-            root.join(&sample.id),
-            root.join(format!("{}-photo", sample.id)),
-        );
-        lab::photograph_job(&print, &photo, &lab::mockup_photo_options(seed))?;
-        let (compared, _) = lab::compare_photographed(&print, &photo, original)?;
-        let edge_spread = match sample.kind {
-            SampleKind::TwoLayer => {
-                let edge = print.join("edge");
-                let edge_photo = root.join(format!("{}-edge-photo", sample.id));
-                lab::photograph_job(&edge, &edge_photo, &lab::edge_photo_options(seed))?;
-                lab::measure_edge_photo(&edge, &edge_photo)?
-            }
-            SampleKind::Conventional => None,
-        };
-        out.push(ObjectiveMeasures {
-            sample: sample.id.clone(),
-            closed_loop: compared.compared.comparison,
-            edge_spread,
-        });
-    }
-    Ok(out)
 }
