@@ -225,6 +225,17 @@ pub fn frame_like_default(chart: &Path, (width, height): (usize, usize)) -> (usi
     (s(width), s(height))
 }
 
+/// How the shared photos of the 180 x 300 dpi charts are taken
+/// (`simulate print-photo` arguments besides `--seed`).
+pub const SHARED_PHOTO: [&str; 6] = [
+    "--camera-size",
+    "1600x1200",
+    "--rotation",
+    "17",
+    "--fill",
+    "0.7",
+];
+
 /// The photo set of [`chart_180`] as `simulate print-photo --camera-size
 /// 1600x1200 --rotation 17 --fill 0.7 --seed SEED` takes it, for seed 1 or
 /// 2 (`photo-1/`, `photo-2/`: two prints, two photos). Built once per run.
@@ -234,20 +245,8 @@ pub fn photo_180(seed: u64) -> PathBuf {
     let d = fixture(&CELL, "photo-180", |d| {
         let chart = chart_180().join("chart");
         for seed in ["1", "2"] {
-            print_photo(
-                &chart,
-                &d.join(format!("photo-{seed}")),
-                &[
-                    "--camera-size",
-                    "1600x1200",
-                    "--rotation",
-                    "17",
-                    "--fill",
-                    "0.7",
-                    "--seed",
-                    seed,
-                ],
-            );
+            let args = [&SHARED_PHOTO[..], &["--seed", seed]].concat();
+            print_photo(&chart, &d.join(format!("photo-{seed}")), &args);
         }
     });
     d.join(format!("photo-{seed}"))

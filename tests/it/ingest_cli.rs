@@ -42,20 +42,8 @@ fn chart_and_photo(
         .iter()
         .map(|seed| {
             let out = dir.join(format!("{name}-photo-{seed}"));
-            print_photo(
-                &chart,
-                &out,
-                &[
-                    "--camera-size",
-                    "1600x1200",
-                    "--rotation",
-                    "17",
-                    "--fill",
-                    "0.7",
-                    "--seed",
-                    seed,
-                ],
-            );
+            let args = [&common::SHARED_PHOTO[..], &["--seed", seed]].concat();
+            print_photo(&chart, &out, &args);
             out
         })
         .collect();
