@@ -245,7 +245,7 @@ pub fn photo_180(seed: u64) -> PathBuf {
     let d = fixture(&CELL, "photo-180", |d| {
         let chart = chart_180().join("chart");
         for seed in ["1", "2"] {
-            let args = [&SHARED_PHOTO[..], &["--seed", seed]].concat();
+            let args = [&SHARED_PHOTO[..], &["--seed", seed][..]].concat();
             print_photo(&chart, &d.join(format!("photo-{seed}")), &args);
         }
     });

@@ -42,7 +42,7 @@ fn chart_and_photo(
         .iter()
         .map(|seed| {
             let out = dir.join(format!("{name}-photo-{seed}"));
-            let args = [&common::SHARED_PHOTO[..], &["--seed", seed]].concat();
+            let args = [&common::SHARED_PHOTO[..], &["--seed", seed][..]].concat();
             print_photo(&chart, &out, &args);
             out
         })
