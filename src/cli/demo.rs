@@ -148,7 +148,7 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
         rows.len(),
         median(0), median(1), median(2), median(3), median(4), median(5), median(6), median(7)
     ));
-    ui.say("targets (issue 16): ΔE00 mean ≤ 1.0, p95 ≤ 2.0; each map RMSE ≤ 4 % with r ≥ 0.97");
+    ui.say("targets: ΔE00 mean ≤ 1.0, p95 ≤ 2.0; each map RMSE ≤ 4 % with r ≥ 0.97");
     Ok(())
 }
 
