@@ -130,7 +130,7 @@ def main():
         ),
     ]
     print()
-    print("| work | skincal | reference (same machine, same run) | speed ratio | issue's target |")
+    print("| work | skincal | reference (same machine, same run) | speed ratio | target |")
     print("| --- | --- | --- | --- | --- |")
     for work, ours, ref, ratio, target in rows:
         print(f"| {work} | {ours} | {ref} | {ratio:.2f}x | {target} |")

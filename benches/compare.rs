@@ -1,5 +1,5 @@
 //! Benchmark: `skincal compare` of a 20 Mpx photo of a printed job (the
-//! compare issue's target: ≤ 3 s on the 2-core machines).
+//! target: ≤ 3 s on the 2-core machines).
 //!
 //! `cargo bench --bench compare`. Set up (not timed): a 640 × 480 synthetic
 //! skin photo, its conventional one-layer print job 60 mm wide at

@@ -4,7 +4,7 @@
 //! `cargo bench --bench fit [-- MEAS/measurements.parquet]`: with a table
 //! (e.g. from `skincal demo` or `skincal ingest`) it fits that; without, a
 //! 30 x 30 chart-like table with measurement noise is synthesised.
-//! Target (issue 6): lut + regression + mlp LOO on both layers <= 20 s.
+//! Target: lut + regression + mlp LOO on both layers <= 20 s.
 
 use std::time::Instant;
 

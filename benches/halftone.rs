@@ -1,4 +1,4 @@
-//! Floyd–Steinberg speed against the performance issue's targets: one plane
+//! Floyd–Steinberg speed against its targets: one plane
 //! on one core >= 2x Pillow's C dithering (`convert('1')`, 190-195 Mpx/s on
 //! these machines: `benches/compare.sh` measures it in the same run), the
 //! wavefront on every core for one plane, and planes side by side.

@@ -1,4 +1,4 @@
-//! Reading a chart photo against the ingest issue's figure: one 20 Mpx 16-bit
+//! Reading a chart photo against its target: one 20 Mpx 16-bit
 //! photo, chart found and all 900 patches read and separated in <= 3 s on the
 //! project's 2-core machines (file I/O excluded). The photo comes from the
 //! virtual lab (made first, not timed).

@@ -1,4 +1,4 @@
-//! Pigment separation speed, against the targets of the performance issue:
+//! Pigment separation speed, against its targets:
 //! decomposition of a 12 Mpx 16-bit image (density computation included,
 //! file I/O excluded) >= 250 Mpx/s on the lookup path and >= 100 Mpx/s with a
 //! white image, and basis estimation on a 1 Mpx region <= 0.5 s, on the

@@ -1,5 +1,5 @@
 //! Benchmark: `render` of a 12 Mpx skin photo to a 100 mm wide print at
-//! 720 x 1200 dpi (issue 7 target: <= 10 s on the 2-core machines).
+//! 720 x 1200 dpi (target: <= 10 s on the 2-core machines).
 //!
 //! `cargo bench --bench render`. Timed: densities and decomposition of the
 //! photo, resampling and prediction per printer dot, Floyd-Steinberg of the

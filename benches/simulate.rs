@@ -1,4 +1,4 @@
-//! The virtual lab's speed against the figure: print-photo of the
+//! The virtual lab's speed against its target: print-photo of the
 //! full default chart (720 x 1200 dpi plates) at the default 20 Mpx camera in
 //! <= 30 s on the project's 2-core machines, plates read from disk and the
 //! three 16-bit frames encoded included.

@@ -1,5 +1,5 @@
 //! The whole default chart (199 mm square, 720 x 1200 dpi, two CMYK layers,
-//! white and clear plates) built and written, against the target issue's
+//! white and clear plates) built and written, against the
 //! figure of <= 10 s on the project's 2-core machines.
 //!
 //! Run: `cargo bench --bench target` (prints its figures; nothing is asserted).
