@@ -110,6 +110,40 @@ pub fn load_rgb(path: &Path, what: &'static str) -> Result<RgbImage, CaptureErro
     })
 }
 
+/// Loads a single-channel 32-bit float TIFF (a pigment map as
+/// [`encode_f32_tiff`] writes it, NaN kept): width, height and values. Read
+/// with the `tiff` crate: `image` decodes no single-channel float images.
+pub fn load_map(path: &Path, what: &'static str) -> Result<(usize, usize, Vec<f32>), CaptureError> {
+    use tiff::decoder::{Decoder, DecodingResult};
+    let decode_error = |reason: String| CaptureError::Decode {
+        what,
+        path: path.to_path_buf(),
+        reason: crate::format::clip(&reason),
+    };
+    let bytes = std::fs::read(path).map_err(|e| CaptureError::Open {
+        what,
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    super::complete::check_complete(&bytes).map_err(decode_error)?;
+    let read = || -> Result<(usize, usize, Vec<f32>), String> {
+        let mut decoder = Decoder::new(Cursor::new(&bytes)).map_err(|e| e.to_string())?;
+        let (w, h) = decoder.dimensions().map_err(|e| e.to_string())?;
+        if decoder.colortype().map_err(|e| e.to_string())? != tiff::ColorType::Gray(32) {
+            return Err("not a single-channel 32-bit float TIFF".into());
+        }
+        match decoder.read_image().map_err(|e| e.to_string())? {
+            DecodingResult::F32(v) if v.len() == w as usize * h as usize => {
+                Ok((w as usize, h as usize, v))
+            }
+            _ => Err("not a single-channel 32-bit float TIFF".into()),
+        }
+    };
+    crate::io::contain_panic(read)
+        .map_err(|what| decode_error(format!("the decoder failed: {what}")))?
+        .map_err(decode_error)
+}
+
 /// Loads a mask image (any format, any channels): true where the luminance is non-zero.
 pub fn load_mask(path: &Path) -> Result<(usize, usize, Vec<bool>), CaptureError> {
     let img = decode(path, "mask")?;
@@ -262,6 +296,24 @@ mod tests {
         );
         let back: Vec<f32> = (0..6).map(|i| img.normalised(i)).collect();
         assert_eq!(back, data);
+    }
+
+    #[test]
+    fn a_written_map_loads_back_and_an_rgb_photo_is_not_a_map() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.tiff");
+        let data = [0.25f32, f32::NAN, -1.5, 3.0, 7.0, 0.0];
+        std::fs::write(&path, encode_f32_tiff(3, 2, &data).unwrap()).unwrap();
+        let (w, h, back) = load_map(&path, "map").unwrap();
+        assert_eq!((w, h), (3, 2));
+        assert!(back[1].is_nan());
+        assert_eq!(
+            [back[0], back[2], back[3], back[4], back[5]],
+            [0.25, -1.5, 3.0, 7.0, 0.0]
+        );
+        let rgb = dir.path().join("rgb.tiff");
+        std::fs::write(&rgb, encode_rgb16_tiff(1, 1, &[1, 2, 3]).unwrap()).unwrap();
+        assert!(load_map(&rgb, "map").is_err());
     }
 
     #[test]

@@ -57,7 +57,8 @@ pub fn load_photo_set(
 }
 
 /// The skin photo a chart spec's `levels.from_image` names, read with its
-/// white reference (a photo, used as taken, or a level) and dark frame
+/// white reference (a photo, smoothed by [`WHITE_SMOOTH_PX`] as `basis`
+/// and `separate` smooth it by default, or a level) and dark frame
 /// (paths relative to `spec_dir`) at its transfer curve (by default the
 /// file's), and separated with `basis`: the maps
 /// `chart::levels::levels_from_maps` takes a chart's levels from
@@ -79,7 +80,8 @@ pub fn separate_levels_photo(
         radiometry.white = WhiteReference::Level([w; 3]);
     }
     if let Some(w) = &from.white {
-        radiometry.white = WhiteReference::Image(load_rgb(&spec_dir.join(w), "white reference")?);
+        let white = load_rgb(&spec_dir.join(w), "white reference")?;
+        radiometry.white = WhiteReference::Image(box_filter(&white, WHITE_SMOOTH_PX));
     }
     if let Some(d) = &from.dark {
         radiometry.dark = Some(load_rgb(&spec_dir.join(d), "dark frame")?);

@@ -1,37 +1,28 @@
 //! `skincal demo`: the whole calibration on the embedded default, with no
-//! input files.
+//! input files, each stage the command a user runs (printed with its time).
 //!
 //! A synthetic spectral skin photo (640 × 480, the studio camera's 14-bit
-//! noise, vignetting; with its white reference and dark frame), basis
-//! estimation and separation on it, a comparison with the truth maps, the
-//! grey balance from two 6 × 6 charts (photographed at 1200 × 900), and the
-//! 900-patch chart at the printer's 720 × 1200 dpi with levels from the
-//! skin; then the calibration loop of [`super::demo_loop`] (the chart
-//! photographed at 2400 × 1800, 1600 × 1200 with `--fast`; the camera
-//! characterised on a 1600 × 1200 photo of the colour checker; the
-//! mockups photographed at 2400 × 1800 with the studio sensor).
+//! noise, vignetting; with its white reference and dark frame: `simulate
+//! skin`), its basis and maps (`basis`, `separate`), compared with the
+//! truth maps, the grey balance from two 6 × 6 charts (photographed at
+//! 1200 × 900), and the 900-patch chart at the printer's 720 × 1200 dpi
+//! with levels from the skin (`target --levels-from`); then the
+//! calibration loop of [`super::demo_loop`] (the chart photographed at
+//! 2400 × 1800, 1600 × 1200 with `--fast`; the camera characterised on a
+//! 1600 × 1200 photo of the colour checker; the mockups photographed at
+//! 2400 × 1800 with the studio sensor).
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::Args;
-use skincal::capture::photo_set::{WHITE_SMOOTH_PX, radiometry_from_frames};
-use skincal::capture::{Region, RgbImage, Samples};
-use skincal::chart::levels::levels_from_maps;
-use skincal::chart::spec::{FromImage, Spacing};
-use skincal::chart::{ChartSpec, build_chart};
+use skincal::capture::image_file::load_map;
 use skincal::closed_loop::MapAgreement;
-use skincal::color::CmykConverter;
-use skincal::io::write_all_atomic;
-use skincal::pigment::{BasisFile, EstimationOptions};
-use skincal::sim::photo_files::skin_photo_files;
-use skincal::sim::skin_model::simulate_skin_tone;
+use skincal::color::icc::FALLBACK_NAME;
 use skincal::stats::pearson;
 
 use super::Failure;
-use super::basis::{estimate, print_basis};
+use super::demo_loop::{s, stage};
 use super::progress::Ui;
-use super::separate::{separate, separation_outputs};
 
 /// Plate resolution of the demo chart and mockup, dpi (x, y): the printer's own
 /// (at a quarter of it, halftone noise dominated the closed loop: melanin
@@ -160,144 +151,116 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
     run_once(&args, ui).map(|_| ())
 }
 
-/// One demo: everything `run` does without `--benchmark`; its closed loop.
-fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoopFile, Failure> {
-    let started = std::time::Instant::now();
+/// The demo's first stages, each the command a user runs: the synthetic
+/// skin photo (`simulate skin`), its basis (`basis`) and maps (`separate`),
+/// compared with the photo's true maps; the grey balance from two small
+/// charts (`demo_loop::grey_balance`); and the 900-patch chart at the
+/// printer's resolution with levels from the skin (`target --levels-from`).
+fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     let dir = &args.output;
+    let (skin, maps) = (dir.join("skin"), dir.join("maps"));
+    let basis = dir.join("basis.json");
+    let [photo, white, dark] = ["skin.tiff", "white.tiff", "dark.tiff"].map(|f| s(&skin.join(f)));
     let (w, h) = DEMO_SKIN_SIZE;
-    ui.step("rendering and photographing the synthetic skin");
-    let photo = simulate_skin_tone(w, h, args.seed, args.tone.into());
-    let frame = |data: &[u16]| RgbImage {
-        width: w,
-        height: h,
-        samples: Samples::U16 {
-            data: data.to_vec(),
-            file_bits: 16,
-        },
-    };
-    let image = frame(&photo.skin);
-    let radiometry = radiometry_from_frames(
-        &frame(&photo.white),
-        Some(frame(&photo.dark)),
-        WHITE_SMOOTH_PX,
-    );
-    let region = Region::new(w, h, None, None)?;
-
-    let (basis, report) = estimate(
-        &image,
-        &radiometry,
-        &region,
-        &EstimationOptions::default(),
+    let seed = args.seed.to_string();
+    let owned = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
+    let tone = format!("{:?}", args.tone).to_lowercase();
+    let size = format!("{w}x{h}");
+    stage(
         ui,
+        "skin",
+        &owned(&[
+            "simulate",
+            "skin",
+            "--size",
+            &size,
+            "--seed",
+            &seed,
+            "--tone",
+            &tone,
+            "-o",
+            &s(&skin),
+        ]),
     )?;
-    let maps = separate(&image, &radiometry, &basis, ui)?;
-
-    ui.step("writing outputs");
-    let skin_dir = dir.join("skin");
-    let provenance = BTreeMap::from([
-        (
-            "image".to_string(),
-            skin_dir.join("skin.tiff").display().to_string(),
-        ),
-        (
-            "white".to_string(),
-            skin_dir.join("white.tiff").display().to_string(),
-        ),
-        (
-            "dark".to_string(),
-            skin_dir.join("dark.tiff").display().to_string(),
-        ),
-        ("transfer".to_string(), "linear".to_string()),
-        ("synthetic_seed".to_string(), args.seed.to_string()),
-    ]);
-    let mut files = skin_photo_files(&skin_dir, &photo, args.seed)?;
-    files.extend(separation_outputs(&dir.join("maps"), &maps, &basis, provenance.clone())?.0);
-    files.push((
-        dir.join("basis.json"),
-        BasisFile::new(basis, Some(report.clone()), provenance)
-            .to_json()
-            .into_bytes(),
+    let (basis_s, maps_s) = (s(&basis), s(&maps));
+    let basis_line = [
+        "basis", &photo, "--white", &white, "--dark", &dark, "-o", &basis_s,
+    ];
+    stage(ui, "basis", &owned(&basis_line))?;
+    let separate_line = [
+        "separate", &photo, "--basis", &basis_s, "--white", &white, "--dark", &dark, "-o", &maps_s,
+    ];
+    stage(ui, "separate", &owned(&separate_line))?;
+    let r = |name: &str| -> Result<f64, Failure> {
+        let (_, _, found) = load_map(&maps.join(format!("{name}.tiff")), "separated map")?;
+        let (_, _, truth) = load_map(&skin.join(format!("truth-{name}.tiff")), "true map")?;
+        Ok(pearson(&found, &truth).unwrap_or(f64::NAN))
+    };
+    ui.say(&format!(
+        "vs truth    map correlation: melanin r = {:.4}, hemoglobin r = {:.4}, shading r = {:.4} (the spectral skin is not linear in density, so there are no true vectors to compare)",
+        r("melanin")?,
+        r("hemoglobin")?,
+        r("shading")?
     ));
-    write_all_atomic(&files)?;
-    let (grey_balance, printer_white) =
-        super::demo_loop::grey_balance(dir, args.seed, args.clear, ui)?;
-    ui.step("making the chart");
-    let mut spec = ChartSpec::default_spec();
-    spec.layout.dpi = DEMO_CHART_DPI;
-    if let Some([n1, n2, n3]) = args.clear {
-        (spec.stack.n1, spec.stack.n2, spec.stack.n3) = (n1, n2, n3);
-    }
-    spec.color.grey_balance = grey_balance;
+    super::demo_loop::grey_balance(dir, args.seed, args.clear, ui)?;
     // The chart's layer colours through the built-in conversion, not the
     // vendor profile `target` uses by default: measured, the profile's
     // black generation puts K into the pigment layers, the chart's
     // hemoglobin range shrinks below the skin's (0.40 against its p99 of
-    // 0.56) and the mockup prints darker (ΔE00 4.36 against 2.66; README).
-    // The levels from the skin itself, as `target --levels-from` chooses
-    // them: measured, the default 0..0.9 stops below the skin's nevi
-    // (melanin p99.9 1.94), whose clamping alone made the melanin map's
-    // top decile 29 % of range wrong. The rule is target's
-    // (`levels_from_maps`) on the maps separated above, whose white
-    // reference was smoothed (`target --levels-from` reads it as taken).
-    spec.levels.spacing = Spacing::Skin;
-    let from = FromImage::skin(
-        skin_dir.join("skin.tiff"),
-        Some(skin_dir.join("white.tiff")),
-        Some(skin_dir.join("dark.tiff")),
-        Some(printer_white),
-    );
-    let levels = levels_from_maps(&spec.levels, &from, &maps.melanin, &maps.hemoglobin)
-        .ok_or_else(|| Failure::internal(anyhow::anyhow!("the demo skin's maps are all masked")))?
-        .levels;
-    spec.levels.from_image = Some(from);
-    let chart = build_chart(&spec, &levels, &basis, &CmykConverter::fallback(), &[])?;
+    // 0.56) and the mockup prints darker (ΔE00 4.36 against 2.66). The
+    // levels from the skin itself (`--levels-from`): the default 0..0.9
+    // stops below the skin's nevi (melanin p99.9 1.94), whose clamping
+    // alone made the melanin map's top decile 29 % of range wrong.
+    let dpi = format!("{},{}", DEMO_CHART_DPI[0], DEMO_CHART_DPI[1]);
+    let grey = s(&dir.join("grey-balance/grey-balance.json"));
+    let mut target = owned(&[
+        "target",
+        "--basis",
+        &s(&basis),
+        "--dpi",
+        &dpi,
+        "--profile",
+        FALLBACK_NAME,
+        "--levels-from",
+        &photo,
+        "--white",
+        &white,
+        "--dark",
+        &dark,
+        "--grey-balance-from",
+        &grey,
+        "-o",
+        &s(&dir.join("chart")),
+    ]);
+    if let Some([n1, n2, n3]) = args.clear {
+        target.extend(["--clear".to_string(), format!("{n1},{n2},{n3}")]);
+    }
+    stage(ui, "chart", &target)?;
+    let chart = skincal::chart::Manifest::read(&dir.join("chart/manifest.json"))?;
+    let range = |v: &[f64]| match (v.first(), v.last()) {
+        (Some(a), Some(b)) => format!("{a:.3} .. {b:.3}"),
+        _ => "none".into(),
+    };
+    let g = chart.spec.color.grey_balance;
+    ui.say(&format!(
+        "{:<12}         {} patches, {:.0} x {:.0} mm; grey balance melanin {:.3}, hemoglobin {:.3}; levels from the skin: melanin {}, hemoglobin {} above the printer's white",
+        "chart",
+        chart.patches.len(),
+        chart.chart.width_mm,
+        chart.chart.height_mm,
+        g[0],
+        g[1],
+        range(&chart.melanin_levels),
+        range(&chart.hemoglobin_levels)
+    ));
+    Ok(())
+}
 
-    let chart_dir = dir.join("chart");
-    write_all_atomic(
-        &chart
-            .files
-            .into_iter()
-            .map(|(name, bytes)| (chart_dir.join(name), bytes))
-            .collect::<Vec<_>>(),
-    )?;
-    ui.clear();
-
-    ui.say(&format!(
-        "synthetic skin photo: {w}x{h} pixels, spectral two-layer skin model, 14-bit camera with vignetting, seed {}",
-        args.seed
-    ));
-    print_basis(ui, &basis, &report);
-    let r = |a: &[f32], b: &[f32]| pearson(a, b).unwrap_or(f64::NAN);
-    ui.say(&format!(
-        "vs truth    map correlation: melanin r = {:.4}, hemoglobin r = {:.4}, shading r = {:.4} (the spectral skin is not linear in density, so there are no true vectors to compare)",
-        r(&maps.melanin, &photo.maps.melanin),
-        r(&maps.hemoglobin, &photo.maps.hemoglobin),
-        r(&maps.shading, &photo.maps.shading)
-    ));
-    ui.say(&format!(
-        "chart       {} patches, {:.0} x {:.0} mm, plates at {} x {} dpi (the printer's resolution), colours through the {} ({:?}; the vendor profile's chart does not span the skin, see the README)",
-        chart.manifest.patches.len(),
-        chart.manifest.chart.width_mm,
-        chart.manifest.chart.height_mm,
-        DEMO_CHART_DPI[0],
-        DEMO_CHART_DPI[1],
-        chart.manifest.profile.description,
-        chart.manifest.profile.intent
-    ));
-    ui.say(&format!(
-        "chart       grey balance melanin {:.3}, hemoglobin {:.3}; levels from the skin: melanin {:.3} .. {:.3}, hemoglobin {:.3} .. {:.3} above the printer's white",
-        grey_balance[0],
-        grey_balance[1],
-        levels.melanin[0],
-        levels.melanin[levels.melanin.len() - 1],
-        levels.hemoglobin[0],
-        levels.hemoglobin[levels.hemoglobin.len() - 1]
-    ));
-    ui.say(&format!(
-        "{:<12} {:>5.1} s   synthetic skin, basis, separation, grey balance and chart (as: skincal simulate skin && skincal basis && skincal separate && skincal target --dpi 720,1200 --profile builtin-fallback --levels-from skin.tiff --grey-balance-from grey-balance.json)",
-        "skin+chart",
-        started.elapsed().as_secs_f64()
-    ));
+/// One demo: everything `run` does without `--benchmark`; its closed loop.
+fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoopFile, Failure> {
+    let started = std::time::Instant::now();
+    let dir = &args.output;
+    skin_and_chart(args, ui)?;
     let closed = super::demo_loop::calibration_loop(dir, args.fast, args.seed, args.method, ui)?;
     ui.clear();
     let line = |name: &str, a: &MapAgreement| {

@@ -18,7 +18,7 @@ const MOCKUP_WIDTH_MM: f64 = 60.0;
 pub const DEMO_CALIBRATION: &str = "demo-skin";
 
 /// Runs one stage: prints `label`, its time, and the command it ran.
-fn stage(ui: &Ui, label: &str, args: &[String]) -> Result<(), Failure> {
+pub(super) fn stage(ui: &Ui, label: &str, args: &[String]) -> Result<(), Failure> {
     ui.step(&format!("{label}: skincal {}", shown(args)));
     let t = Instant::now();
     run_line(args)?;
@@ -44,7 +44,8 @@ fn shown(args: &[String]) -> String {
         .join(" ")
 }
 
-fn s(p: &Path) -> String {
+/// A path as a command-line argument.
+pub(super) fn s(p: &Path) -> String {
     p.display().to_string()
 }
 

@@ -78,7 +78,8 @@ pub struct TargetArgs {
     #[arg(long, value_name = "SKIN.tiff")]
     pub levels_from: Option<PathBuf>,
 
-    /// White reference photo of --levels-from.
+    /// White reference photo of --levels-from (smoothed by a 3-pixel box
+    /// filter, as `basis` and `separate` smooth theirs by default).
     #[arg(long, value_name = "WHITE.tiff", requires = "levels_from")]
     pub white: Option<PathBuf>,
 
