@@ -24,10 +24,22 @@ pub enum IoError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// A file is not what the stage that wrote it recorded (see [`Custody`]);
+    /// the message names it and says what to do.
+    #[error("{0}")]
+    Custody(String),
 }
 
 /// A file to write: its path and its complete contents.
 pub type OutputFile = (PathBuf, Vec<u8>);
+
+/// Reads a whole file, with the path in the error message.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    fs::read(path).map_err(|source| IoError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
 
 /// Reads a whole text file, with the path in the error message.
 pub fn read_text(path: &Path) -> Result<String, IoError> {
@@ -297,5 +309,216 @@ impl InputFile {
     pub fn hashed_all(paths: &[&Path]) -> Result<Vec<Self>, IoError> {
         use rayon::prelude::*;
         paths.par_iter().map(|p| Self::hashed(p)).collect()
+    }
+}
+
+/// What the stage that wrote a file recorded of it, for a stage that reads it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Seal {
+    /// `record` (e.g. `meas/ingest.json`) holds the file's SHA-256; `writer`
+    /// is the command that wrote both (e.g. `skincal ingest`).
+    Recorded {
+        sha256: String,
+        record: PathBuf,
+        writer: &'static str,
+    },
+    /// Nothing to check against, and why (a table made by another tool):
+    /// the file is used, with a warning.
+    Unrecorded(String),
+    /// Nothing recorded where its writer records every file it writes, and
+    /// what to do: refused unless the file is accepted.
+    Missing(String),
+}
+
+/// A file used although it is not what its writer recorded, because the
+/// user named it with `--accept-modified`.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct AcceptedModified {
+    /// The file, as read.
+    pub file: String,
+    /// SHA-256 of the bytes read, lower-case hex.
+    pub sha256: String,
+    /// The SHA-256 its writer recorded; `None` where it recorded none.
+    pub recorded_sha256: Option<String>,
+    /// The command that accepted it (`fit`, `publish`, ...).
+    pub accepted_by: String,
+}
+
+/// The chain of custody of one command's inputs: every file that another
+/// stage wrote and sealed (recorded by its SHA-256) is checked against its
+/// seal, from the bytes about to be used, before it is used. A file that
+/// differs is refused unless the user named it with `--accept-modified`,
+/// and then it is listed in [`Custody::accepted`] for the command's output.
+#[derive(Debug)]
+pub struct Custody {
+    command: &'static str,
+    /// `--accept-modified` files: as given and resolved, and whether a check read it.
+    accept: Vec<(PathBuf, PathBuf, bool)>,
+    /// Files used though they differ from their seal (or have none).
+    pub accepted: Vec<AcceptedModified>,
+    /// What could not be checked, for the user to read.
+    pub warnings: Vec<String>,
+}
+
+impl Custody {
+    /// The custody of `command`'s inputs (`fit`, `publish`, ...), with the
+    /// files the user accepts as modified (each must exist).
+    pub fn new(command: &'static str, accept_modified: &[PathBuf]) -> Result<Self, IoError> {
+        let accept = accept_modified
+            .iter()
+            .map(|p| {
+                let resolved = fs::canonicalize(p).map_err(|e| {
+                    IoError::Custody(format!("--accept-modified '{}': {e}", p.display()))
+                })?;
+                Ok((p.clone(), resolved, false))
+            })
+            .collect::<Result<_, IoError>>()?;
+        Ok(Self {
+            command,
+            accept,
+            accepted: Vec::new(),
+            warnings: Vec::new(),
+        })
+    }
+
+    /// Whether the user accepts `path` as modified (marks the entry read).
+    fn accepts(&mut self, path: &Path) -> bool {
+        let Ok(resolved) = fs::canonicalize(path) else {
+            return false;
+        };
+        let mut hit = false;
+        for (_, r, read) in &mut self.accept {
+            if *r == resolved {
+                *read = true;
+                hit = true;
+            }
+        }
+        hit
+    }
+
+    /// Checks `bytes`, read from `path` to be used, against `seal`: equal
+    /// SHA-256 passes, [`Seal::Unrecorded`] passes with a warning, anything
+    /// else is refused (naming the file, the record and what to do) unless
+    /// `--accept-modified` named the file.
+    pub fn check(&mut self, path: &Path, bytes: &[u8], seal: &Seal) -> Result<(), IoError> {
+        let accepted = self.accepts(path);
+        let actual = sha256_hex(bytes);
+        let shown = path.display();
+        match seal {
+            Seal::Recorded { sha256, .. } if *sha256 == actual => Ok(()),
+            Seal::Unrecorded(why) => {
+                self.warnings
+                    .push(format!("{shown}: {why}, so its custody cannot be checked"));
+                Ok(())
+            }
+            _ if accepted => {
+                let recorded_sha256 = match seal {
+                    Seal::Recorded { sha256, .. } => Some(sha256.clone()),
+                    _ => None,
+                };
+                self.warnings.push(format!(
+                    "{shown}: used as modified (--accept-modified), SHA-256 {actual:.12}…; recorded in the output"
+                ));
+                self.accepted.push(AcceptedModified {
+                    file: shown.to_string(),
+                    sha256: actual,
+                    recorded_sha256,
+                    accepted_by: self.command.to_string(),
+                });
+                Ok(())
+            }
+            Seal::Recorded {
+                sha256,
+                record,
+                writer,
+            } => Err(IoError::Custody(format!(
+                "{shown} has changed since `{writer}` wrote it (its SHA-256 is {actual:.12}…, {} records {sha256:.12}…): re-run `{writer}`, or pass --accept-modified {shown} if you changed it on purpose",
+                record.display()
+            ))),
+            Seal::Missing(why) => Err(IoError::Custody(format!(
+                "{shown}: {why}; or pass --accept-modified {shown} to use it as it is"
+            ))),
+        }
+    }
+
+    /// Refuses an `--accept-modified` file that no check read (a typo, or a
+    /// file this command does not use): call once every input is checked.
+    pub fn finish(&self) -> Result<(), IoError> {
+        match self.accept.iter().find(|(_, _, read)| !read) {
+            Some((given, _, _)) => Err(IoError::Custody(format!(
+                "--accept-modified '{}': `skincal {}` reads no such sealed file (name the measurement table or model file it refused)",
+                given.display(),
+                self.command
+            ))),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod custody_tests {
+    use super::*;
+
+    fn seal(bytes: &[u8]) -> Seal {
+        Seal::Recorded {
+            sha256: sha256_hex(bytes),
+            record: PathBuf::from("meas/ingest.json"),
+            writer: "skincal ingest",
+        }
+    }
+
+    #[test]
+    fn a_sealed_file_passes_and_a_changed_one_is_refused_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("measurements.parquet");
+        fs::write(&file, b"table").unwrap();
+        let mut custody = Custody::new("fit", &[]).unwrap();
+        custody.check(&file, b"table", &seal(b"table")).unwrap();
+        let err = custody
+            .check(&file, b"tablE", &seal(b"table"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("measurements.parquet has changed since `skincal ingest` wrote it"));
+        assert!(err.contains("meas/ingest.json records"), "{err}");
+        assert!(err.contains("--accept-modified"), "{err}");
+        assert!(custody.accepted.is_empty() && custody.warnings.is_empty());
+        custody.finish().unwrap();
+    }
+
+    #[test]
+    fn an_accepted_file_is_recorded_and_an_unused_acceptance_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("m.json");
+        let other = dir.path().join("other.json");
+        fs::write(&file, b"x").unwrap();
+        fs::write(&other, b"y").unwrap();
+        let mut custody = Custody::new("publish", &[file.clone(), other.clone()]).unwrap();
+        // Named through another spelling of the same path.
+        let spelled = dir.path().join(".").join("m.json");
+        custody.check(&spelled, b"x2", &seal(b"x")).unwrap();
+        assert_eq!(custody.accepted.len(), 1);
+        let a = &custody.accepted[0];
+        assert_eq!(a.sha256, sha256_hex(b"x2"));
+        assert_eq!(a.recorded_sha256, Some(sha256_hex(b"x")));
+        assert_eq!(a.accepted_by, "publish");
+        let err = custody.finish().unwrap_err().to_string();
+        assert!(err.contains("other.json"), "{err}");
+        // A missing seal: refused, accepted when named.
+        let mut strict = Custody::new("publish", &[]).unwrap();
+        let why = Seal::Missing("summary.json records no SHA-256 of it".into());
+        assert!(strict.check(&file, b"x", &why).is_err());
+        let mut lenient = Custody::new("publish", std::slice::from_ref(&file)).unwrap();
+        lenient.check(&file, b"x", &why).unwrap();
+        assert_eq!(lenient.accepted[0].recorded_sha256, None);
+        // An unrecorded file passes with a warning; a missing --accept-modified file is refused.
+        let mut open = Custody::new("fit", &[]).unwrap();
+        open.check(
+            &file,
+            b"x",
+            &Seal::Unrecorded("no ingest.json beside it".into()),
+        )
+        .unwrap();
+        assert!(open.warnings[0].contains("custody cannot be checked"));
+        assert!(Custody::new("fit", &[dir.path().join("nope")]).is_err());
     }
 }
