@@ -46,16 +46,33 @@ impl TableError {
 /// into typed rows, its schema checked ([`MeasurementTable::from_frame`];
 /// messages name the file).
 pub fn read_measurements(path: &std::path::Path) -> Result<MeasurementTable, TableError> {
-    let df = read_measurement_frame(path)?;
+    let bytes = std::fs::read(path).map_err(|e| {
+        TableError::Read(format!(
+            "cannot read '{}' as a measurement table: {e}",
+            path.display()
+        ))
+    })?;
+    read_measurements_bytes(path, &bytes)
+}
+
+/// [`read_measurements`] of the bytes already read from `path` (`path`
+/// names the file in messages and says, by its extension, whether it is
+/// CSV): so that a reader checks exactly the bytes it uses against their
+/// seal (`io::Custody`).
+pub fn read_measurements_bytes(
+    path: &std::path::Path,
+    bytes: &[u8],
+) -> Result<MeasurementTable, TableError> {
+    let df = read_measurement_frame(path, bytes)?;
     MeasurementTable::from_frame(&df).map_err(|e| match e {
         TableError::Read(m) => TableError::Read(format!("{}: {m}", path.display())),
         other => other,
     })
 }
 
-/// Reads `measurements.parquet` (or `.csv`) as a polars frame, every column
-/// as written.
-fn read_measurement_frame(path: &std::path::Path) -> Result<DataFrame, TableError> {
+/// Reads a measurement table's bytes (`.csv` by `path`'s extension, else
+/// Parquet) as a polars frame, every column as written.
+fn read_measurement_frame(path: &std::path::Path, bytes: &[u8]) -> Result<DataFrame, TableError> {
     let bad = |e: PolarsError| {
         TableError::Read(format!(
             "cannot read '{}' as a measurement table: {}",
@@ -67,20 +84,31 @@ fn read_measurement_frame(path: &std::path::Path) -> Result<DataFrame, TableErro
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv {
-        check_csv_file(path).map_err(TableError::Read)?;
+        let text = std::str::from_utf8(bytes)
+            .map_err(|e| TableError::Read(format!("'{}': not UTF-8 text ({e})", path.display())))?;
+        csv_shape::check(text)
+            .map_err(|m| TableError::Read(format!("'{}': {m}", path.display())))?;
         CsvReadOptions::default()
             .with_has_header(true)
-            .try_into_reader_with_file_path(Some(path.to_path_buf()))
-            .and_then(|r| r.finish())
+            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+            .finish()
             .map_err(bad)
     } else {
-        read_parquet(path).map_err(|e| {
+        read_parquet_bytes(bytes).map_err(|e| {
             TableError::Read(format!(
                 "cannot read '{}' as a measurement table: {e}",
                 path.display()
             ))
         })
     }
+}
+
+/// Reads Parquet bytes, a panic inside polars' reader contained as in
+/// [`read_parquet`].
+pub fn read_parquet_bytes(bytes: &[u8]) -> Result<DataFrame, String> {
+    crate::io::contain_panic(|| ParquetReader::new(std::io::Cursor::new(bytes)).finish())
+        .map_err(|what| format!("a damaged Parquet file (the reader failed: {what})"))?
+        .map_err(|e| crate::format::clip(&e.to_string()))
 }
 
 /// Reads a Parquet file. A panic inside polars' reader (it asserts on some
