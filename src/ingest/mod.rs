@@ -29,7 +29,7 @@ use crate::table::{
 
 pub use record::{
     INGEST, INGEST_FORMAT, INGEST_SCHEMA_VERSION, IngestProvenance, IngestRecord, InputFile,
-    PhotoRecord, RadiometryRecord,
+    PhotoRecord, RadiometryRecord, table_seal,
 };
 
 /// Why ingest failed.
@@ -179,7 +179,7 @@ pub fn ingest(
     }
     let merged = merge_readings(&per_photo);
     let warnings = warnings(&merged, &photo_records);
-    let record = IngestRecord {
+    let mut record = IngestRecord {
         format: INGEST_FORMAT.into(),
         schema_version: INGEST_SCHEMA_VERSION.into(),
         created: crate::io::utc_timestamp(),
@@ -192,6 +192,7 @@ pub fn ingest(
         flag_counts: flag_counts(&merged),
         warnings,
         basis: *inputs.basis,
+        outputs: Vec::new(),
     };
     let mut df = measurements_frame(&manifest.patches, &merged)?;
     let mut files = vec![
@@ -207,8 +208,6 @@ pub fn ingest(
             )
             .into_bytes(),
         ),
-        ("ingest.json".to_string(), record.to_json().into_bytes()),
-        ("overlay.png".to_string(), overlay.unwrap_or_default()),
     ];
     for layer in ["melanin", "hemoglobin"] {
         files.push((
@@ -224,6 +223,16 @@ pub fn ingest(
             .into_bytes(),
         ));
     }
+    files.push(("overlay.png".to_string(), overlay.unwrap_or_default()));
+    // The seal: every file's SHA-256, from the bytes about to be written.
+    record.outputs = files
+        .iter()
+        .map(|(name, bytes)| InputFile {
+            path: name.clone(),
+            sha256: crate::io::sha256_hex(bytes),
+        })
+        .collect();
+    files.push(("ingest.json".to_string(), record.to_json().into_bytes()));
     Ok(Ingested {
         merged,
         record,

@@ -10,12 +10,13 @@ use serde::{Deserialize, Serialize};
 use crate::capture::homography::PlaneHomography;
 use crate::capture::patches::ReadOptions;
 use crate::format::{FileFormat, FormatError};
+use crate::io::Seal;
 use crate::pigment::PigmentBasis;
 
 /// The format name of `ingest.json`.
 pub const INGEST_FORMAT: &str = "skincal.ingest";
 /// Version of the `ingest.json` schema.
-pub const INGEST_SCHEMA_VERSION: &str = "1.1.0";
+pub const INGEST_SCHEMA_VERSION: &str = "1.2.0";
 /// `ingest.json`'s format, for [`crate::format`]'s check.
 pub const INGEST: FileFormat = FileFormat {
     name: INGEST_FORMAT,
@@ -110,6 +111,13 @@ pub struct IngestRecord {
     pub warnings: Vec<String>,
     /// The basis every patch was separated with.
     pub basis: PigmentBasis,
+    /// Every other file this ingest wrote beside `ingest.json` (the
+    /// measurement tables, the CGATS files, the overlay), `path` relative
+    /// to its directory, with the SHA-256 of the bytes written: the seal
+    /// that `fit`, `grey-balance` and `report` check a table against.
+    /// Absent in records before schema 1.2.0.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outputs: Vec<InputFile>,
 }
 
 impl IngestRecord {
@@ -121,6 +129,36 @@ impl IngestRecord {
     /// Pretty JSON text.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("the ingest record serialises") + "\n"
+    }
+
+    /// The seal of `file`, a file in the directory of this record (read
+    /// from `record_path`): its recorded SHA-256, or why there is none.
+    pub fn seal_of(&self, record_path: &Path, file: &Path) -> Seal {
+        let name = file
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        match self.outputs.iter().find(|o| o.path == name) {
+            Some(o) => Seal::Recorded {
+                sha256: o.sha256.clone(),
+                record: record_path.to_path_buf(),
+                writer: "skincal ingest",
+            },
+            None if self.outputs.is_empty() => Seal::Unrecorded(format!(
+                "its {} (schema {}, from an older skincal) records no SHA-256 of the files it wrote (re-run `skincal ingest` to seal them)",
+                record_path.display(),
+                self.schema_version
+            )),
+            None => Seal::Unrecorded(format!(
+                "the {} beside it records no file of this name (it records {})",
+                record_path.display(),
+                self.outputs
+                    .iter()
+                    .map(|o| o.path.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
     }
 
     /// What a fit copies of it.
@@ -137,5 +175,88 @@ impl IngestRecord {
                 })
                 .collect(),
         }
+    }
+}
+
+/// The `ingest.json` beside a measurement table (read and checked), when
+/// there is one, and the table's seal: what the record says of it, or, for a
+/// table with no `ingest.json` beside it (made by another tool), why its
+/// custody cannot be checked.
+pub fn table_seal(table: &Path) -> Result<(Seal, Option<IngestRecord>), FormatError> {
+    let record_path = table.with_file_name("ingest.json");
+    if !record_path.is_file() {
+        return Ok((
+            Seal::Unrecorded(
+                "no ingest.json beside it (not a table `skincal ingest` wrote)".into(),
+            ),
+            None,
+        ));
+    }
+    let record = IngestRecord::read(&record_path)?;
+    Ok((record.seal_of(&record_path, table), Some(record)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(outputs: Vec<InputFile>) -> IngestRecord {
+        IngestRecord {
+            format: INGEST_FORMAT.into(),
+            schema_version: INGEST_SCHEMA_VERSION.into(),
+            created: "2026-12-23T00:00:00Z".into(),
+            producer: "skincal test".into(),
+            inputs: BTreeMap::new(),
+            radiometry: RadiometryRecord::default(),
+            photos: Vec::new(),
+            read_options: ReadOptions::default(),
+            patches: 0,
+            flag_counts: BTreeMap::new(),
+            warnings: Vec::new(),
+            basis: PigmentBasis {
+                melanin: [0.0, 0.6, 0.8],
+                hemoglobin: [0.6, 0.8, 0.0],
+                origin: [0.0; 3],
+            },
+            outputs,
+        }
+    }
+
+    #[test]
+    fn a_table_is_sealed_by_its_name_beside_the_record() {
+        let dir = tempfile::tempdir().unwrap();
+        let table = dir.path().join("measurements.parquet");
+        std::fs::write(&table, b"rows").unwrap();
+        // No ingest.json: unrecorded, with the reason.
+        let (seal, found) = table_seal(&table).unwrap();
+        assert!(found.is_none());
+        assert!(matches!(seal, Seal::Unrecorded(ref why) if why.contains("no ingest.json")));
+        // A record that seals it: its SHA-256, wherever the directory lies.
+        let sealed = InputFile {
+            path: "measurements.parquet".into(),
+            sha256: crate::io::sha256_hex(b"rows"),
+        };
+        let record_path = dir.path().join("ingest.json");
+        std::fs::write(&record_path, record(vec![sealed.clone()]).to_json()).unwrap();
+        let (seal, found) = table_seal(&table).unwrap();
+        assert!(found.is_some());
+        assert_eq!(
+            seal,
+            Seal::Recorded {
+                sha256: sealed.sha256.clone(),
+                record: record_path.clone(),
+                writer: "skincal ingest",
+            }
+        );
+        // A file it does not name, and a record from before the seal.
+        let other = dir.path().join("renamed.parquet");
+        assert!(matches!(
+            record(vec![sealed]).seal_of(&record_path, &other),
+            Seal::Unrecorded(ref why) if why.contains("records no file of this name")
+        ));
+        assert!(matches!(
+            record(Vec::new()).seal_of(&record_path, &table),
+            Seal::Unrecorded(ref why) if why.contains("older skincal")
+        ));
     }
 }
