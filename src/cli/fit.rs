@@ -8,8 +8,8 @@ use clap::Args;
 use skincal::fit::summary::{FitSummary, InputFile, SummaryContext};
 use skincal::fit::tables::fit_files;
 use skincal::fit::{FitPlan, Layer, MethodEvaluation, MethodName, Scheme, evaluate_methods};
-use skincal::ingest::IngestRecord;
-use skincal::io::write_all_atomic;
+use skincal::ingest::table_seal;
+use skincal::io::{Custody, write_all_atomic};
 use skincal::stats::TTestKind;
 
 use super::Failure;
@@ -28,7 +28,7 @@ use super::progress::Ui;
 /// models/ (each method fitted on all patches, JSON).
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal fit meas/measurements.parquet -o fit\n  skincal fit meas --methods lut,regression --folds 10 -o quick-fit\n  skincal fit meas/measurements.csv --exclude-flagged --seed 7 -o fit"
+    after_help = "Examples:\n  skincal fit meas/measurements.parquet -o fit\n  skincal fit meas --methods lut,regression --folds 10 -o quick-fit\n  skincal fit meas/measurements.csv --exclude-flagged --seed 7 -o fit\n  skincal fit meas --accept-modified meas/measurements.parquet -o fit"
 )]
 pub struct FitArgs {
     /// measurements.parquet (or .csv) written by `skincal ingest`, or its directory.
@@ -69,6 +69,13 @@ pub struct FitArgs {
     #[arg(long, default_value_t = 0.05)]
     pub alpha: f64,
 
+    /// Use this input although it differs from what `skincal ingest`
+    /// recorded of it in ingest.json (a table you changed on purpose); it
+    /// is recorded, with its SHA-256, in summary.json's `accepted_modified`.
+    /// Repeat for several files.
+    #[arg(long, value_name = "FILE")]
+    pub accept_modified: Vec<PathBuf>,
+
     /// Output directory.
     #[arg(short, long, value_name = "FIT_DIR")]
     pub output: PathBuf,
@@ -104,24 +111,39 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
         ..Default::default()
     };
     ui.step(&format!("reading {}", table.display()));
-    let rows = skincal::table::read_measurements(&table)?;
+    // The table's custody: checked against ingest.json's seal, from the
+    // very bytes the fit reads.
+    let bytes = skincal::io::read_bytes(&table)?;
+    let mut custody = Custody::new("fit", &args.accept_modified)?;
+    let (seal, record) = table_seal(&table).map_err(Failure::user)?;
+    custody.check(&table, &bytes, &seal)?;
+    custody.finish()?;
+    let rows = skincal::table::read_measurements_bytes(&table, &bytes)?;
     let data = skincal::fit::fit_data(&rows, args.exclude_flagged)?;
     plan.validate(data.len())?;
+    for w in &custody.warnings {
+        ui.warn(w);
+    }
     let evaluation = evaluate_methods(&data, &plan, &|stage, done, total| {
         ui.progress(&format!("fitting {stage}"), done, total)
     })?;
 
     ui.step("writing the results");
     let mut inputs = BTreeMap::new();
-    inputs.insert("measurements".to_string(), InputFile::hashed(&table)?);
+    inputs.insert(
+        "measurements".to_string(),
+        InputFile {
+            path: table.display().to_string(),
+            sha256: skincal::io::sha256_hex(&bytes),
+        },
+    );
     let ingest_json = table.with_file_name("ingest.json");
     let mut ingest_inputs = None;
-    if ingest_json.is_file() {
+    if let Some(record) = record {
         inputs.insert("ingest".to_string(), InputFile::hashed(&ingest_json)?);
-        let record = IngestRecord::read(&ingest_json).map_err(Failure::user)?;
         ingest_inputs = Some(record.provenance());
     }
-    let summary = FitSummary::new(
+    let mut summary = FitSummary::new(
         &evaluation,
         &data,
         &plan,
@@ -133,9 +155,10 @@ pub fn run(args: FitArgs, ui: &Ui) -> Result<(), Failure> {
             exclude_flagged: args.exclude_flagged,
             seconds_total: started.elapsed().as_secs_f64(),
             shading: skincal::fit::grey_chart::chart_shading(&rows),
+            accepted_modified: custody.accepted.clone(),
         },
     );
-    let files = fit_files(&args.output, &evaluation, &data, &summary)?;
+    let files = fit_files(&args.output, &evaluation, &data, &mut summary)?;
     write_all_atomic(&files)?;
     ui.clear();
     print_table(ui, &summary, &evaluation);

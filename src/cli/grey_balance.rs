@@ -9,7 +9,7 @@ use skincal::fit::grey_balance::{
     printer_white,
 };
 use skincal::fit::grey_chart::read_grey_chart;
-use skincal::io::write_atomic;
+use skincal::io::{Custody, write_atomic};
 
 use super::Failure;
 use super::progress::Ui;
@@ -34,6 +34,12 @@ pub struct GreyBalanceArgs {
     /// Measurement directories (measurements.parquet and ingest.json), two or more.
     #[arg(value_name = "MEAS_DIR", num_args = 2.., required = true)]
     pub measurements: Vec<PathBuf>,
+    /// Use this measurement table although it differs from what `skincal
+    /// ingest` recorded of it in ingest.json (a table you changed on
+    /// purpose); it is recorded in grey-balance.json's `accepted_modified`.
+    /// Repeat for several files.
+    #[arg(long, value_name = "FILE")]
+    pub accept_modified: Vec<PathBuf>,
     /// Output file.
     #[arg(short, long, value_name = "grey-balance.json")]
     pub output: PathBuf,
@@ -43,11 +49,16 @@ pub struct GreyBalanceArgs {
 pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
     let mut charts = Vec::new();
     let mut records = Vec::new();
+    let mut custody = Custody::new("grey-balance", &args.accept_modified)?;
     for dir in &args.measurements {
         ui.step(&format!("reading {}", dir.display()));
-        let (chart, record) = read_grey_chart(dir)?;
+        let (chart, record) = read_grey_chart(dir, &mut custody)?;
         charts.push(chart);
         records.push(record);
+    }
+    custody.finish()?;
+    for w in &custody.warnings {
+        ui.warn(w);
     }
     let [melanin, hemoglobin] =
         fit_grey_balance(&charts).map_err(|e| Failure::user(anyhow::anyhow!(e)))?;
@@ -61,6 +72,7 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
         melanin,
         hemoglobin,
         charts: records,
+        accepted_modified: custody.accepted,
     };
     write_atomic(&args.output, file.to_json().as_bytes())?;
     ui.clear();

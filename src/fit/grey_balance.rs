@@ -22,7 +22,7 @@ use crate::format::{FileFormat, FormatError};
 /// The format name of `grey-balance.json`.
 pub const GREY_BALANCE_FORMAT: &str = "skincal.grey-balance";
 /// Version of its schema.
-pub const GREY_BALANCE_SCHEMA_VERSION: &str = "1.0.0";
+pub const GREY_BALANCE_SCHEMA_VERSION: &str = "1.1.0";
 /// `grey-balance.json`'s format.
 pub const GREY_BALANCE: FileFormat = FileFormat {
     name: GREY_BALANCE_FORMAT,
@@ -109,6 +109,11 @@ pub struct GreyBalanceFile {
     pub hemoglobin: LayerGreyFit,
     /// The measurement tables it was fitted from, with their grey balances.
     pub charts: Vec<GreyChartRecord>,
+    /// Tables used although they differ from what `skincal ingest`
+    /// recorded, named by `--accept-modified` (absent when there were none;
+    /// schema 1.1.0).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub accepted_modified: Vec<crate::io::AcceptedModified>,
 }
 
 /// One input chart of a grey-balance fit.

@@ -10,8 +10,8 @@ use super::FitError;
 use super::grey_balance::{GreyChart, GreyChartRecord, GreyPatch, ShadingFigures, shading_figures};
 use crate::chart::Manifest;
 use crate::ingest::IngestRecord;
-use crate::io::InputFile;
-use crate::table::{MeasurementRow, MeasurementTable, read_measurements};
+use crate::io::{Custody, InputFile};
+use crate::table::{MeasurementRow, MeasurementTable, read_measurements_bytes};
 
 /// Whether a patch's reading is left out of the grey-balance fit: any
 /// quality flag raised, except the outlier flag on the blank patch (both
@@ -29,12 +29,17 @@ pub fn left_out_of_grey_fit(row: &MeasurementRow) -> bool {
 /// A measurement directory's (from `skincal ingest`: `measurements.parquet`
 /// and `ingest.json`) patches and the grey balance of the chart it measured,
 /// read from the chart's manifest, which must be unchanged since the
-/// ingest (SHA-256). Every failure is the user's, with a message naming the
-/// directory.
-pub fn read_grey_chart(dir: &Path) -> Result<(GreyChart, GreyChartRecord), FitError> {
+/// ingest (SHA-256), as must the table itself (checked by `custody` against
+/// the record's seal). Every failure is the user's, with a message naming
+/// the directory or the file.
+pub fn read_grey_chart(
+    dir: &Path,
+    custody: &mut Custody,
+) -> Result<(GreyChart, GreyChartRecord), FitError> {
     let user = |m: String| FitError::Input(m);
     let table = dir.join("measurements.parquet");
-    let record = IngestRecord::read(&dir.join("ingest.json")).map_err(|e| user(e.to_string()))?;
+    let record_path = dir.join("ingest.json");
+    let record = IngestRecord::read(&record_path).map_err(|e| user(e.to_string()))?;
     let target = record.inputs.get("target").ok_or_else(|| {
         user(format!(
             "{}: ingest.json names no target manifest",
@@ -57,7 +62,11 @@ pub fn read_grey_chart(dir: &Path) -> Result<(GreyChart, GreyChartRecord), FitEr
         )));
     }
     let manifest = Manifest::read(manifest_path).map_err(|e| user(e.to_string()))?;
-    let rows = read_measurements(&table).map_err(|e| user(e.to_string()))?;
+    let bytes = crate::io::read_bytes(&table).map_err(|e| user(e.to_string()))?;
+    custody
+        .check(&table, &bytes, &record.seal_of(&record_path, &table))
+        .map_err(|e| user(e.to_string()))?;
+    let rows = read_measurements_bytes(&table, &bytes).map_err(|e| user(e.to_string()))?;
     let patches = rows
         .rows
         .iter()
@@ -87,7 +96,10 @@ pub fn read_grey_chart(dir: &Path) -> Result<(GreyChart, GreyChartRecord), FitEr
             patches,
         },
         GreyChartRecord {
-            measurements: InputFile::hashed(&table).map_err(|e| user(e.to_string()))?,
+            measurements: InputFile {
+                path: table.display().to_string(),
+                sha256: crate::io::sha256_hex(&bytes),
+            },
             grey_balance,
         },
     ))

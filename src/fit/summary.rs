@@ -13,12 +13,13 @@ use super::joint::ForwardFigures;
 use super::method::MethodName;
 use super::mlp::{MlpConfig, ValidationCurve};
 use super::regression::RegressionDiagnostics;
+use crate::io::Seal;
 use crate::stats::TTestKind;
 
 /// The format name written in `summary.json`.
 pub const SUMMARY_FORMAT: &str = "skincal.fit";
 /// Version of the `summary.json` schema.
-pub const SUMMARY_SCHEMA_VERSION: &str = "1.2.0";
+pub const SUMMARY_SCHEMA_VERSION: &str = "1.3.0";
 /// `summary.json`'s format, for [`crate::format`]'s check.
 pub const SUMMARY: crate::format::FileFormat = crate::format::FileFormat {
     name: SUMMARY_FORMAT,
@@ -105,6 +106,16 @@ pub struct FitSummary {
     /// summaries before 1.2.0).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub joint_forward: BTreeMap<Layer, ForwardFigures>,
+    /// Every other file the fit wrote (`models/*.json`, `loo.parquet`,
+    /// `loo.csv`, `curves.csv`), `path` relative to the fit directory, with
+    /// the SHA-256 of the bytes written: the seal `publish` checks each
+    /// model against. Absent in summaries before 1.3.0.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outputs: Vec<InputFile>,
+    /// Inputs used although they differ from what their writer recorded,
+    /// named by `--accept-modified` (absent when there were none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub accepted_modified: Vec<crate::io::AcceptedModified>,
 }
 
 /// The file name of a fitted model inside the fit directory.
@@ -121,9 +132,33 @@ pub struct SummaryContext {
     pub exclude_flagged: bool,
     pub seconds_total: f64,
     pub shading: Option<crate::fit::grey_balance::ShadingFigures>,
+    pub accepted_modified: Vec<crate::io::AcceptedModified>,
 }
 
 impl FitSummary {
+    /// The seal of the fit's file `rel` (a path relative to the fit
+    /// directory, as `methods[].models` name them), this summary read from
+    /// `summary_path`: its recorded SHA-256, else [`Seal::Missing`] saying
+    /// why (`skincal fit` seals every file it writes).
+    pub fn seal_of(&self, summary_path: &std::path::Path, rel: &str) -> Seal {
+        match self.outputs.iter().find(|o| o.path == rel) {
+            Some(o) => Seal::Recorded {
+                sha256: o.sha256.clone(),
+                record: summary_path.to_path_buf(),
+                writer: "skincal fit",
+            },
+            None if self.outputs.is_empty() => Seal::Missing(format!(
+                "its {} (schema {}, from an older skincal) records no SHA-256 of the files the fit wrote: re-run `skincal fit` to seal them",
+                summary_path.display(),
+                self.schema_version
+            )),
+            None => Seal::Missing(format!(
+                "its {} does not record this file among the ones the fit wrote: re-run `skincal fit`",
+                summary_path.display()
+            )),
+        }
+    }
+
     /// Parses and checks `summary.json` text (`path` names it in messages).
     pub fn parse(path: &std::path::Path, text: &str) -> Result<Self, crate::format::FormatError> {
         SUMMARY.parse_json(path, text)
@@ -214,6 +249,8 @@ impl FitSummary {
             seconds_total: ctx.seconds_total,
             shading: ctx.shading,
             joint_forward,
+            outputs: Vec::new(),
+            accepted_modified: ctx.accepted_modified,
         }
     }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use polars::prelude::*;
 
 use super::evaluate::per_patch_errors;
-use super::summary::{FitSummary, model_path};
+use super::summary::{FitSummary, InputFile, model_path};
 use super::{FitData, MethodEvaluation};
 use crate::io::OutputFile;
 use crate::table::{TableError, to_csv, to_parquet};
@@ -16,31 +16,46 @@ const INKS: [&str; 4] = ["c", "m", "y", "k"];
 
 /// Everything `skincal fit` writes into `dir`: `summary.json`,
 /// `loo.parquet`, `loo.csv`, `curves.csv` and `models/{method}-{layer}.json`.
+/// `summary.outputs` is set to the seal of every other file (its path in
+/// the directory and the SHA-256 of the bytes returned) before the summary
+/// is encoded.
 pub fn fit_files(
     dir: &Path,
     evaluation: &MethodEvaluation,
     data: &FitData,
-    summary: &FitSummary,
+    summary: &mut FitSummary,
 ) -> Result<Vec<OutputFile>, TableError> {
     let json =
         |v: Result<Vec<u8>, serde_json::Error>| v.map_err(|e| TableError::Encode(e.to_string()));
     let mut loo = loo_frame(evaluation, data)?;
     let mut curves = curves_frame(evaluation)?;
-    let mut files: Vec<OutputFile> = vec![
-        (
-            dir.join("summary.json"),
-            json(serde_json::to_vec_pretty(summary))?,
-        ),
-        (dir.join("loo.parquet"), to_parquet(&mut loo)?),
-        (dir.join("loo.csv"), to_csv(&mut loo)?),
-        (dir.join("curves.csv"), to_csv(&mut curves)?),
+    let mut named: Vec<(String, Vec<u8>)> = vec![
+        ("loo.parquet".into(), to_parquet(&mut loo)?),
+        ("loo.csv".into(), to_csv(&mut loo)?),
+        ("curves.csv".into(), to_csv(&mut curves)?),
     ];
     for r in &evaluation.results {
-        files.push((
-            dir.join(model_path(r.method, r.layer)),
+        named.push((
+            model_path(r.method, r.layer),
             json(serde_json::to_vec(&r.model))?,
         ));
     }
+    summary.outputs = named
+        .iter()
+        .map(|(name, bytes)| InputFile {
+            path: name.clone(),
+            sha256: crate::io::sha256_hex(bytes),
+        })
+        .collect();
+    let mut files: Vec<OutputFile> = vec![(
+        dir.join("summary.json"),
+        json(serde_json::to_vec_pretty(&*summary))?,
+    )];
+    files.extend(
+        named
+            .into_iter()
+            .map(|(name, bytes)| (dir.join(name), bytes)),
+    );
     Ok(files)
 }
 
