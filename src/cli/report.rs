@@ -71,6 +71,13 @@ pub struct ReportArgs {
     #[arg(long, value_name = "DE00", default_value_t = Tolerances::default().max_delta_e00, value_parser = positive)]
     pub tolerance_max: f64,
 
+    /// Read this file although it differs from what the stage that wrote
+    /// it recorded (a measurement table against its ingest.json, loo.parquet
+    /// against summary.json): for a file you changed on purpose. Repeat for
+    /// several files.
+    #[arg(long, value_name = "FILE")]
+    pub accept_modified: Vec<PathBuf>,
+
     /// The HTML file to write.
     #[arg(short, long, value_name = "REPORT.html")]
     pub output: PathBuf,
@@ -121,6 +128,7 @@ pub fn run(args: ReportArgs, ui: &Ui) -> Result<(), Failure> {
         closed_loop: args.closed_loop.clone(),
         comparison: args.comparison.clone(),
         camera: args.camera.clone(),
+        accept_modified: args.accept_modified.clone(),
     };
     let mut sources = Sources::load(&args.fit_dir, &locations, calibration)?;
     sources.tolerances = Tolerances {
@@ -129,6 +137,9 @@ pub fn run(args: ReportArgs, ui: &Ui) -> Result<(), Failure> {
     };
     for m in &sources.missing {
         ui.warn(&format!("not found: {m}"));
+    }
+    for w in &sources.custody.warnings {
+        ui.warn(w);
     }
     ui.step("drawing the plots");
     let report = build(&sources)?;

@@ -13,11 +13,11 @@ use crate::closed_loop::ClosedLoopFile;
 use crate::fit::summary::FitSummary;
 use crate::fit::{Layer, MethodName};
 use crate::ingest::IngestRecord;
-use crate::io::{read_text, sha256_file};
+use crate::io::{Custody, Seal, read_bytes, read_text, sha256_file};
 use crate::pigment::PigmentBasis;
 use crate::table::columns::{floats, ints, strings};
 use crate::table::schema::INKS;
-use crate::table::{MeasurementTable, read_measurements};
+use crate::table::{MeasurementTable, read_measurements_bytes};
 
 use super::{ReportError, Tolerances};
 use crate::capture::characterisation::CameraFile;
@@ -112,6 +112,9 @@ pub struct Sources {
     pub tolerances: Tolerances,
     /// What could not be found, for the report to say.
     pub missing: Vec<String>,
+    /// The custody of the fit's and the measurement directory's files: what
+    /// could not be checked and what was accepted as modified.
+    pub custody: Custody,
 }
 
 /// Where to look, beyond the fit directory.
@@ -123,6 +126,9 @@ pub struct Locations {
     pub comparison: Option<PathBuf>,
     /// A `camera.json`, for the verification of its checker.
     pub camera: Option<PathBuf>,
+    /// Files to read although they differ from what the stage that wrote
+    /// them recorded (`--accept-modified`).
+    pub accept_modified: Vec<PathBuf>,
 }
 
 impl Sources {
@@ -142,10 +148,16 @@ impl Sources {
         }
         let summary = FitSummary::parse(&summary_path, &read_text(&summary_path)?)
             .map_err(|e| ReportError::Input(e.to_string()))?;
-        let loo = read_loo(&fit_dir.join("loo.parquet"))?;
+        let mut custody = Custody::new("report", &locations.accept_modified)?;
+        let loo = read_loo(
+            &fit_dir.join("loo.parquet"),
+            &summary_path,
+            &summary,
+            &mut custody,
+        )?;
         let mut missing = Vec::new();
 
-        let measurements = match find_measurements(fit_dir, &summary, locations)? {
+        let measurements = match find_measurements(fit_dir, &summary, locations, &mut custody)? {
             Some(m) => Some(m),
             None => {
                 missing.push(
@@ -181,6 +193,7 @@ impl Sources {
             )),
             None => None,
         };
+        custody.finish()?;
         Ok(Self {
             fit_dir: fit_dir.to_path_buf(),
             summary,
@@ -194,6 +207,7 @@ impl Sources {
             camera,
             tolerances: Tolerances::default(),
             missing,
+            custody,
         })
     }
 }
@@ -231,6 +245,7 @@ fn find_measurements(
     fit_dir: &Path,
     summary: &FitSummary,
     locations: &Locations,
+    custody: &mut Custody,
 ) -> Result<Option<Measurements>, ReportError> {
     let recorded = summary.inputs.get("measurements");
     let table = match &locations.meas_dir {
@@ -257,9 +272,6 @@ fn find_measurements(
     let Some(table) = table else {
         return Ok(None);
     };
-    let rows = read_measurements(&table).map_err(|e| ReportError::Input(e.to_string()))?;
-    let patches = measured_patches(&rows)
-        .map_err(|e| ReportError::Input(format!("{}: {e}", table.display())))?;
     let dir = fit_parent(&table);
     let ingest_path = dir.join("ingest.json");
     let ingest = if ingest_path.is_file() {
@@ -267,6 +279,18 @@ fn find_measurements(
     } else {
         None
     };
+    let bytes = read_bytes(&table)?;
+    let seal = match &ingest {
+        Some(record) => record.seal_of(&ingest_path, &table),
+        None => {
+            Seal::Unrecorded("no ingest.json beside it (not a table `skincal ingest` wrote)".into())
+        }
+    };
+    custody.check(&table, &bytes, &seal)?;
+    let rows =
+        read_measurements_bytes(&table, &bytes).map_err(|e| ReportError::Input(e.to_string()))?;
+    let patches = measured_patches(&rows)
+        .map_err(|e| ReportError::Input(format!("{}: {e}", table.display())))?;
     let overlay = dir.join("overlay.png");
     Ok(Some(Measurements {
         table: checked(table, recorded.map(|r| r.sha256.as_str()))?,
@@ -353,14 +377,28 @@ fn read_closed_loop(path: &Path) -> Result<ClosedLoop, ReportError> {
     })
 }
 
-fn read_loo(path: &Path) -> Result<Vec<LooRow>, ReportError> {
+/// `loo.parquet`, checked against the seal `summary` (read from
+/// `summary_path`) holds of it; a summary from before the fit sealed its
+/// files passes with a warning.
+fn read_loo(
+    path: &Path,
+    summary_path: &Path,
+    summary: &FitSummary,
+    custody: &mut Custody,
+) -> Result<Vec<LooRow>, ReportError> {
     let bad = |e: String| ReportError::Input(format!("{}: {e}", path.display()));
     if !path.is_file() {
         return Err(bad(
             "missing: the fit directory is incomplete (rerun `skincal fit`)".into(),
         ));
     }
-    let df = crate::table::read_parquet(path).map_err(bad)?;
+    let bytes = read_bytes(path)?;
+    let seal = match summary.seal_of(summary_path, "loo.parquet") {
+        Seal::Missing(why) if summary.outputs.is_empty() => Seal::Unrecorded(why),
+        seal => seal,
+    };
+    custody.check(path, &bytes, &seal)?;
+    let df = crate::table::read_parquet_bytes(&bytes).map_err(bad)?;
     let four = |prefix: &str| -> Result<Vec<[f64; 4]>, String> {
         let cols: Vec<Vec<f64>> = INKS
             .iter()
