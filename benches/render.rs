@@ -103,6 +103,7 @@ fn calibration(basis: skincal::pigment::PigmentBasis) -> Calibration {
             },
         },
         provenance: BTreeMap::new(),
+        accepted_modified: Vec::new(),
         grey: None,
         stacks: Vec::new(),
         checksum: String::new(),

@@ -13,6 +13,7 @@ use super::{
 use crate::chart::Manifest;
 use crate::fit::summary::{FitSummary, InputFile};
 use crate::fit::{FittedModel, Layer, MethodName};
+use crate::io::Custody;
 use crate::pigment::BasisFile;
 
 /// What the fit directory does not say.
@@ -32,6 +33,9 @@ pub struct BuildOptions {
     pub grid: usize,
     /// The git commit of the build, when known.
     pub git_commit: Option<String>,
+    /// Model files to publish although they differ from what `skincal fit`
+    /// recorded of them in summary.json (`--accept-modified`).
+    pub accept_modified: Vec<PathBuf>,
 }
 
 impl Default for BuildOptions {
@@ -46,6 +50,7 @@ impl Default for BuildOptions {
             basis: None,
             grid: DEFAULT_GRID,
             git_commit: option_env!("SKINCAL_GIT_COMMIT").map(String::from),
+            accept_modified: Vec::new(),
         }
     }
 }
@@ -97,7 +102,9 @@ fn locate(
 
 /// Builds an unpublished calibration of one or more clear stacks, one fit
 /// directory per stack (each fitted from a chart printed with its stack);
-/// the first is the file's top level (see [`super::stacks`]).
+/// the first is the file's top level (see [`super::stacks`]). Every model
+/// file is checked against the SHA-256 its fit recorded in summary.json
+/// (see [`from_fit_dir`]).
 pub fn from_fit_dirs(
     fit_dirs: &[PathBuf],
     options: &BuildOptions,
@@ -105,17 +112,27 @@ pub fn from_fit_dirs(
     let (first, rest) = fit_dirs
         .split_first()
         .ok_or_else(|| invalid("no fit directory given"))?;
+    let mut custody = Custody::new("publish", &options.accept_modified)?;
+    let top = from_fit_dir(first, options, &mut custody)?;
     let others = rest
         .iter()
-        .map(|d| from_fit_dir(d, options))
+        .map(|d| from_fit_dir(d, options, &mut custody))
         .collect::<Result<Vec<_>, _>>()?;
-    from_fit_dir(first, options)?.merge(others)
+    custody.finish()?;
+    top.merge(others)
 }
 
 /// Builds an unpublished calibration (name empty, version 0, unsealed).
+///
+/// The calibration seals only what the fit sealed: every model file is
+/// checked by `custody` against the SHA-256 `summary.json` records of it
+/// (refused when it differs or is not recorded, unless the user accepts it
+/// as modified); the files the fit and this build accepted as modified are
+/// listed in the calibration's `accepted_modified`.
 pub fn from_fit_dir(
     fit_dir: &Path,
     options: &BuildOptions,
+    custody: &mut Custody,
 ) -> Result<Calibration, CalibrationError> {
     let summary_path = fit_dir.join("summary.json");
     if !summary_path.is_file() {
@@ -142,16 +159,18 @@ pub fn from_fit_dir(
             options.grid
         )));
     }
+    let accepted_before = custody.accepted.len();
     let mut models = BTreeMap::new();
     for figures in &summary.methods {
-        let load = |l: Layer| -> Result<FittedModel, CalibrationError> {
+        let mut load = |l: Layer| -> Result<FittedModel, CalibrationError> {
             let rel = figures
                 .models
                 .get(&l)
                 .ok_or_else(|| invalid("the summary lists no model file"))?;
             let p = fit_dir.join(rel);
-            let text = crate::io::read_text(&p)?;
-            serde_json::from_str(&text)
+            let bytes = crate::io::read_bytes(&p)?;
+            custody.check(&p, &bytes, &summary.seal_of(&summary_path, rel))?;
+            serde_json::from_slice(&bytes)
                 .map_err(|e| invalid(format!("{}: not a fitted model ({e})", p.display())))
         };
         models.insert(
@@ -268,6 +287,12 @@ pub fn from_fit_dir(
             t_tests: summary.t_tests.clone(),
         },
         provenance,
+        accepted_modified: summary
+            .accepted_modified
+            .iter()
+            .chain(&custody.accepted[accepted_before..])
+            .cloned()
+            .collect(),
         grey: summary
             .shading
             .clone()

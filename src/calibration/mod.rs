@@ -48,7 +48,7 @@ pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat 
 };
 /// The schema this build writes (checksum over RFC 8785 canonical JSON); it
 /// reads every `2.x.y` and `1.x.y`.
-pub const SCHEMA_VERSION: &str = "2.2.0";
+pub const SCHEMA_VERSION: &str = "2.3.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -150,6 +150,12 @@ pub struct Calibration {
     pub validation: Validation,
     /// SHA-256 of every input: target manifest, photos, white, measurements, fit summary.
     pub provenance: BTreeMap<String, InputFile>,
+    /// Files used although they differ from what the stage that wrote them
+    /// recorded, named by `--accept-modified` at `fit` (a measurement table)
+    /// or `publish` (a model file), for every stack of the file (absent when
+    /// there were none, and in files before schema 2.3.0).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub accepted_modified: Vec<crate::io::AcceptedModified>,
     /// The lightness calibration: the chart's grey balance and the shading
     /// its patches measured (absent in files before schema 2.1.0).
     #[serde(default, skip_serializing_if = "Option::is_none")]

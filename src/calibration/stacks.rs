@@ -142,6 +142,7 @@ impl Calibration {
                     clear_label(&other.device.stack)
                 )));
             }
+            self.accepted_modified.extend(other.accepted_modified);
             self.stacks.push(StackCalibration {
                 stack: other.device.stack,
                 range: other.range,

@@ -24,7 +24,7 @@ use super::progress::Ui;
 /// the SHA-256 of every input, sealed by a checksum.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal publish fit --registry /shared/calibrations --name ujf-skin --printer-model 'UJF-6042' --note 'new white ink'\n  skincal publish fit --registry cal --name ujf-skin --method mlp\n  skincal publish fit-1-2-4 fit-1-6-6 --registry cal --name ujf-skin-stacks"
+    after_help = "Examples:\n  skincal publish fit --registry /shared/calibrations --name ujf-skin --printer-model 'UJF-6042' --note 'new white ink'\n  skincal publish fit --registry cal --name ujf-skin --method mlp\n  skincal publish fit-1-2-4 fit-1-6-6 --registry cal --name ujf-skin-stacks\n  skincal publish fit --registry cal --name ujf-skin --accept-modified fit/models/lut-melanin.json"
 )]
 pub struct PublishArgs {
     /// The fit directory written by `skincal fit`; one per clear stack for
@@ -67,6 +67,12 @@ pub struct PublishArgs {
     /// The basis.json ingest used, likewise.
     #[arg(long, value_name = "basis.json")]
     pub basis: Option<PathBuf>,
+    /// Publish this model file although it differs from what `skincal fit`
+    /// recorded of it in summary.json (a model you changed on purpose); it
+    /// is listed, with its SHA-256, in the calibration's
+    /// `accepted_modified`. Repeat for several files.
+    #[arg(long, value_name = "FILE")]
+    pub accept_modified: Vec<PathBuf>,
 }
 
 /// Runs `skincal publish`.
@@ -87,9 +93,16 @@ pub fn run_publish(args: PublishArgs, ui: &Ui) -> Result<(), Failure> {
             clear_ink: args.clear_ink.clone(),
             target: args.target.clone(),
             basis: args.basis.clone(),
+            accept_modified: args.accept_modified.clone(),
             ..Default::default()
         },
     )?;
+    for a in &calibration.accepted_modified {
+        ui.warn(&format!(
+            "{} is not what its writer recorded (accepted as modified at `skincal {}`): listed in the calibration's accepted_modified",
+            a.file, a.accepted_by
+        ));
+    }
     ui.step("publishing");
     let published = publish(&args.registry, &args.name, calibration)?;
     ui.clear();
@@ -250,6 +263,27 @@ fn describe(c: &Calibration) -> Vec<(String, String)> {
         ("selected method".into(), c.selected_method.to_string()),
         ("patches".into(), c.validation.patches_used.to_string()),
     ];
+    for (role, label) in [
+        ("measurements", "measurements"),
+        ("ingest", "ingest record"),
+        ("fit_summary", "fit summary"),
+    ] {
+        if let Some(f) = c.provenance.get(role) {
+            rows.push((label.into(), format!("{} (SHA-256 {})", f.path, f.sha256)));
+        }
+    }
+    for a in &c.accepted_modified {
+        rows.push((
+            "accepted modified".into(),
+            format!(
+                "{} (SHA-256 {}, recorded {}; accepted at `skincal {}`)",
+                a.file,
+                a.sha256,
+                a.recorded_sha256.as_deref().unwrap_or("none"),
+                a.accepted_by
+            ),
+        ));
+    }
     for (i, other) in c.stacks.iter().enumerate() {
         let (a, b, both) = other
             .validation
