@@ -11,8 +11,9 @@ use common::{assert_user_error, path, print_photo, skincal, stderr};
 use skincal::calibration::Calibration;
 use skincal::fit::{FittedModel, PatchInputs};
 
-/// One measured and fitted virtual-lab chart shared by the tests of this file.
-fn fitted() -> &'static Path {
+/// One measured and fitted virtual-lab chart shared by the tests of this file
+/// and `custody.rs`.
+pub(crate) fn fitted() -> &'static Path {
     static CELL: OnceLock<PathBuf> = OnceLock::new();
     common::fixture(&CELL, "fitted", |d| {
         let o = skincal(&[

@@ -13,6 +13,7 @@ mod camera;
 mod characterisation_cli;
 mod cli;
 mod compare;
+mod custody;
 mod examples;
 mod fit_cli;
 mod fuzz_loaders;
