@@ -175,7 +175,7 @@ pub fn fit_data(table: &MeasurementTable, exclude_flagged: bool) -> Result<FitDa
     let mut bad_targets = Vec::new();
     let mut rows = Vec::new();
     for (i, row) in rows_in.iter().enumerate() {
-        let raised = row.flags.raised();
+        let raised = crate::table::measurement::raised_flags(&row.flags);
         let is_missing = row.flags.missing;
         if is_missing || (exclude_flagged && !raised.is_empty()) {
             excluded.push(Excluded {

@@ -20,8 +20,7 @@ use crate::table::{MeasurementRow, MeasurementTable, read_measurements_bytes};
 /// nothing about its reading.
 pub fn left_out_of_grey_fit(row: &MeasurementRow) -> bool {
     let blank = row.melanin_index == 0 && row.hemoglobin_index == 0;
-    row.flags
-        .named()
+    crate::table::measurement::named_flags(&row.flags)
         .iter()
         .any(|&(name, raised)| raised && !(name == "flag_outlier" && blank))
 }

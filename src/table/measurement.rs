@@ -10,47 +10,28 @@ use super::TableError;
 use super::columns::{bools, floats, ints};
 use super::schema::{CHANNELS, FLAGS, HEMOGLOBIN_CMYK, INKS, MELANIN_CMYK};
 
-/// The quality flags of a patch (the `flag_*` columns; an empty cell is
-/// not raised).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct PatchFlags {
-    /// `flag_nonuniform`: dust, scratch or streak in the window.
-    pub nonuniform: bool,
-    /// `flag_clipped`: over 2 % of the window masked.
-    pub clipped: bool,
-    /// `flag_dark`: every channel's median below 0.02.
-    pub dark: bool,
-    /// `flag_outlier`: far from what its neighbours in level space predict.
-    pub outlier: bool,
-    /// `flag_missing`: the window is outside the photo (nothing measured).
-    pub missing: bool,
+/// The quality flags of a patch, as ingest raised them (the `flag_*`
+/// columns; an empty cell reads as not raised).
+pub use crate::capture::patches::PatchFlags;
+
+/// The flags in table order ([`FLAGS`]), each with its column name.
+pub fn named_flags(flags: &PatchFlags) -> [(&'static str, bool); 5] {
+    [
+        (FLAGS[0], flags.nonuniform),
+        (FLAGS[1], flags.clipped),
+        (FLAGS[2], flags.dark),
+        (FLAGS[3], flags.outlier),
+        (FLAGS[4], flags.missing),
+    ]
 }
 
-impl PatchFlags {
-    /// The flags in table order ([`FLAGS`]), each with its column name.
-    pub fn named(&self) -> [(&'static str, bool); 5] {
-        [
-            (FLAGS[0], self.nonuniform),
-            (FLAGS[1], self.clipped),
-            (FLAGS[2], self.dark),
-            (FLAGS[3], self.outlier),
-            (FLAGS[4], self.missing),
-        ]
-    }
-
-    /// True when any flag is raised.
-    pub fn any(&self) -> bool {
-        self.named().iter().any(|(_, f)| *f)
-    }
-
-    /// The raised flags' names without the `flag_` prefix, in table order.
-    pub fn raised(&self) -> Vec<String> {
-        self.named()
-            .iter()
-            .filter(|(_, f)| *f)
-            .map(|(name, _)| name.trim_start_matches("flag_").to_string())
-            .collect()
-    }
+/// The raised flags' names without the `flag_` prefix, in table order.
+pub fn raised_flags(flags: &PatchFlags) -> Vec<String> {
+    named_flags(flags)
+        .iter()
+        .filter(|(_, f)| *f)
+        .map(|(name, _)| name.trim_start_matches("flag_").to_string())
+        .collect()
 }
 
 /// One patch of the measurement table: the columns skincal reads back
@@ -254,7 +235,7 @@ mod tests {
         assert_eq!(r.design, Some([0.1, 0.1]));
         assert_eq!(r.rgb, Some([0.7; 3]));
         assert!(r.flags.outlier && r.flags.any() && !full.rows[1].flags.any());
-        assert_eq!(r.flags.raised(), ["outlier"]);
+        assert_eq!(raised_flags(&r.flags), ["outlier"]);
         let bare = MeasurementTable::from_frame(&frame(false)).unwrap();
         assert_eq!(bare.rows[1].shading, None);
         assert_eq!(bare.rows[1].design, None);
