@@ -197,9 +197,16 @@ pub fn remove_stray_temps(dir: &Path) -> Vec<String> {
     removed
 }
 
-/// Whether `name` is one of the registry's temporary files (`.FILE.tmp-…`).
+/// Whether `name` is a temporary file in a name directory: one of the
+/// registry's own (`.FILE.tmp-…`) or any other hidden `.tmp` file of a
+/// version or the index (`.v0005.json.tmp`, `.index.json.tmp3`: what an
+/// editor or another tool leaves). None of them is ever a published file.
 pub fn is_temp_name(name: &str) -> bool {
-    name.starts_with('.') && name.contains(TEMP_MARK)
+    let Some(rest) = name.strip_prefix('.') else {
+        return false;
+    };
+    name.contains(TEMP_MARK)
+        || ((rest.starts_with('v') || rest.starts_with("index")) && rest.contains(".tmp"))
 }
 
 /// Whether `path` is a symbolic link (false when it does not exist).
@@ -241,6 +248,33 @@ mod tests {
         assert!(!is_link(&d.join("index.json")));
         let left: Vec<String> = remove_stray_temps(d);
         assert!(left.is_empty(), "temporaries left: {left:?}");
+    }
+
+    #[test]
+    fn every_hidden_tmp_file_of_a_version_or_the_index_is_a_temporary() {
+        for name in [
+            ".v0002.json.tmp-1234-5",
+            ".v0005.json.tmp",
+            ".v0005.json.tmp3",
+            ".index.json.tmp",
+            ".index.json.tmp-1-2",
+        ] {
+            assert!(is_temp_name(name), "{name}");
+        }
+        for name in [
+            ".lock",
+            "v0005.json",
+            "index.json",
+            "v0005.json.tmp",
+            ".vimrc",
+        ] {
+            assert!(!is_temp_name(name), "{name}");
+        }
+        let dir = tempfile::tempdir().unwrap();
+        fs::write(dir.path().join(".v0005.json.tmp"), b"{}").unwrap();
+        fs::write(dir.path().join(".lock"), b"").unwrap();
+        assert_eq!(remove_stray_temps(dir.path()), [".v0005.json.tmp"]);
+        assert!(dir.path().join(".lock").exists());
     }
 
     #[test]

@@ -151,7 +151,7 @@ fn verify_name_dir(dir: &Path, name: &str) -> Vec<String> {
     if !dir.join(INDEX_FILE).is_file() {
         problems.push(format!("{}: index.json is missing", dir.display()));
     }
-    let strays: Vec<String> = std::fs::read_dir(dir)
+    let mut strays: Vec<String> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
         .flatten()
@@ -159,9 +159,17 @@ fn verify_name_dir(dir: &Path, name: &str) -> Vec<String> {
         .filter(|n| safe_fs::is_temp_name(n))
         .collect();
     if !strays.is_empty() {
+        strays.sort();
+        let shown: Vec<String> = strays
+            .iter()
+            .take(5)
+            .map(|n| crate::format::clip_to(n, 60))
+            .collect();
         problems.push(format!(
-            "{name}: {} stray temporary file(s) from an interrupted publish (`skincal verify --repair` removes them)",
-            strays.len()
+            "{name}: {} stray temporary file(s) from an interrupted publish or another tool ({}{}; `skincal verify --repair` removes them)",
+            strays.len(),
+            shown.join(", "),
+            if strays.len() > shown.len() { ", …" } else { "" }
         ));
     }
     for &v in &present {
