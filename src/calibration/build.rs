@@ -278,6 +278,8 @@ pub fn from_fit_dir(
         stacks: Vec::new(),
         checksum: String::new(),
     };
+    // The range and every model checked before the bake evaluates them.
+    calibration.validate_models()?;
     let axis = |r: [f64; 2]| Axis {
         min: r[0],
         max: r[1],

@@ -250,6 +250,14 @@ impl Calibration {
 
     /// Shapes and ranges a reader relies on.
     pub fn validate(&self) -> Result<(), CalibrationError> {
+        self.validate_models()?;
+        self.validate_tables()
+    }
+
+    /// What [`Self::predict`] relies on: a finite, non-empty range, the
+    /// selected method's models present, every model's shapes and numbers
+    /// (checked before a table is baked from them).
+    pub fn validate_models(&self) -> Result<(), CalibrationError> {
         let ok_range = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
         if !ok_range(self.range.c_m) || !ok_range(self.range.c_h) {
             return Err(invalid(format!(
@@ -278,6 +286,12 @@ impl Calibration {
                     .map_err(|p| invalid(format!("models.{m}.{}: {p}", l.name())))?;
             }
         }
+        Ok(())
+    }
+
+    /// The rest of [`Self::validate`]: the baked table, basis, device and
+    /// validation figures.
+    fn validate_tables(&self) -> Result<(), CalibrationError> {
         self.baked.validate().map_err(invalid)?;
         self.basis
             .validate()

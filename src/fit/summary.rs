@@ -13,6 +13,7 @@ use super::joint::ForwardFigures;
 use super::method::MethodName;
 use super::mlp::{MlpConfig, ValidationCurve};
 use super::regression::RegressionDiagnostics;
+use crate::format::SelfCheck;
 use crate::stats::TTestKind;
 
 /// The format name written in `summary.json`.
@@ -112,6 +113,85 @@ pub fn model_path(method: MethodName, layer: Layer) -> String {
     format!("models/{}-{}.json", method.as_str(), layer.name())
 }
 
+impl SelfCheck for FitSummary {
+    /// The figures a calibration is built from: the measured range (which
+    /// sets the calibrated range and the baked grid), the patch count, and
+    /// every score and time a non-negative finite number.
+    fn self_check(&self) -> Result<(), String> {
+        for l in Layer::BOTH {
+            let name = format!("measured_range.{}", l.name());
+            let Some(&[lo, hi]) = self.measured_range.get(&l) else {
+                return Err(format!("{name} is missing"));
+            };
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(format!(
+                    "{name} is [{lo}, {hi}]: expected finite numbers with min < max (density units)"
+                ));
+            }
+        }
+        if self.patches_used == 0 {
+            return Err("patches_used is 0: a fit needs patches".into());
+        }
+        if self.methods.is_empty() {
+            return Err("methods is empty".into());
+        }
+        if let Scheme::KFold { k, .. } = self.scheme
+            && !(2..=self.patches_used).contains(&k)
+        {
+            return Err(format!(
+                "scheme.k is {k}, expected 2..={} (the patches used)",
+                self.patches_used
+            ));
+        }
+        let non_negative = |name: String, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{name} is {v}: expected a non-negative finite number"
+                ))
+            }
+        };
+        for f in &self.methods {
+            let m = f.method;
+            for (layer, scores) in [
+                ("melanin", &f.melanin.scores),
+                ("hemoglobin", &f.hemoglobin.scores),
+                ("both", &f.both),
+            ] {
+                let at = |what: &str| format!("methods.{m}.{layer}.{what}");
+                non_negative(at("rmse"), scores.rmse)?;
+                non_negative(at("max"), scores.max)?;
+                non_negative(at("p95"), scores.p95)?;
+                for (c, v) in scores.per_channel_rmse.iter().enumerate() {
+                    non_negative(at(&format!("per_channel_rmse[{c}]")), *v)?;
+                }
+            }
+            for (layer, figures) in [("melanin", &f.melanin), ("hemoglobin", &f.hemoglobin)] {
+                let at = |what: &str| format!("methods.{m}.{layer}.{what}");
+                non_negative(at("fit_seconds"), figures.fit_seconds)?;
+                non_negative(at("cv_seconds"), figures.cv_seconds)?;
+            }
+        }
+        if !self.methods.iter().any(|f| f.method == self.best) {
+            return Err(format!(
+                "best is {}, which is not among the methods",
+                self.best
+            ));
+        }
+        let alpha = self.t_tests.alpha;
+        if !(alpha > 0.0 && alpha < 1.0) {
+            return Err(format!("t_tests.alpha is {alpha}: expected 0 < alpha < 1"));
+        }
+        if let Some(mlp) = &self.mlp {
+            mlp.config
+                .validate()
+                .map_err(|e| format!("mlp.config: {e}"))?;
+        }
+        non_negative("seconds_total".into(), self.seconds_total)
+    }
+}
+
 /// Assembles the summary of an evaluation.
 pub struct SummaryContext {
     pub created: String,
@@ -124,9 +204,13 @@ pub struct SummaryContext {
 }
 
 impl FitSummary {
-    /// Parses and checks `summary.json` text (`path` names it in messages).
+    /// Parses and checks `summary.json` text (`path` names it in messages):
+    /// the header, the layout, then the figures ([`SelfCheck`]), so that a
+    /// damaged summary is refused naming the field before a calibration or
+    /// a report is built from it.
     pub fn parse(path: &std::path::Path, text: &str) -> Result<Self, crate::format::FormatError> {
-        SUMMARY.parse_json(path, text)
+        let summary: FitSummary = SUMMARY.parse_json(path, text)?;
+        SUMMARY.self_check(path, summary)
     }
 
     /// The summary of `evaluation` of `data` under `plan`.
