@@ -52,7 +52,17 @@ impl FromStr for Roi {
 impl Roi {
     /// True when the rectangle lies inside a `width × height` image.
     pub fn fits(&self, width: usize, height: usize) -> bool {
-        self.w > 0 && self.h > 0 && self.x + self.w <= width && self.y + self.h <= height
+        // Checked sums: a rectangle read from a file may hold any numbers.
+        self.w > 0
+            && self.h > 0
+            && self
+                .x
+                .checked_add(self.w)
+                .is_some_and(|right| right <= width)
+            && self
+                .y
+                .checked_add(self.h)
+                .is_some_and(|bottom| bottom <= height)
     }
 
     /// The rectangle's values of a row-major image `width` wide (which it

@@ -13,6 +13,8 @@ use crate::pigment::{Decomposer, PigmentBasis, PigmentMaps};
 /// Box-filter radius applied to a white-reference image before use, pixels
 /// (takes the camera noise off the flat field; `--white-smooth`'s default).
 pub const WHITE_SMOOTH_PX: usize = 3;
+/// The largest radius `--white-smooth` and a job's manifest accept.
+pub use crate::chart::manifest_check::MAX_WHITE_SMOOTH_PX;
 
 /// Linear-light radiometry from a white-reference frame (box-filtered over
 /// `white_smooth_px`, 0 = as taken) and an optional dark frame.

@@ -5,7 +5,7 @@
 //! A hand-edited or corrupted manifest is refused here, with the field
 //! named, instead of panicking or running forever later.
 
-use super::manifest::Manifest;
+use super::manifest::{Manifest, OriginalPhoto};
 use super::spec::StackSpec;
 
 /// Largest chart side accepted, mm (any printer bed is smaller).
@@ -13,6 +13,12 @@ pub const MAX_SIDE_MM: f64 = 10_000.0;
 pub use super::spec::MAX_DPI;
 /// Largest plate accepted, dots (the render's cap).
 pub const MAX_DOTS: usize = 400_000_000;
+/// Largest box-filter radius on a white-reference photo, pixels: the
+/// bound of `--white-smooth` and of a render job's
+/// `render.original.white_smooth_px` alike (re-exported as
+/// `capture::photo_set::MAX_WHITE_SMOOTH_PX`). The filter's work and
+/// buffers grow with the radius; a flat field needs a few pixels.
+pub const MAX_WHITE_SMOOTH_PX: usize = 100;
 
 /// The first problem of `m`, naming the field.
 pub fn check_manifest(m: &Manifest) -> Result<(), String> {
@@ -40,6 +46,16 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
         ));
     }
     check_stack("spec.stack", &m.spec.stack)?;
+    m.spec.halftone.check().map_err(|e| format!("spec.{e}"))?;
+    let grey = m.spec.color.grey_balance;
+    if !grey
+        .iter()
+        .all(|g| g.is_finite() && (0.0..=1.0).contains(g))
+    {
+        return Err(format!(
+            "spec.color.grey_balance is {grey:?}: each must be 0..=1 (density per unit concentration)"
+        ));
+    }
     check_stack("stack.spec", &m.stack.spec)?;
     check_print_order(m)?;
     for (key, file) in &m.files {
@@ -84,6 +100,9 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
             return Err("render.image_mm is not a rectangle inside the chart".into());
         }
     }
+    if let Some(o) = m.render.as_ref().and_then(|r| r.original.as_ref()) {
+        check_original(o)?;
+    }
     // A chart is read patch by patch; a render job (`render` set) has none.
     if m.render.is_none() && (m.patches.is_empty() || m.fiducials.is_empty()) {
         return Err(format!(
@@ -124,6 +143,45 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
         if !on_chart(p.x_mm, p.y_mm, p.size_mm) {
             return Err(format!("patch {} lies outside the chart", p.id));
         }
+    }
+    Ok(())
+}
+
+/// How a render job's original is to be read: every number in the range
+/// the flag that set it (`render --white-smooth`, `--white-reflectance`,
+/// `--saturation`, `--white-level`, `--roi`) accepts.
+fn check_original(o: &OriginalPhoto) -> Result<(), String> {
+    if o.white_smooth_px > MAX_WHITE_SMOOTH_PX {
+        return Err(format!(
+            "render.original.white_smooth_px is {}: it must be 0..={MAX_WHITE_SMOOTH_PX} pixels (the range of --white-smooth)",
+            o.white_smooth_px
+        ));
+    }
+    let fraction = |v: f32| v.is_finite() && v > 0.0 && v <= 1.0;
+    for (name, v) in [
+        ("white_reflectance", o.white_reflectance),
+        ("saturation", o.saturation),
+    ] {
+        if !fraction(v) {
+            return Err(format!(
+                "render.original.{name} is {v}: it must be a fraction in (0, 1]"
+            ));
+        }
+    }
+    if let Some(level) = o.white_level
+        && !level.iter().all(|&l| fraction(l))
+    {
+        return Err(format!(
+            "render.original.white_level is {level:?}: each must be a fraction of full scale in (0, 1]"
+        ));
+    }
+    if let Some([x, y, w, h]) = o.roi
+        && (w == 0 || h == 0 || x.checked_add(w).is_none() || y.checked_add(h).is_none())
+    {
+        return Err(format!(
+            "render.original.roi is {:?}: expected X, Y, W, H pixels with W and H at least 1",
+            [x, y, w, h]
+        ));
     }
     Ok(())
 }
@@ -233,5 +291,63 @@ mod tests {
         );
         fails(&|m| m.patches[2].x_mm = 1e6, "outside the chart");
         fails(&|m| m.fiducials[0].size_mm = f64::NAN, "fiducial");
+        fails(&|m| m.spec.halftone.threshold_noise = 0.9, "spec.halftone");
+        fails(&|m| m.spec.color.grey_balance = [-0.2, 0.1], "grey_balance");
+    }
+
+    /// A render job's original: each number within its flag's range.
+    #[test]
+    fn a_render_jobs_original_is_bounded_like_its_flags() {
+        use crate::chart::manifest::{OriginalPhoto, RenderInfo};
+        let mut job = manifest();
+        let original = OriginalPhoto {
+            photo: crate::io::InputFile {
+                path: "skin.tiff".into(),
+                sha256: "0".into(),
+            },
+            white: None,
+            dark: None,
+            white_level: Some([1.0; 3]),
+            transfer: "linear".into(),
+            white_smooth_px: MAX_WHITE_SMOOTH_PX,
+            white_reflectance: 1.0,
+            saturation: 0.999,
+            roi: Some([0, 0, 10, 10]),
+        };
+        job.render = Some(RenderInfo {
+            calibration: "cal@1".into(),
+            calibration_checksum: "0".into(),
+            method: "regression".into(),
+            source: "skin.tiff".into(),
+            source_px: [10, 10],
+            dots: 100,
+            masked_dots: 0,
+            clamped_dots: 0,
+            image_mm: None,
+            original: Some(original),
+        });
+        assert_eq!(check_manifest(&job), Ok(()));
+        let fails = |f: &dyn Fn(&mut OriginalPhoto), hint: &str| {
+            let mut m = job.clone();
+            f(m.render.as_mut().unwrap().original.as_mut().unwrap());
+            let e = check_manifest(&m).unwrap_err();
+            assert!(e.contains(hint), "expected {hint:?} in {e:?}");
+        };
+        fails(
+            &|o| o.white_smooth_px = MAX_WHITE_SMOOTH_PX + 1,
+            "render.original.white_smooth_px",
+        );
+        fails(
+            &|o| o.white_smooth_px = 1_000_000_000,
+            "render.original.white_smooth_px",
+        );
+        fails(&|o| o.white_reflectance = 0.0, "white_reflectance");
+        fails(&|o| o.saturation = f32::NAN, "saturation");
+        fails(&|o| o.white_level = Some([1.0, 2.0, 1.0]), "white_level");
+        fails(
+            &|o| o.roi = Some([usize::MAX, 0, 2, 2]),
+            "render.original.roi",
+        );
+        fails(&|o| o.roi = Some([0, 0, 0, 2]), "render.original.roi");
     }
 }

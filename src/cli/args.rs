@@ -35,8 +35,9 @@ pub struct RadiometryArgs {
     #[arg(long, value_name = "FACTOR", default_value_t = 1.0, value_parser = parse_fraction)]
     pub white_reflectance: f32,
 
-    /// Radius in pixels of the box filter that removes the white reference photo's noise (0 = off).
-    #[arg(long, value_name = "PX", default_value_t = skincal::capture::photo_set::WHITE_SMOOTH_PX)]
+    /// Radius in pixels of the box filter that removes the white reference photo's noise
+    /// (0 = off; at most 100).
+    #[arg(long, value_name = "PX", default_value_t = skincal::capture::photo_set::WHITE_SMOOTH_PX, value_parser = parse_white_smooth)]
     pub white_smooth: usize,
 
     /// Code values at or above this fraction of full scale are saturated and masked.
@@ -144,6 +145,20 @@ fn parse_white_level(s: &str) -> Result<[f32; 3], String> {
     }
 }
 
+/// `--white-smooth`: 0..=[`MAX_WHITE_SMOOTH_PX`] pixels, the bound a job's
+/// manifest is checked against too.
+///
+/// [`MAX_WHITE_SMOOTH_PX`]: skincal::capture::photo_set::MAX_WHITE_SMOOTH_PX
+pub fn parse_white_smooth(s: &str) -> Result<usize, String> {
+    let max = skincal::capture::photo_set::MAX_WHITE_SMOOTH_PX;
+    match s.trim().parse::<usize>() {
+        Ok(px) if px <= max => Ok(px),
+        _ => Err(format!(
+            "'{s}' is not a radius in pixels 0..={max} (the box filter's work grows with it; a white reference needs a few pixels)"
+        )),
+    }
+}
+
 fn parse_fraction(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {
         Ok(f) if f > 0.0 && f <= 1.0 => Ok(f),
@@ -192,9 +207,10 @@ impl ScreenArgs {
 
 fn parse_threshold_noise(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
-        Ok(v) if (0.0..=0.5).contains(&v) => Ok(v),
+        Ok(v) if (0.0..=skincal::chart::spec::MAX_THRESHOLD_NOISE).contains(&v) => Ok(v),
         _ => Err(format!(
-            "{s:?} is not a threshold noise: give a fraction of full coverage 0..=0.5 (default {})",
+            "{s:?} is not a threshold noise: give a fraction of full coverage 0..={} (default {})",
+            skincal::chart::spec::MAX_THRESHOLD_NOISE,
             skincal::chart::spec::DEFAULT_THRESHOLD_NOISE
         )),
     }
