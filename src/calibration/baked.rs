@@ -10,6 +10,9 @@ pub const BILINEAR_RULE: &str = "bilinear in (c_m, c_h) between the four surroun
 
 /// Grid points per axis in a published calibration.
 pub const DEFAULT_GRID: usize = 65;
+/// The most grid points per axis a baked table may have (what `publish`
+/// bakes at most; a file's axes are checked against it before any lookup).
+pub const MAX_GRID: usize = 513;
 
 /// One grid axis.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -102,7 +105,11 @@ impl BakedTable {
     /// Shapes and values are what a reader may rely on.
     pub fn validate(&self) -> Result<(), String> {
         for (name, a) in [("c_m", self.c_m), ("c_h", self.c_h)] {
-            if a.count < 2 || !(a.min.is_finite() && a.max.is_finite() && a.max > a.min) {
+            let ok = (2..=MAX_GRID).contains(&a.count)
+                && a.min.is_finite()
+                && a.max.is_finite()
+                && a.max > a.min;
+            if !ok {
                 return Err(format!("baked table axis {name} is invalid ({a:?})"));
             }
         }
@@ -147,5 +154,25 @@ mod tests {
         // Outside: clamped to the nearest edge.
         assert_eq!(t.lookup(-1.0, 9.0).0, t.lookup(0.0, 1.5).0);
         assert!(t.validate().is_ok());
+    }
+
+    #[test]
+    fn axes_beyond_the_grid_bound_are_refused_before_any_lookup() {
+        // 2^32 nodes on each axis: the product wraps to 0 in a release
+        // build, which would pass an empty table.
+        let huge = Axis {
+            min: 0.0,
+            max: 1.0,
+            count: 1 << 32,
+        };
+        let t = BakedTable {
+            c_m: huge,
+            c_h: huge,
+            interpolation: BILINEAR_RULE.into(),
+            melanin: Vec::new(),
+            hemoglobin: Vec::new(),
+        };
+        let e = t.validate().unwrap_err();
+        assert!(e.contains("axis c_m"), "{e}");
     }
 }

@@ -286,8 +286,23 @@ pub struct HalftoneSpec {
 /// smallest round amplitude at which plates of equal tone are as
 /// independent as random patterns (tested in `halftone::error_diffusion`).
 pub const DEFAULT_THRESHOLD_NOISE: f64 = 0.25;
+/// The largest threshold noise, a fraction of full coverage: the bound of
+/// `--threshold-noise`, of a spec's and of a manifest's `halftone.threshold_noise`.
+pub const MAX_THRESHOLD_NOISE: f64 = 0.5;
 
 impl HalftoneSpec {
+    /// The threshold noise within `0..=MAX_THRESHOLD_NOISE`.
+    pub fn check(&self) -> Result<(), String> {
+        let noise = self.threshold_noise;
+        if noise.is_finite() && (0.0..=MAX_THRESHOLD_NOISE).contains(&noise) {
+            Ok(())
+        } else {
+            Err(format!(
+                "halftone.threshold_noise is {noise}, it must be 0..={MAX_THRESHOLD_NOISE} (a fraction of full coverage; {DEFAULT_THRESHOLD_NOISE} decorrelates the plates)"
+            ))
+        }
+    }
+
     /// The modulation of plate `plane` (`4 × layer + ink`, melanin first).
     pub fn plate_modulation(&self, plane: usize) -> Modulation {
         Modulation {
@@ -386,12 +401,7 @@ impl ChartSpec {
                 self.color.grey_balance
             ));
         }
-        let noise = self.halftone.threshold_noise;
-        if !(noise.is_finite() && (0.0..=0.5).contains(&noise)) {
-            return bad(format!(
-                "halftone.threshold_noise is {noise}, it must be 0..=0.5 (a fraction of full coverage; {DEFAULT_THRESHOLD_NOISE} decorrelates the plates)"
-            ));
-        }
+        self.halftone.check().or_else(bad)?;
         self.stack.check().or_else(bad)
     }
 }

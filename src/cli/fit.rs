@@ -57,8 +57,8 @@ pub struct FitArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
 
-    /// Network epochs (the paper's 30).
-    #[arg(long, default_value_t = 30)]
+    /// Network epochs (the paper's 30; 1..=10000).
+    #[arg(long, default_value_t = 30, value_parser = parse_epochs)]
     pub epochs: usize,
 
     /// The t-test between methods: paired (same patches) or welch.
@@ -233,5 +233,15 @@ fn parse_test(s: &str) -> Result<TTestKind, String> {
         "paired" => Ok(TTestKind::Paired),
         "welch" => Ok(TTestKind::Welch),
         _ => Err(format!("unknown t-test '{s}': paired or welch")),
+    }
+}
+
+/// `--epochs`: 1..=[`skincal::fit::mlp::MAX_EPOCHS`], the bound a stated
+/// network configuration is checked against too.
+fn parse_epochs(s: &str) -> Result<usize, String> {
+    let max = skincal::fit::mlp::MAX_EPOCHS;
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=max).contains(&n) => Ok(n),
+        _ => Err(format!("epochs must be 1..={max}, not '{s}'")),
     }
 }

@@ -305,10 +305,14 @@ fn parse_dpi(s: &str) -> Result<[u32; 2], String> {
         .map(|p| p.trim().parse::<u32>())
         .collect::<Result<_, _>>()
         .map_err(|_| format!("'{s}' is not X,Y dpi"))?;
+    let max = skincal::chart::spec::MAX_DPI;
+    let ok = |d: u32| (1..=max).contains(&d);
     match v.as_slice() {
-        [x, y] if *x > 0 && *y > 0 => Ok([*x, *y]),
-        [d] if *d > 0 => Ok([*d, *d]),
-        _ => Err(format!("'{s}': give X,Y dpi (e.g. 720,1200), both > 0")),
+        [x, y] if ok(*x) && ok(*y) => Ok([*x, *y]),
+        [d] if ok(*d) => Ok([*d, *d]),
+        _ => Err(format!(
+            "'{s}': give X,Y dpi (e.g. 720,1200), each 1..={max}"
+        )),
     }
 }
 

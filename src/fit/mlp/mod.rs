@@ -21,12 +21,16 @@ use super::folds::Folds;
 use super::method::{CvPredictions, Method, MethodName, Predictor, Progress};
 use ensemble::{Member, NetWeights};
 
+/// The most training epochs: the bound of `fit --epochs` and of a
+/// summary's or model's stated configuration.
+pub const MAX_EPOCHS: usize = 10_000;
+
 /// The network and its training schedule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MlpConfig {
     /// Hidden layer widths (each 1..=512).
     pub hidden: Vec<usize>,
-    /// Passes over the training patches (1..=10000).
+    /// Passes over the training patches (1..=[`MAX_EPOCHS`]).
     pub epochs: usize,
     /// Patches per Adam step (1..=4096).
     pub batch: usize,
@@ -61,8 +65,11 @@ impl MlpConfig {
                 self.hidden
             ));
         }
-        if !(1..=10_000).contains(&self.epochs) {
-            return bad(format!("mlp epochs must be 1..=10000, not {}", self.epochs));
+        if !(1..=MAX_EPOCHS).contains(&self.epochs) {
+            return bad(format!(
+                "mlp epochs must be 1..={MAX_EPOCHS}, not {}",
+                self.epochs
+            ));
         }
         if !(1..=4096).contains(&self.batch) {
             return bad(format!(
