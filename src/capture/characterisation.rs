@@ -15,7 +15,10 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::checker::CheckerReading;
-use crate::color::camera_model::{CameraColorimetry, FittedModel, ModelKind};
+use crate::color::appearance::delta_e00;
+use crate::color::camera_model::{
+    CameraColorimetry, DELTA_E00_ROUNDING, DeltaE00Summary, FittedModel, ModelKind, fit_and_score,
+};
 use crate::color::checker::{self, PATCHES};
 use crate::color::colorimetry::{LabWhite, lab_of_xyz};
 use crate::format::{FileFormat, FormatError, SelfCheck};
@@ -294,13 +297,243 @@ impl SelfCheck for CameraFile {
                 self.correlation
             ));
         }
+        self.check_figures()
+    }
+}
+
+impl CameraFile {
+    /// Re-derives every model's figures from the checker readings the file
+    /// keeps (`patches`: camera RGB and reference CIELAB) and refuses a
+    /// file whose figures are not its readings': the stated fit ΔE00 must
+    /// be what the stored matrix gives on the readings, the matrix must be
+    /// the readings' own least-squares fit (same fit ΔE00 as a refit), the
+    /// stated leave-one-out ΔE00 what a refit gives, and the selected
+    /// model the one with the lowest leave-one-out mean — each within
+    /// [`DELTA_E00_ROUNDING`]. 24 patches: a few dozen 24 × 6 solves.
+    fn check_figures(&self) -> Result<(), String> {
+        for (i, p) in self.patches.iter().enumerate() {
+            if p.camera_rgb
+                .iter()
+                .chain(&p.reference_lab)
+                .any(|v| !v.is_finite())
+            {
+                return Err(format!(
+                    "patches[{i}] holds a camera_rgb or reference_lab that is not a finite number"
+                ));
+            }
+        }
+        let rgb: Vec<[f64; 3]> = self.patches.iter().map(|p| p.camera_rgb).collect();
+        let lab: Vec<[f64; 3]> = self.patches.iter().map(|p| p.reference_lab).collect();
+        let mut loo_means = Vec::with_capacity(self.models.len());
+        for (i, m) in self.models.iter().enumerate() {
+            let at = format!("models[{i}] ({})", m.transform.kind.name());
+            if m.patch_delta_e00.len() != PATCHES {
+                return Err(format!(
+                    "{at}.patch_delta_e00 has {} entries, expected {PATCHES}",
+                    m.patch_delta_e00.len()
+                ));
+            }
+            let own: Vec<f64> = rgb
+                .iter()
+                .zip(&lab)
+                .map(|(&c, &want)| delta_e00(m.transform.lab(c), want))
+                .collect();
+            let own = DeltaE00Summary::of(&own);
+            agree(
+                &at,
+                "fit_delta_e00",
+                "the stored matrix gives on the stored readings",
+                own,
+                m.fit_delta_e00,
+            )?;
+            let refit = fit_and_score(m.transform.kind, &rgb, &lab)
+                .map_err(|e| format!("{at}: the stored readings cannot be refitted: {e}"))?;
+            agree(
+                &at,
+                "matrix",
+                "a refit of the stored readings gives",
+                refit.fit_delta_e00,
+                own,
+            )?;
+            agree(
+                &at,
+                "loo_delta_e00",
+                "a refit of the stored readings gives",
+                refit.loo_delta_e00,
+                m.loo_delta_e00,
+            )?;
+            loo_means.push((m.transform.kind, refit.loo_delta_e00.mean));
+        }
+        let selected = loo_means
+            .iter()
+            .find(|(k, _)| *k == self.selected)
+            .map_or(f64::NAN, |(_, v)| *v);
+        if let Some((best, mean)) = loo_means
+            .iter()
+            .find(|(_, v)| *v < selected - DELTA_E00_ROUNDING)
+        {
+            return Err(format!(
+                "selected is {} (leave-one-out mean ΔE00 {selected:.3}), but {} has the lower {mean:.3} on the stored readings",
+                self.selected.name(),
+                best.name()
+            ));
+        }
         Ok(())
     }
+}
+
+/// `stated` within [`DELTA_E00_ROUNDING`] of `derived` (mean and max), or
+/// an error naming the model, the figure and both values.
+fn agree(
+    at: &str,
+    field: &str,
+    how: &str,
+    derived: DeltaE00Summary,
+    stated: DeltaE00Summary,
+) -> Result<(), String> {
+    let close = |a: f64, b: f64| (a - b).abs() <= DELTA_E00_ROUNDING;
+    if close(derived.mean, stated.mean) && close(derived.max, stated.max) {
+        return Ok(());
+    }
+    let (what, stated_as) = if field == "matrix" {
+        (
+            "the stored matrix is not the least-squares fit of the stored readings",
+            "the matrix gives",
+        )
+    } else {
+        (
+            "it does not belong to the stored readings",
+            "the file states",
+        )
+    };
+    Err(format!(
+        "{at}.{field}: {what} — ΔE00 mean / max {} {:.3} / {:.3}, {stated_as} {:.3} / {:.3}",
+        how, derived.mean, derived.max, stated.mean, stated.max
+    ))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A camera file fitted on a non-colorimetric camera's readings of the
+    /// built-in checker: a cross-talk mix of XYZ, bent per patch.
+    fn camera_file() -> CameraFile {
+        let reference = CheckerReference::builtin();
+        let mix = [[0.9, 0.3, -0.1], [-0.2, 1.1, 0.1], [0.05, -0.1, 1.0]];
+        let patches = reference
+            .lab_d50
+            .iter()
+            .enumerate()
+            .map(|(i, &lab)| {
+                let xyz = crate::color::colorimetry::xyz_of_lab(lab, LabWhite::D50);
+                let bend = 1.0 + 0.03 * (i as f64 * 1.7).sin();
+                super::super::checker::PatchReading {
+                    rgb: std::array::from_fn(|c| {
+                        bend * (0..3).map(|k| mix[c][k] * xyz[k]).sum::<f64>()
+                    }),
+                    pixels: 100,
+                    relative_std: 0.01,
+                }
+            })
+            .collect();
+        let reading = CheckerReading {
+            corners_px: [[0.0, 0.0], [10.0, 0.0], [10.0, 7.0], [0.0, 7.0]],
+            correlation: 0.99,
+            patches,
+        };
+        let rgb: Vec<[f64; 3]> = reading.patches.iter().map(|p| p.rgb).collect();
+        let (models, selected) =
+            crate::color::camera_model::fit_all(&rgb, &reference.lab_d50).unwrap();
+        CameraFile::new(&reading, &reference, models, selected, BTreeMap::new())
+    }
+
+    #[test]
+    fn a_camera_file_checks_its_figures_against_its_readings() {
+        let good = camera_file();
+        assert!(good.models[0].fit_delta_e00.mean > 0.1, "not a perfect fit");
+        assert_eq!(good.self_check(), Ok(()));
+        // Through a file: every digit survives, the check passes.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("camera.json");
+        std::fs::write(&path, serde_json::to_vec_pretty(&good).unwrap()).unwrap();
+        assert_eq!(CameraFile::read(&path).unwrap(), good);
+        let selected = good
+            .models
+            .iter()
+            .position(|m| m.transform.kind == good.selected)
+            .unwrap();
+        let fails = |f: &dyn Fn(&mut CameraFile), hint: &str| {
+            let mut file = good.clone();
+            f(&mut file);
+            let e = file.self_check().unwrap_err();
+            assert!(e.contains(hint), "expected {hint:?} in {e:?}");
+            // Through a file too, where JSON can hold the edit (not NaN or ∞).
+            let text = serde_json::to_string_pretty(&file).unwrap();
+            if !text.contains("null") {
+                std::fs::write(&path, text).unwrap();
+                let e = CameraFile::read(&path).unwrap_err().to_string();
+                assert!(e.contains("camera.json") && e.contains(hint), "{e}");
+            }
+        };
+        let matrix = |f: fn(f64) -> f64| {
+            move |file: &mut CameraFile| {
+                for row in &mut file.models[selected].transform.matrix {
+                    row.iter_mut().for_each(|v| *v = f(*v));
+                }
+            }
+        };
+        fails(&matrix(|_| 0.0), "singular");
+        fails(&matrix(|v| -v), "fit_delta_e00");
+        fails(&matrix(|v| 2.0 * v), "fit_delta_e00");
+        fails(&matrix(|v| v * 1.05), "fit_delta_e00");
+        fails(
+            &|f| {
+                f.models[selected].transform.matrix[1] =
+                    f.models[selected].transform.matrix[0].clone()
+            },
+            "singular",
+        );
+        fails(
+            &|f| f.models[selected].transform.matrix[0][0] = f64::NAN,
+            "not finite",
+        );
+        fails(
+            &|f| f.models[selected].loo_delta_e00.mean *= 0.5,
+            "loo_delta_e00",
+        );
+        fails(
+            &|f| f.models[selected].fit_delta_e00.mean += 0.1,
+            "fit_delta_e00",
+        );
+        // The matrix changed with its stated figure to match: not the fit of the readings.
+        fails(
+            &|f| {
+                let m = &mut f.models[selected];
+                m.transform.matrix[0][0] *= 1.05;
+                let rgb: Vec<[f64; 3]> = f.patches.iter().map(|p| p.camera_rgb).collect();
+                let lab: Vec<[f64; 3]> = f.patches.iter().map(|p| p.reference_lab).collect();
+                let own: Vec<f64> = rgb
+                    .iter()
+                    .zip(&lab)
+                    .map(|(&c, &w)| delta_e00(m.transform.lab(c), w))
+                    .collect();
+                m.fit_delta_e00 = DeltaE00Summary::of(&own);
+            },
+            "least-squares fit",
+        );
+        fails(
+            &|f| f.patches[4].camera_rgb[2] = f64::INFINITY,
+            "patches[4]",
+        );
+        fails(&|f| f.patches[4].camera_rgb[2] *= 1.5, "does not belong");
+        let other = good.models[1 - selected].transform.kind;
+        let worse = good.models[1 - selected].loo_delta_e00.mean
+            > good.models[selected].loo_delta_e00.mean + DELTA_E00_ROUNDING;
+        if worse {
+            fails(&|f| f.selected = other, "selected is");
+        }
+    }
 
     #[test]
     fn reads_argyll_and_xrite_style_references() {

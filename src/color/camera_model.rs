@@ -86,7 +86,9 @@ impl CameraTransform {
         lab_of_xyz(self.xyz(rgb), LabWhite::D50)
     }
 
-    /// Shape and finiteness: the message names what is wrong.
+    /// Shape, finiteness and rank: the message names what is wrong. A
+    /// singular matrix (rank below 3: zeros, or rows that repeat) maps
+    /// different colours to one and is refused.
     pub fn check(&self) -> Result<(), String> {
         let n = self.kind.terms();
         if self.matrix.len() != 3 || self.matrix.iter().any(|r| r.len() != n) {
@@ -98,9 +100,29 @@ impl CameraTransform {
         if self.matrix.iter().flatten().any(|v| !v.is_finite()) {
             return Err("the transform holds a number that is not finite".into());
         }
+        let m = DMatrix::from_fn(3, n, |r, c| self.matrix[r][c]);
+        let singular = m.singular_values();
+        let largest = singular.max();
+        if !(largest > 0.0 && singular.min() > largest * SINGULAR_RATIO) {
+            return Err(format!(
+                "the {} matrix is singular (singular values {:.3e} to {:.3e}): it cannot tell colours apart",
+                self.kind.name(),
+                singular.min(),
+                largest
+            ));
+        }
         Ok(())
     }
 }
+
+/// A transform's smallest singular value over its largest at or below
+/// which it counts as singular (the fit refuses a design this degenerate).
+pub const SINGULAR_RATIO: f64 = 1e-9;
+
+/// How far a figure re-derived from a camera file's readings may lie from
+/// the one the file states, ΔE00: half the last digit of the two decimals
+/// skincal prints (the file itself keeps every digit).
+pub const DELTA_E00_ROUNDING: f64 = 0.005;
 
 /// [`CameraColorimetry::describe`] of a camera that was never characterised.
 pub const APPROXIMATE_COLOUR: &str = "approximate: camera RGB relative to white read as linear sRGB (D65); no camera characterisation";
@@ -178,7 +200,8 @@ pub struct DeltaE00Summary {
 }
 
 impl DeltaE00Summary {
-    fn of(values: &[f64]) -> Self {
+    /// Mean and max of `values` (0 for none).
+    pub fn of(values: &[f64]) -> Self {
         Self {
             mean: values.iter().sum::<f64>() / values.len().max(1) as f64,
             max: values.iter().copied().fold(0.0, f64::max),
@@ -242,7 +265,7 @@ pub fn fit_transform(
     let design = DMatrix::from_fn(rgb.len(), n, |r, c| kind.expand(rgb[r])[c]);
     let svd = design.clone().svd(true, true);
     let largest = svd.singular_values.max();
-    if svd.singular_values.min() <= largest * 1e-9 {
+    if svd.singular_values.min() <= largest * SINGULAR_RATIO {
         return Err(FitError::Degenerate(kind.name()));
     }
     let matrix = (0..3)
