@@ -1088,3 +1088,73 @@ fn a_stack_aware_calibration_renders_each_stack_with_its_own_models() {
             .contains("differ in their dpi")
     );
 }
+
+/// Any hidden `.v*.tmp*` file in a name directory (another tool's, not only
+/// the registry's own `.vNNNN.json.tmp-PID-N`) is reported by `verify` and
+/// removed by `verify --repair`.
+#[test]
+fn any_stray_temporary_file_is_reported_and_repaired() {
+    let dir = tempfile::tempdir().unwrap();
+    let reg = dir.path().join("reg");
+    let o = publish(&reg, "stray", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stray = reg.join("stray/.v0005.json.tmp");
+    std::fs::write(&stray, b"{\"partial").unwrap();
+    let o = skincal(&["verify", path(&reg)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("stray temporary"), "{}", stderr(&o));
+    let o = skincal(&["verify", "--repair", path(&reg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout_of(&o).contains(".v0005.json.tmp: stray temporary file removed"),
+        "{}",
+        stdout_of(&o)
+    );
+    assert!(!stray.exists());
+    let o = skincal(&["verify", path(&reg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A fit summary with every number negated is bad input: `publish` exits 2
+/// naming the field, before anything is baked or written.
+#[test]
+fn a_negated_fit_summary_is_refused_naming_the_field() {
+    fn negate(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(n) if n.is_f64() => {
+                *v = serde_json::json!(-n.as_f64().unwrap());
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(negate),
+            serde_json::Value::Object(o) => o.values_mut().for_each(negate),
+            _ => {}
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let fit = dir.path().join("fit");
+    std::fs::create_dir_all(fit.join("models")).unwrap();
+    let source = fitted().join("fit");
+    for entry in std::fs::read_dir(source.join("models")).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), fit.join("models").join(entry.file_name())).unwrap();
+    }
+    let mut summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(source.join("summary.json")).unwrap())
+            .unwrap();
+    negate(&mut summary);
+    std::fs::write(
+        fit.join("summary.json"),
+        serde_json::to_vec_pretty(&summary).unwrap(),
+    )
+    .unwrap();
+    let reg = dir.path().join("reg");
+    let o = skincal(&[
+        "publish",
+        path(&fit),
+        "--registry",
+        path(&reg),
+        "--name",
+        "negated",
+    ]);
+    assert_user_error(&o, "measured_range", &reg.join("negated"));
+    assert!(stderr(&o).contains("summary.json"), "{}", stderr(&o));
+}

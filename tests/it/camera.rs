@@ -197,3 +197,64 @@ fn reads_argylls_colorchecker_reference() {
     // than against the built-in reference, but it is a fit.
     assert!(file.selected_model().fit_delta_e00.mean < 4.0);
 }
+
+/// A `camera.json` whose selected matrix was zeroed, negated or scaled is
+/// refused wherever it is read (here by `compare`, before any other work),
+/// naming the file and the figure the stored readings contradict.
+#[test]
+fn a_camera_file_whose_matrix_is_not_its_readings_fit_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let photos = tmp.path().join("checker");
+    checker_photo(&photos, &[]);
+    let out = tmp.path().join("camera");
+    let o = camera(&photos, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("camera.json")).unwrap()).unwrap();
+    let selected = good["selected"].as_str().unwrap().to_string();
+    let index = good["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|m| m["transform"]["kind"] == selected.as_str())
+        .unwrap();
+    type Edit = fn(f64) -> f64;
+    let cases: [(&str, Edit, &str); 3] = [
+        ("zeroed", |_| 0.0, "singular"),
+        ("negated", |v| -v, "fit_delta_e00"),
+        ("scaled", |v| 1.5 * v, "fit_delta_e00"),
+    ];
+    for (name, f, hint) in cases {
+        let mut bad = good.clone();
+        for row in bad["models"][index]["transform"]["matrix"]
+            .as_array_mut()
+            .unwrap()
+        {
+            for v in row.as_array_mut().unwrap() {
+                *v = serde_json::json!(f(v.as_f64().unwrap()));
+            }
+        }
+        let file = tmp.path().join(format!("{name}.json"));
+        std::fs::write(&file, serde_json::to_vec_pretty(&bad).unwrap()).unwrap();
+        let e = CameraFile::read(&file).unwrap_err().to_string();
+        assert!(e.contains(hint), "{name}: {e}");
+        let cmp = tmp.path().join(format!("cmp-{name}"));
+        let o = skincal(&[
+            "compare",
+            "--job",
+            path(&tmp.path().join("no-job.json")),
+            "--photo",
+            path(&photos.join("checker.tiff")),
+            "--camera",
+            path(&file),
+            "-o",
+            path(&cmp),
+        ]);
+        assert_user_error(&o, hint, &cmp);
+        assert!(
+            stderr(&o).contains(&format!("{name}.json")),
+            "{}",
+            stderr(&o)
+        );
+    }
+}

@@ -1006,6 +1006,18 @@ pub fn bad_cases() -> Vec<BadCase> {
             json!(-0.123),
         ),
         set_at(
+            "summary",
+            "a measured range with min > max",
+            "/measured_range/melanin",
+            json!([0.9, 0.1]),
+        ),
+        set_at(
+            "summary",
+            "a negative RMSE",
+            "/methods/0/both/rmse",
+            json!(-0.03),
+        ),
+        set_at(
             "basis",
             "a non-unit vector",
             "/melanin",

@@ -309,7 +309,30 @@ fn corrupted_manifests_are_refused_naming_the_field() {
     let text = std::fs::read_to_string(chart.join("manifest.json")).unwrap();
     let good: serde_json::Value = serde_json::from_str(&text).unwrap();
     let out = dir.path().join("photo");
-    let cases: [(&str, &Corruption, &str); 5] = [
+    // A render job's record of its original, smoothing the white photo over
+    // a radius no `--white-smooth` accepts (the filter would run for hours).
+    let smooth: &Corruption = &|m| {
+        m["render"] = serde_json::json!({
+            "calibration": "cal@1",
+            "calibration_checksum": "0",
+            "method": "regression",
+            "source": "skin.tiff",
+            "source_px": [10, 10],
+            "dots": 100,
+            "masked_dots": 0,
+            "clamped_dots": 0,
+            "original": {
+                "photo": {"path": "skin.tiff", "sha256": "0"},
+                "white": {"path": "white.tiff", "sha256": "0"},
+                "transfer": "linear",
+                "white_smooth_px": 1_000_000_000u64,
+                "white_reflectance": 1.0,
+                "saturation": 0.999
+            }
+        })
+    };
+    let cases: [(&str, &Corruption, &str); 6] = [
+        ("smooth", smooth, "render.original.white_smooth_px"),
         (
             "negative",
             &|m| m["chart"]["width_mm"] = (-55.0).into(),
@@ -365,7 +388,34 @@ fn corrupted_manifests_are_refused_naming_the_field() {
             path(&meas),
         ]);
         assert_user_error(&o, hint, &meas);
+        // `compare` reads the job's manifest before any photo.
+        let cmp = dir.path().join("cmp");
+        let o = skincal(&[
+            "compare",
+            "--job",
+            path(&manifest),
+            "--photo",
+            path(&manifest),
+            "-o",
+            path(&cmp),
+        ]);
+        assert_user_error(&o, hint, &cmp);
     }
+    // The flag refuses the radius the manifest was refused for, with the same bound.
+    let cmp = dir.path().join("cmp");
+    let o = skincal(&[
+        "compare",
+        "--job",
+        path(&chart.join("manifest.json")),
+        "--photo",
+        path(&chart.join("manifest.json")),
+        "--white-smooth",
+        "1000000000",
+        "-o",
+        path(&cmp),
+    ]);
+    let bound = format!("0..={}", skincal::capture::photo_set::MAX_WHITE_SMOOTH_PX);
+    assert_user_error(&o, &bound, &cmp);
 }
 
 /// A photo that would not fit the memory budget is refused before any
