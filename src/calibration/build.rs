@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::baked::{Axis, BakedTable, DEFAULT_GRID};
+use super::baked::{Axis, BakedTable, DEFAULT_GRID, MAX_GRID};
 use super::{
     Calibration, CalibrationError, DeviceSetup, FORMAT, LayerModels, OUT_OF_RANGE_RULE, Producer,
     Range, SCHEMA_VERSION, Validation, invalid,
@@ -29,7 +29,7 @@ pub struct BuildOptions {
     pub target: Option<PathBuf>,
     /// The basis file, likewise.
     pub basis: Option<PathBuf>,
-    /// Baked grid nodes per axis (2..=513).
+    /// Baked grid nodes per axis (2..=[`MAX_GRID`]).
     pub grid: usize,
     /// The git commit of the build, when known.
     pub git_commit: Option<String>,
@@ -153,9 +153,9 @@ pub fn from_fit_dir(
             fitted.join(", ")
         )));
     }
-    if !(2..=513).contains(&options.grid) {
+    if !(2..=MAX_GRID).contains(&options.grid) {
         return Err(invalid(format!(
-            "the baked grid needs 2..=513 nodes per axis, not {}",
+            "the baked grid needs 2..={MAX_GRID} nodes per axis, not {}",
             options.grid
         )));
     }
@@ -303,6 +303,8 @@ pub fn from_fit_dir(
         stacks: Vec::new(),
         checksum: String::new(),
     };
+    // The range and every model checked before the bake evaluates them.
+    calibration.validate_models()?;
     let axis = |r: [f64; 2]| Axis {
         min: r[0],
         max: r[1],
