@@ -129,11 +129,7 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
             rows.push([m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5]]);
         }
     }
-    let median = |k: usize| {
-        let mut v: Vec<f64> = rows.iter().map(|r| r[k]).collect();
-        v.sort_unstable_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let median = |k: usize| skincal::stats::median(&rows.iter().map(|r| r[k]).collect::<Vec<_>>());
     ui.say(&format!(
         "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2}",
         rows.len(),
