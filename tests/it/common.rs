@@ -74,17 +74,20 @@ pub fn print_photo(chart: &Path, out: &Path, args: &[&str]) {
 }
 
 /// What `simulate print-photo --camera-size WxH --rotation R --fill F`
-/// sets (the virtual lab's default printer and industrial camera, seed 1).
+/// sets (the virtual lab's default printer and industrial camera, seed 1):
+/// [`skincal::sim::lab::PrintCamera::options`].
 pub fn photo_options(
-    (width, height): (usize, usize),
+    size: (usize, usize),
     rotation_deg: f64,
     fill: f64,
 ) -> skincal::sim::print_photo::PrintPhotoOptions {
-    let mut o = skincal::sim::print_photo::PrintPhotoOptions::default();
-    (o.camera.width, o.camera.height) = (width, height);
-    o.placement.rotation_deg = rotation_deg;
-    o.placement.fill = fill;
-    o
+    skincal::sim::lab::PrintCamera {
+        size,
+        studio_sensor: false,
+        fill,
+        rotation_deg,
+    }
+    .options(1)
 }
 
 /// Prints the chart in `chart` once and photographs that one print once
@@ -266,21 +269,6 @@ pub fn measured() -> &'static Path {
             &d.join("meas"),
         );
     })
-}
-
-/// A 180 x 300 dpi default chart in `dir/chart`, photographed at 1600x1200
-/// with `seed` into `dir/photo` and ingested into `dir/meas`; returns `dir/meas`.
-pub fn measured_chart(dir: &Path, seed: &str) -> PathBuf {
-    let chart = make_target(dir, "180,300");
-    let photo = dir.join("photo");
-    print_photo(
-        &chart,
-        &photo,
-        &["--camera-size", "1600x1200", "--seed", seed],
-    );
-    let meas = dir.join("meas");
-    ingest(&chart, &dir.join("basis.json"), &photo, &meas);
-    meas
 }
 
 /// Ingests the print-photo directory `photo` of `chart` with `basis` into
