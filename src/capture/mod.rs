@@ -11,6 +11,7 @@ pub mod components;
 pub mod dust;
 pub mod edge;
 pub mod homography;
+pub mod identity;
 pub mod image_file;
 pub mod overlay;
 pub mod patches;

@@ -67,6 +67,10 @@ pub struct Layout {
     /// beside the top-left fiducial, on the top edge, which makes a rotation
     /// of 0, 90, 180 or 270° unambiguous.
     pub fiducials: Vec<Fiducial>,
+    /// The chart's identity code along its bottom edge (`chart::identity`),
+    /// set by `build_chart` from what the chart prints.
+    #[serde(default)]
+    pub identity: Option<super::identity::IdentityMark>,
 }
 
 /// The registration marks of a `width × height` mm sheet: four solid
@@ -142,6 +146,7 @@ impl Layout {
             grid_origin_mm: origin,
             patches,
             fiducials,
+            identity: None,
         })
     }
 

@@ -21,7 +21,8 @@ pub const MANIFEST_FORMAT: &str = "skincal.target-manifest";
 /// 1.2.0: the spec records the screen (`halftone.seed`, `threshold_noise`)
 /// and the grey balance (`color.grey_balance`); a render job's
 /// `clamped_dots` are compressed softly, no longer clamped.
-pub const MANIFEST_SCHEMA_VERSION: &str = "1.2.0";
+/// 1.3.0: charts and jobs print an identity code (`identity`).
+pub const MANIFEST_SCHEMA_VERSION: &str = "1.3.0";
 /// The manifest's format, for [`crate::format`]'s check.
 pub const MANIFEST: crate::format::FileFormat = crate::format::FileFormat {
     name: MANIFEST_FORMAT,
@@ -97,6 +98,11 @@ pub struct Manifest {
     pub chart: ChartSize,
     /// Corner fiducials and the orientation mark (solid K in the melanin layer).
     pub fiducials: Vec<Fiducial>,
+    /// The identity code printed along the bottom edge, which `ingest` and
+    /// `compare` read to refuse a photo of another chart or job. Absent in
+    /// manifests before 1.3.0 and where the frame has no room for it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identity: Option<super::identity::IdentityMark>,
     /// Every patch, in id order.
     pub patches: Vec<ManifestPatch>,
     /// The stack this chart is printed with, bottom-up and top-down.

@@ -86,6 +86,9 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
             ));
         }
     }
+    if let Some(mark) = &m.identity {
+        mark.check(c.width_mm, c.height_mm)?;
+    }
     if let Some(p) = m.render.as_ref().and_then(|r| r.image_mm) {
         let inside = [p.x_mm, p.y_mm, p.width_mm, p.height_mm]
             .iter()

@@ -4,6 +4,7 @@
 //! Fits nothing.
 
 pub mod cgats;
+pub mod identity;
 pub mod inks;
 pub mod layout;
 pub mod levels;
@@ -127,7 +128,25 @@ pub fn build_chart(
     clear_series: &[(u32, u32)],
 ) -> Result<ChartFiles, ChartError> {
     spec.validate()?;
-    let layout = Layout::new(&spec.layout, levels.melanin.len(), levels.hemoglobin.len())?;
+    let mut layout = Layout::new(&spec.layout, levels.melanin.len(), levels.hemoglobin.len())?;
+    // The chart's identity: what it prints (spec, levels, basis, profile,
+    // series), never when it was made.
+    let content = serde_json::to_vec(&(
+        spec,
+        &levels.melanin,
+        &levels.hemoglobin,
+        basis,
+        converter.info(),
+        clear_series,
+    ))
+    .map_err(|e| ChartError::Encode(format!("the chart's identity: {e}")))?;
+    layout.identity = identity::IdentityMark::place(
+        identity::code_of(&content),
+        layout.width_mm,
+        layout.height_mm,
+        spec.layout.margin_mm,
+        spec.layout.fiducial_mm,
+    );
     let dpi = spec.layout.dpi;
     let needed = planned_bytes(&layout, dpi, spec.stack.white);
     if let Some(available) = crate::io::memory_budget_bytes() {
@@ -210,6 +229,7 @@ pub fn build_chart(
             height_px,
         },
         fiducials: layout.fiducials.clone(),
+        identity: layout.identity.clone(),
         patches: Manifest::patches(&layout, &melanin, &hemoglobin),
         stack: StackDescription::new(spec.stack),
         clear_series: series,

@@ -22,11 +22,11 @@ pub fn render_preview(
         (layout.height_mm * s).ceil() as u32,
     );
     let mut img = image::RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
-    let mut fill = |x_mm: f64, y_mm: f64, size_mm: f64, rgb: [u8; 3]| {
+    let mut fill_rect = |[x_mm, y_mm, w_mm, h_mm]: [f64; 4], rgb: [u8; 3]| {
         let (x0, y0) = ((x_mm * s).round() as u32, (y_mm * s).round() as u32);
         let (x1, y1) = (
-            ((x_mm + size_mm) * s).round() as u32,
-            ((y_mm + size_mm) * s).round() as u32,
+            ((x_mm + w_mm) * s).round() as u32,
+            ((y_mm + h_mm) * s).round() as u32,
         );
         for y in y0..y1.min(h) {
             for x in x0..x1.min(w) {
@@ -40,10 +40,14 @@ pub fn render_preview(
             let linear = (m.linear_rgb[k] * hb.linear_rgb[k]) as f32;
             (Transfer::Srgb.from_linear(linear.clamp(0.0, 1.0)) * 255.0).round() as u8
         });
-        fill(p.x_mm, p.y_mm, p.size_mm, rgb);
+        fill_rect([p.x_mm, p.y_mm, p.size_mm, p.size_mm], rgb);
     }
     for f in &layout.fiducials {
-        fill(f.x_mm, f.y_mm, f.size_mm, [0, 0, 0]);
+        fill_rect([f.x_mm, f.y_mm, f.size_mm, f.size_mm], [0, 0, 0]);
+    }
+    let bars = layout.identity.as_ref().and_then(|m| m.bars().ok());
+    for bar in bars.unwrap_or_default() {
+        fill_rect(bar, [0, 0, 0]);
     }
     let mut buf = std::io::Cursor::new(Vec::new());
     img.write_to(&mut buf, image::ImageFormat::Png)

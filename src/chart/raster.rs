@@ -9,6 +9,7 @@
 use rayon::prelude::*;
 
 use super::ChartError;
+use super::identity::IdentityMark;
 use super::inks::LayerInk;
 use super::layout::{Fiducial, Layout};
 use super::spec::HalftoneSpec;
@@ -52,7 +53,7 @@ pub struct RasterGrid {
     col_of_x: Vec<u32>,
     row_of_y: Vec<u32>,
     cols: usize,
-    /// Pixel rectangles `[x0, x1) x [y0, y1)` of the fiducials.
+    /// Pixel rectangles `[x0, x1) x [y0, y1)` of the fiducials and the identity code's bars.
     fiducials: Vec<[usize; 4]>,
 }
 
@@ -78,7 +79,12 @@ impl RasterGrid {
                 })
                 .collect()
         };
-        let fiducials = fiducial_dots(&layout.fiducials, dpi, [width, height]);
+        let fiducials = mark_dots(
+            &layout.fiducials,
+            layout.identity.as_ref(),
+            dpi,
+            [width, height],
+        );
         Self {
             width,
             height,
@@ -116,22 +122,30 @@ impl RasterGrid {
     }
 }
 
-/// Dot rectangles `[x0, x1, y0, y1]` (half-open) of `fiducials` on a
-/// `width × height`-dot plate at `dpi`, clipped to the plate.
-pub fn fiducial_dots(
+/// Dot rectangles `[x0, x1, y0, y1]` (half-open) of the solid K marks of a
+/// `width × height`-dot plate at `dpi`, clipped to the plate: the
+/// `fiducials`, then the bars of its `identity` code.
+pub fn mark_dots(
     fiducials: &[Fiducial],
+    identity: Option<&IdentityMark>,
     dpi: [u32; 2],
     [width, height]: [usize; 2],
 ) -> Vec<[usize; 4]> {
     let to_px = |mm: f64, d: u32| (mm / MM_PER_INCH * d as f64).round() as usize;
-    fiducials
+    let squares = fiducials
         .iter()
-        .map(|f| {
+        .map(|f| [f.x_mm, f.y_mm, f.size_mm, f.size_mm]);
+    // A mark written by this skincal always has bars; one that does not
+    // (checked by the manifest's loader) prints none.
+    let bars = identity.and_then(|m| m.bars().ok()).unwrap_or_default();
+    squares
+        .chain(bars)
+        .map(|[x, y, w, h]| {
             [
-                to_px(f.x_mm, dpi[0]).min(width),
-                to_px(f.x_mm + f.size_mm, dpi[0]).min(width),
-                to_px(f.y_mm, dpi[1]).min(height),
-                to_px(f.y_mm + f.size_mm, dpi[1]).min(height),
+                to_px(x, dpi[0]).min(width),
+                to_px(x + w, dpi[0]).min(width),
+                to_px(y, dpi[1]).min(height),
+                to_px(y + h, dpi[1]).min(height),
             ]
         })
         .collect()

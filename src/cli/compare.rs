@@ -217,6 +217,10 @@ fn report(ui: &Ui, file: &ComparisonFile, dir: &Path, started: Instant) {
         r.residuals_px.len(),
         r.max_residual_px
     ));
+    match &r.identity {
+        Some(code) => ui.say(&format!("identity: the photo shows job {code}, this job")),
+        None => ui.warn(skincal::closed_loop::NO_IDENTITY_WARNING),
+    }
     for (name, a) in [
         ("melanin", &c.maps.melanin),
         ("hemoglobin", &c.maps.hemoglobin),

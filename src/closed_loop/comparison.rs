@@ -17,7 +17,8 @@ use crate::io::InputFile;
 /// The format name of `comparison.json`.
 pub const COMPARISON_FORMAT: &str = "skincal.comparison";
 /// Version of the `comparison.json` schema.
-pub const COMPARISON_SCHEMA_VERSION: &str = "1.1.0";
+/// 1.2.0: the registration records the job's identity code the photo showed.
+pub const COMPARISON_SCHEMA_VERSION: &str = "1.2.0";
 /// `comparison.json`'s format, for [`crate::format`]'s check.
 pub const COMPARISON: FileFormat = FileFormat {
     name: COMPARISON_FORMAT,
@@ -46,6 +47,10 @@ pub struct RegistrationRecord {
     pub residuals_px: Vec<f64>,
     /// The largest of them, pixels.
     pub max_residual_px: f64,
+    /// The job's identity code as the photo showed it, confirmed against
+    /// the manifest's; absent where the job prints none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identity: Option<String>,
 }
 
 /// What was printed.
@@ -120,6 +125,7 @@ impl ComparisonFile {
                 fiducial_centres_px: r.fiducial_centres_px.clone(),
                 residuals_px: r.residuals_px.clone(),
                 max_residual_px: r.residuals_px.iter().copied().fold(0.0, f64::max),
+                identity: job.identity.clone(),
             },
             comparison: job.compared.comparison.clone(),
         }

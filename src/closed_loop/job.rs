@@ -3,6 +3,7 @@
 //! as a chart photo (`capture::registration`, any rotation, perspective),
 //! then [`compare_print`] over the image the marks frame.
 
+use crate::capture::identity::confirm;
 use crate::capture::registration::{Registration, luminance_of_light, register};
 use crate::capture::{Radiometry, RgbImage};
 use crate::chart::Manifest;
@@ -22,6 +23,9 @@ pub struct JobComparison {
     pub placement: ImagePlacement,
     /// The comparison over the image.
     pub compared: ComparedPrint,
+    /// The job's identity code as the photo showed it; `None` where the job
+    /// prints none ([`NO_IDENTITY_WARNING`]).
+    pub identity: Option<String>,
 }
 
 /// The image placement of a print job with registration marks, or why the
@@ -61,7 +65,7 @@ pub fn compare_job(
         });
     }
     let light = PhotoLight::of(photo, radiometry)?;
-    let registration = register_job(manifest, &light)?;
+    let (registration, identity) = register_job(manifest, &light)?;
     let h = &registration.homography;
     let compared = compare_print(
         original,
@@ -75,18 +79,33 @@ pub fn compare_job(
         registration,
         placement,
         compared,
+        identity,
     })
 }
 
-/// Finds the marks of `manifest` in a photo's light.
-fn register_job(manifest: &Manifest, light: &PhotoLight) -> Result<Registration, ClosedLoopError> {
-    Ok(register(
-        &luminance_of_light(&light.rgb, light.width),
-        light.width,
-        light.height,
-        &manifest.fiducials,
-    )?)
+/// Finds the marks of `manifest` in a photo's light and confirms the job's
+/// identity code there: the registration and the code read (`None` for a
+/// job that prints none), or why the photo is not of this job.
+fn register_job(
+    manifest: &Manifest,
+    light: &PhotoLight,
+) -> Result<(Registration, Option<String>), ClosedLoopError> {
+    let luminance = luminance_of_light(&light.rgb, light.width);
+    let registration = register(&luminance, light.width, light.height, &manifest.fiducials)?;
+    let identity = match &manifest.identity {
+        Some(mark) => Some(confirm(
+            &luminance,
+            [light.width, light.height],
+            &registration.homography,
+            mark,
+        )?),
+        None => None,
+    };
+    Ok((registration, identity))
 }
+
+/// The warning of a job whose manifest prints no identity code.
+pub const NO_IDENTITY_WARNING: &str = "the job's manifest carries no identity code (rendered before manifest 1.3.0, or too small a frame for one): the photo could not be confirmed to be of this job";
 
 /// A photo of a print job as the [`Original`] of a `w × h`-pixel original:
 /// the photographed image, registered from the job's marks, resampled into
@@ -102,7 +121,7 @@ pub fn print_as_original(
 ) -> Result<Original, ClosedLoopError> {
     let placement = job_placement(manifest)?;
     let light = PhotoLight::of(photo, radiometry)?;
-    let registration = register_job(manifest, &light)?;
+    let (registration, _) = register_job(manifest, &light)?;
     let hom = &registration.homography;
     let print = PrintOnGrid::new(
         &light,

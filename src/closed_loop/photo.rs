@@ -337,6 +337,9 @@ pub enum ClosedLoopError {
     /// The job's marks were not found in the photo.
     #[error("the photo does not show this print job's registration marks: {0}")]
     Registration(#[from] crate::capture::registration::RegistrationError),
+    /// The photo is of another job (or shows no readable code).
+    #[error(transparent)]
+    Identity(#[from] crate::capture::identity::IdentityError),
 }
 
 impl ClosedLoopError {
@@ -348,7 +351,8 @@ impl ClosedLoopError {
             ClosedLoopError::NoOverlap
             | ClosedLoopError::NotAJob(_)
             | ClosedLoopError::OriginalMismatch { .. }
-            | ClosedLoopError::Registration(_) => true,
+            | ClosedLoopError::Registration(_)
+            | ClosedLoopError::Identity(_) => true,
         }
     }
 }

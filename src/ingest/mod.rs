@@ -44,6 +44,9 @@ pub enum IngestError {
     /// The chart was not found in a photo.
     #[error("{photo}: {reason}")]
     Registration { photo: String, reason: String },
+    /// A photo of another chart, or one whose identity code cannot be read.
+    #[error("{photo}: {reason}")]
+    Identity { photo: String, reason: String },
     /// `--corners` that do not make a registration.
     #[error("{0}")]
     Corners(String),
@@ -133,18 +136,33 @@ pub fn ingest(
         step(&format!("flat-fielding {name}"));
         let dens = densities(image, inputs.radiometry)?;
         step(&format!("finding the chart in {name}"));
+        let lum = luminance(&dens, image.width);
         let registration = match inputs.corners {
             Some(c) => manual_registration(manifest, c)?,
-            None => register(
-                &luminance(&dens, image.width),
-                image.width,
-                image.height,
-                &manifest.fiducials,
-            )
-            .map_err(|e| IngestError::Registration {
-                photo: name.clone(),
-                reason: e.to_string(),
-            })?,
+            None => {
+                register(&lum, image.width, image.height, &manifest.fiducials).map_err(|e| {
+                    IngestError::Registration {
+                        photo: name.clone(),
+                        reason: e.to_string(),
+                    }
+                })?
+            }
+        };
+        step(&format!("reading the chart's identity code in {name}"));
+        let identity = match &manifest.identity {
+            Some(mark) => Some(
+                crate::capture::identity::confirm(
+                    &lum,
+                    [image.width, image.height],
+                    &registration.homography,
+                    mark,
+                )
+                .map_err(|e| IngestError::Identity {
+                    photo: name.clone(),
+                    reason: e.to_string(),
+                })?,
+            ),
+            None => None,
         };
         step(&format!("reading {} patches", manifest.patches.len()));
         let readings = read_patches(
@@ -164,6 +182,7 @@ pub fn ingest(
             homography: registration.homography,
             fiducial_centres_px: registration.fiducial_centres_px.clone(),
             fiducial_residuals_px: registration.residuals_px.clone(),
+            identity,
         });
         if overlay.is_none() {
             let w = image.width;
@@ -178,7 +197,10 @@ pub fn ingest(
         per_photo.push(readings);
     }
     let merged = merge_readings(&per_photo);
-    let warnings = warnings(&merged, &photo_records);
+    let mut warnings = warnings(&merged, &photo_records);
+    if manifest.identity.is_none() {
+        warnings.push(NO_IDENTITY_WARNING.into());
+    }
     let mut record = IngestRecord {
         format: INGEST_FORMAT.into(),
         schema_version: INGEST_SCHEMA_VERSION.into(),
@@ -269,6 +291,9 @@ fn flag_counts(merged: &[MergedReading]) -> BTreeMap<String, usize> {
         ("missing".to_string(), count(&|f| f.missing)),
     ])
 }
+
+/// The warning of a chart whose manifest prints no identity code.
+pub const NO_IDENTITY_WARNING: &str = "the chart's manifest carries no identity code (made before manifest 1.3.0): the photos could not be confirmed to be of this chart";
 
 /// What a person should look at: many flagged patches, a poor registration.
 fn warnings(merged: &[MergedReading], photos: &[PhotoRecord]) -> Vec<String> {

@@ -16,7 +16,8 @@ use crate::pigment::PigmentBasis;
 /// The format name of `ingest.json`.
 pub const INGEST_FORMAT: &str = "skincal.ingest";
 /// Version of the `ingest.json` schema.
-pub const INGEST_SCHEMA_VERSION: &str = "1.2.0";
+/// 1.3.0: each photo records the identity code it showed (`photos[].identity`).
+pub const INGEST_SCHEMA_VERSION: &str = "1.3.0";
 /// `ingest.json`'s format, for [`crate::format`]'s check.
 pub const INGEST: FileFormat = FileFormat {
     name: INGEST_FORMAT,
@@ -64,6 +65,11 @@ pub struct PhotoRecord {
     pub fiducial_centres_px: Vec<[f64; 2]>,
     /// Reprojection residual of every fiducial centre, pixels.
     pub fiducial_residuals_px: Vec<f64>,
+    /// The identity code read from the photo and confirmed against the
+    /// manifest's (`capture::identity`); absent where the manifest prints
+    /// none (before 1.3.0 of the manifest and this record).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identity: Option<String>,
 }
 
 impl PhotoRecord {

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::{
     Frame, MAX_DOTS, PrintJob, RenderError, RenderSettings, bilinear, check_render_memory,
-    encode_job, fill_planes, print_size,
+    encode_job, fill_planes, job_code, print_size,
 };
 use crate::calibration::Calibration;
 use crate::capture::radiometry::linear_light;
@@ -107,7 +107,14 @@ pub fn render_conventional(
     }
     // The conventional print holds each image dot's sRGB and CMYK besides
     // (about 30 B more a dot); counted as a second render, not measured.
-    let frame = Frame::new(settings.width_mm, height_mm, dpi, [wx, hy], true);
+    let code = job_code(
+        settings,
+        dpi,
+        ("", "conventional"),
+        [w, h],
+        converter.info(),
+    );
+    let frame = Frame::new(settings.width_mm, height_mm, dpi, [wx, hy], Some(code));
     check_render_memory(frame.plate_dots() + wx * hy)?;
     let (sx, sy) = (w as f64 / wx as f64, h as f64 / hy as f64);
     let srgb = crate::color::Transfer::Srgb;

@@ -13,11 +13,12 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 
 use crate::calibration::Calibration;
+use crate::chart::identity::{IdentityMark, code_of};
 use crate::chart::layout::{Fiducial, corner_fiducials};
 use crate::chart::manifest::{
     ChartSize, ImagePlacement, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION, OriginalPhoto, RenderInfo,
 };
-use crate::chart::raster::{MM_PER_INCH, encode_plates, fiducial_dots};
+use crate::chart::raster::{MM_PER_INCH, encode_plates, mark_dots};
 use crate::chart::spec::{HalftoneSpec, StackSpec};
 use crate::chart::stack::StackDescription;
 use crate::chart::{ChartSpec, Manifest};
@@ -114,20 +115,24 @@ pub(crate) struct Frame {
     placement: ImagePlacement,
     /// The marks, mm, in the manifest's order.
     fiducials: Vec<Fiducial>,
+    /// The job's identity code along the bottom edge, where the frame has room.
+    identity: Option<IdentityMark>,
     /// The marks' dot rectangles `[x0, x1, y0, y1]`.
     marks: Vec<[usize; 4]>,
 }
 
 impl Frame {
     /// A `wx × hy`-dot image of `width_mm × height_mm` inside a frame of
-    /// registration marks (`with_marks`), or alone on its plate.
+    /// registration marks printing the job's identity `code`
+    /// (`Some`, see [`job_code`]), or alone on its plate (`None`).
     pub(crate) fn new(
         width_mm: f64,
         height_mm: f64,
         dpi: [u32; 2],
         [wx, hy]: [usize; 2],
-        with_marks: bool,
+        code: Option<u16>,
     ) -> Self {
+        let with_marks = code.is_some();
         let offset_mm = if with_marks {
             FRAME_MARGIN_MM + FRAME_FIDUCIAL_MM + FRAME_GAP_MM
         } else {
@@ -153,7 +158,21 @@ impl Frame {
         } else {
             Vec::new()
         };
-        let marks = fiducial_dots(&fiducials, dpi, [size.width_px, size.height_px]);
+        let identity = code.and_then(|code| {
+            IdentityMark::place(
+                code,
+                size.width_mm,
+                size.height_mm,
+                FRAME_MARGIN_MM,
+                FRAME_FIDUCIAL_MM,
+            )
+        });
+        let marks = mark_dots(
+            &fiducials,
+            identity.as_ref(),
+            dpi,
+            [size.width_px, size.height_px],
+        );
         Frame {
             placement: ImagePlacement {
                 x_mm: at_mm[0],
@@ -165,6 +184,7 @@ impl Frame {
             image_at,
             image: [wx, hy],
             fiducials,
+            identity,
             marks,
         }
     }
@@ -173,6 +193,35 @@ impl Frame {
     pub(crate) fn plate_dots(&self) -> usize {
         self.size.width_px * self.size.height_px
     }
+}
+
+/// The identity code of a print job (`chart::identity`): the SHA-256 of
+/// what it prints — the calibration (by checksum) and its method, the source
+/// and its size, the original photo's record, the print's width, dpi, stack
+/// and screen, the profile — never when. Two jobs with the same code print
+/// the same plates.
+pub(crate) fn job_code(
+    settings: &RenderSettings,
+    dpi: [u32; 2],
+    (calibration_checksum, method): (&str, &str),
+    source_px: [usize; 2],
+    profile: &crate::color::ProfileInfo,
+) -> u16 {
+    let content = (
+        calibration_checksum,
+        method,
+        &settings.source,
+        source_px,
+        &settings.original,
+        settings.width_mm,
+        dpi,
+        &settings.stack,
+        &settings.halftone,
+        profile,
+    );
+    // Plain structs and numbers: serde_json cannot fail on them (a width
+    // that is not finite is refused before a job is made).
+    code_of(&serde_json::to_vec(&content).unwrap_or_default())
 }
 
 /// The files of a print job (name, bytes), the manifest last.
@@ -249,7 +298,7 @@ pub fn render_edge_test(
             settings.width_mm
         )));
     }
-    let frame = Frame::new(settings.width_mm, height_mm, dpi, [wx, hy], false);
+    let frame = Frame::new(settings.width_mm, height_mm, dpi, [wx, hy], None);
     let coverage = fill_planes(&frame, |x, _| {
         let solid = [0.0, 1.0, 1.0, 0.0];
         Some(([0.0; 4], if x < wx / 2 { solid } else { [0.0; 4] }, false))
@@ -292,7 +341,17 @@ pub fn render(
             settings.width_mm, dpi[0], dpi[1]
         )));
     }
-    let frame = Frame::new(settings.width_mm, height_mm, dpi, [wx, hy], true);
+    let code = job_code(
+        settings,
+        dpi,
+        (
+            &calibration.checksum,
+            &calibration.selected_method.to_string(),
+        ),
+        [maps.width, maps.height],
+        &calibration.device.profile,
+    );
+    let frame = Frame::new(settings.width_mm, height_mm, dpi, [wx, hy], Some(code));
     check_render_memory(frame.plate_dots())?;
     let baked = &calibration.baked;
     let (rm, rh) = (calibration.range.c_m, calibration.range.c_h);
@@ -475,6 +534,7 @@ pub(crate) fn encode_job(
         profile,
         chart,
         fiducials: frame.fiducials,
+        identity: frame.identity,
         patches: Vec::new(),
         stack: StackDescription::new(settings.stack),
         clear_series: Vec::new(),

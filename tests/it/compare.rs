@@ -24,6 +24,12 @@ use skincal::sim::skin::reference_basis;
 /// `dir/job` (framed by registration marks, its original recorded);
 /// returns the job's manifest path.
 fn conventional_job(dir: &Path) -> PathBuf {
+    conventional_job_screened(dir, ChartSpec::default_spec().halftone.seed)
+}
+
+/// As [`conventional_job`], screened with halftone seed `screen_seed`: another
+/// job of the same skin and the same marks.
+fn conventional_job_screened(dir: &Path, screen_seed: u64) -> PathBuf {
     let skin = dir.join("skin");
     let o = skincal(&[
         "simulate",
@@ -59,7 +65,10 @@ fn conventional_job(dir: &Path) -> PathBuf {
         &RenderSettings {
             width_mm: 30.0,
             stack,
-            halftone: skincal::chart::ChartSpec::default_spec().halftone,
+            halftone: skincal::chart::spec::HalftoneSpec {
+                seed: screen_seed,
+                ..ChartSpec::default_spec().halftone
+            },
             source: skin.join("skin.tiff").display().to_string(),
             calibration_id: "conventional".into(),
             original: Some(original),
@@ -285,6 +294,42 @@ fn refuses_what_it_cannot_compare() {
     std::fs::copy(photo.join("white.tiff"), blank.join("chart.tiff")).unwrap();
     let o = compare(&job, &blank, &out, &[]);
     assert_user_error(&o, "registration marks", &out);
+
+    // A photo of another job with the same marks (the same skin, screened
+    // with another seed): refused by its identity code, naming both.
+    let other_job = conventional_job_screened(&dir.path().join("other"), 99);
+    let other_photo = dir.path().join("other-photo");
+    print_photo(
+        other_job.parent().unwrap(),
+        &other_photo,
+        &["--camera-size", "800x600", "--fill", "0.8"],
+    );
+    let code = |job: &Path| Manifest::read(job).unwrap().identity.unwrap().code;
+    let (mine, theirs) = (code(&job), code(&other_job));
+    assert_ne!(mine, theirs);
+    let o = compare(&job, &other_photo, &out, &[]);
+    assert_user_error(&o, &format!("shows identity code {theirs}"), &out);
+    assert!(stderr(&o).contains(&format!("this manifest is of {mine}")));
+    let o = compare(&job, &photo, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = ComparisonFile::read(&out.join("comparison.json")).unwrap();
+    assert_eq!(file.registration.identity.as_deref(), Some(mine.as_str()));
+    std::fs::remove_dir_all(&out).unwrap();
+    // A job made before the code (its manifest without one) is compared
+    // with a warning.
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&job).unwrap()).unwrap();
+    json.as_object_mut().unwrap().remove("identity");
+    let legacy = job_dir.join("legacy-manifest.json");
+    std::fs::write(&legacy, json.to_string()).unwrap();
+    let o = compare(&legacy, &photo, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("carries no identity code"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_dir_all(&out).unwrap();
 
     // A white reference of another size.
     let o = compare(

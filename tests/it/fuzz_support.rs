@@ -630,6 +630,7 @@ fn comparison_seed() -> Vec<u8> {
             fiducial_centres_px: vec![[120.0, 100.0]; 5],
             residuals_px: vec![0.2; 5],
             max_residual_px: 0.2,
+            identity: Some("beef".into()),
         },
         comparison: closed.comparison,
     };

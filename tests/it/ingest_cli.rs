@@ -236,6 +236,44 @@ fn ingest_errors_are_user_errors() {
     let (_, other) = chart_and_photo(dir.path(), "other", Some(&other_spec), &["1"]);
     assert_user_error(&ingest(&chart, &other, &[], &out), "--corners", &out);
 
+    // The photo of a chart with this layout but other content (the same
+    // chart at 90 x 150 dpi): its identity code names both.
+    let chart_90 = common::chart_90().join("chart");
+    let code = |chart: &Path| {
+        let m = skincal::chart::Manifest::read(&chart.join("manifest.json")).unwrap();
+        m.identity.expect("an identity code").code
+    };
+    let (mine, theirs) = (code(&chart_90), code(&chart));
+    assert_ne!(mine, theirs);
+    let o = ingest(&chart_90, &photos, &[], &out);
+    assert_user_error(&o, &format!("shows identity code {theirs}"), &out);
+    assert!(stderr(&o).contains(&format!("this manifest is of {mine}")));
+
+    // A chart made before the code (its manifest without one) is read with a warning.
+    let legacy = dir.path().join("legacy");
+    std::fs::create_dir(&legacy).unwrap();
+    let basis = chart.parent().unwrap().join("basis.json");
+    std::fs::copy(basis, dir.path().join("basis.json")).unwrap();
+    let text = std::fs::read_to_string(chart.join("manifest.json")).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json.as_object_mut().unwrap().remove("identity");
+    std::fs::write(legacy.join("manifest.json"), json.to_string()).unwrap();
+    let legacy_out = dir.path().join("legacy-meas");
+    let o = ingest(&legacy, &photos, &[], &legacy_out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("carries no identity code"),
+        "{}",
+        stderr(&o)
+    );
+    let record = std::fs::read_to_string(legacy_out.join("ingest.json")).unwrap();
+    assert!(record.contains("carries no identity code") && !record.contains("\"identity\""));
+    let record = std::fs::read_to_string(common::measured().join("meas/ingest.json")).unwrap();
+    assert!(
+        record.contains(&format!("\"identity\": \"{theirs}\"")),
+        "{record}"
+    );
+
     // Unreadable photo, white reference of another size.
     let broken = dir.path().join("broken");
     std::fs::create_dir(&broken).unwrap();
