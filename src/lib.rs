@@ -62,6 +62,7 @@ pub mod ingest;
 pub mod io;
 pub mod least_squares;
 pub mod pigment;
+pub mod record_seal;
 pub mod render;
 pub mod report;
 pub mod roi;

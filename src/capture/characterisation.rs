@@ -27,7 +27,10 @@ use crate::io::InputFile;
 /// The format name of `camera.json`.
 pub const CAMERA_FORMAT: &str = "skincal.camera";
 /// Version of the `camera.json` schema.
-pub const CAMERA_SCHEMA_VERSION: &str = "1.0.0";
+/// 1.1.0: the file carries its own seal (`checksum`, see [`crate::record_seal`]).
+pub const CAMERA_SCHEMA_VERSION: &str = "1.1.0";
+/// The first schema whose files carry their own seal.
+pub const CAMERA_SEALED_SINCE: &str = "1.1.0";
 /// `camera.json`'s format, for [`crate::format`]'s check.
 pub const CAMERA: FileFormat = FileFormat {
     name: CAMERA_FORMAT,
@@ -230,10 +233,18 @@ impl CameraFile {
         }
     }
 
-    /// Reads and checks `path`.
+    /// Reads and checks `path`: its header, its own seal, then its
+    /// figures against the readings it keeps.
     pub fn read(path: &Path) -> Result<Self, FormatError> {
-        let file: CameraFile = CAMERA.read_json(path)?;
+        let text = crate::format::read_to_string(path)?;
+        let file: CameraFile = CAMERA.parse_json(path, &text)?;
+        crate::record_seal::check_seal(&CAMERA, path, &text, CAMERA_SEALED_SINCE)?;
         CAMERA.self_check(path, file)
+    }
+
+    /// The file's text with its own seal.
+    pub fn to_json(&self) -> String {
+        crate::record_seal::sealed_json(self).expect("a camera file serialises")
     }
 
     /// The selected model.
@@ -456,8 +467,13 @@ mod tests {
         // Through a file: every digit survives, the check passes.
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("camera.json");
-        std::fs::write(&path, serde_json::to_vec_pretty(&good).unwrap()).unwrap();
+        std::fs::write(&path, good.to_json()).unwrap();
         assert_eq!(CameraFile::read(&path).unwrap(), good);
+        // Changed after writing: refused by its seal.
+        let text = good.to_json().replacen("0.", "1.", 1);
+        std::fs::write(&path, text).unwrap();
+        let e = CameraFile::read(&path).unwrap_err().to_string();
+        assert!(e.contains("re-run `skincal camera`"), "{e}");
         let selected = good
             .models
             .iter()
@@ -469,7 +485,8 @@ mod tests {
             let e = file.self_check().unwrap_err();
             assert!(e.contains(hint), "expected {hint:?} in {e:?}");
             // Through a file too, where JSON can hold the edit (not NaN or ∞).
-            let text = serde_json::to_string_pretty(&file).unwrap();
+            // Resealed, as a hand editor would: the figures are refused.
+            let text = file.to_json();
             if !text.contains("null") {
                 std::fs::write(&path, text).unwrap();
                 let e = CameraFile::read(&path).unwrap_err().to_string();

@@ -45,6 +45,7 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
             c.width_px, c.height_px
         ));
     }
+    m.spec.layout.check().map_err(|e| format!("spec.{e}"))?;
     check_stack("spec.stack", &m.spec.stack)?;
     m.spec.halftone.check().map_err(|e| format!("spec.{e}"))?;
     let grey = m.spec.color.grey_balance;
@@ -142,6 +143,12 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
                     p.id, ink.cmyk
                 ));
             }
+        }
+        if (p.size_mm - m.spec.layout.patch_mm).abs() > 1e-9 * m.spec.layout.patch_mm {
+            return Err(format!(
+                "patch {}: size_mm {} differs from spec.layout.patch_mm {}",
+                p.id, p.size_mm, m.spec.layout.patch_mm
+            ));
         }
         if !on_chart(p.x_mm, p.y_mm, p.size_mm) {
             return Err(format!("patch {} lies outside the chart", p.id));

@@ -290,6 +290,39 @@ pub const DEFAULT_THRESHOLD_NOISE: f64 = 0.25;
 /// `--threshold-noise`, of a spec's and of a manifest's `halftone.threshold_noise`.
 pub const MAX_THRESHOLD_NOISE: f64 = 0.5;
 
+impl LayoutSpec {
+    /// The first length or resolution that is not possible, naming it
+    /// (`layout.patch_mm is -1, ...`).
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v, strictly) in [
+            ("patch_mm", self.patch_mm, true),
+            ("fiducial_mm", self.fiducial_mm, true),
+            ("gap_mm", self.gap_mm, false),
+            ("margin_mm", self.margin_mm, false),
+            ("bed_mm[0]", self.bed_mm[0], true),
+            ("bed_mm[1]", self.bed_mm[1], true),
+        ] {
+            let ok = v.is_finite()
+                && v <= super::manifest_check::MAX_SIDE_MM
+                && if strictly { v > 0.0 } else { v >= 0.0 };
+            if !ok {
+                let need = if strictly { "in (0, " } else { "in [0, " };
+                return Err(format!(
+                    "layout.{name} is {v}, it must be {need}{}] (millimetres)",
+                    super::manifest_check::MAX_SIDE_MM
+                ));
+            }
+        }
+        if self.dpi.iter().any(|&d| d == 0 || d > MAX_DPI) {
+            return Err(format!(
+                "layout.dpi {:?} is invalid: each must be 1..={MAX_DPI}",
+                self.dpi
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl HalftoneSpec {
     /// The threshold noise within `0..=MAX_THRESHOLD_NOISE`.
     pub fn check(&self) -> Result<(), String> {
@@ -367,29 +400,7 @@ impl ChartSpec {
                 return bad("levels.from_image: need 0 <= percentiles[0] < percentiles[1] <= 100 and margin >= 0".into());
             }
         }
-        let l = &self.layout;
-        for (name, v, strictly) in [
-            ("patch_mm", l.patch_mm, true),
-            ("fiducial_mm", l.fiducial_mm, true),
-            ("gap_mm", l.gap_mm, false),
-            ("margin_mm", l.margin_mm, false),
-            ("bed_mm[0]", l.bed_mm[0], true),
-            ("bed_mm[1]", l.bed_mm[1], true),
-        ] {
-            let ok = v.is_finite() && if strictly { v > 0.0 } else { v >= 0.0 };
-            if !ok {
-                let need = if strictly { "> 0" } else { ">= 0" };
-                return bad(format!(
-                    "layout.{name} is {v}, it must be {need} (millimetres)"
-                ));
-            }
-        }
-        if l.dpi.iter().any(|&d| d == 0 || d > MAX_DPI) {
-            return bad(format!(
-                "layout.dpi {:?} is invalid: each must be 1..={MAX_DPI}",
-                l.dpi
-            ));
-        }
+        self.layout.check().map_err(ChartError::Spec)?;
         if self
             .color
             .grey_balance

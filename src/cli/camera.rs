@@ -80,10 +80,7 @@ pub fn run(args: CameraArgs, ui: &Ui) -> Result<(), Failure> {
     let rgb: Vec<[f64; 3]> = reading.patches.iter().map(|p| p.rgb).collect();
     let (models, selected) = fit_all(&rgb, &reference.lab_d50)?;
     let file = CameraFile::new(&reading, &reference, models, selected, inputs(&args)?);
-    write_all_atomic(&[(
-        args.output.join("camera.json"),
-        serde_json::to_vec_pretty(&file).map_err(Failure::internal)?,
-    )])?;
+    write_all_atomic(&[(args.output.join("camera.json"), file.to_json().into_bytes())])?;
     ui.clear();
     for p in file
         .patches

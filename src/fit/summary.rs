@@ -20,7 +20,10 @@ use crate::stats::TTestKind;
 /// The format name written in `summary.json`.
 pub const SUMMARY_FORMAT: &str = "skincal.fit";
 /// Version of the `summary.json` schema.
-pub const SUMMARY_SCHEMA_VERSION: &str = "1.3.0";
+/// 1.4.0: the summary carries its own seal (`checksum`, see [`crate::record_seal`]).
+pub const SUMMARY_SCHEMA_VERSION: &str = "1.4.0";
+/// The first schema whose summaries carry their own seal.
+pub const SUMMARY_SEALED_SINCE: &str = "1.4.0";
 /// `summary.json`'s format, for [`crate::format`]'s check.
 pub const SUMMARY: crate::format::FileFormat = crate::format::FileFormat {
     name: SUMMARY_FORMAT,
@@ -240,11 +243,12 @@ impl FitSummary {
     }
 
     /// Parses and checks `summary.json` text (`path` names it in messages):
-    /// the header, the layout, then the figures ([`SelfCheck`]), so that a
+    /// the header, the layout, its own seal, then the figures ([`SelfCheck`]), so that a
     /// damaged summary is refused naming the field before a calibration or
     /// a report is built from it.
     pub fn parse(path: &std::path::Path, text: &str) -> Result<Self, crate::format::FormatError> {
         let summary: FitSummary = SUMMARY.parse_json(path, text)?;
+        crate::record_seal::check_seal(&SUMMARY, path, text, SUMMARY_SEALED_SINCE)?;
         SUMMARY.self_check(path, summary)
     }
 

@@ -49,7 +49,7 @@ pub fn fit_files(
         .collect();
     let mut files: Vec<OutputFile> = vec![(
         dir.join("summary.json"),
-        json(serde_json::to_vec_pretty(&*summary))?,
+        json(crate::record_seal::sealed_json(&*summary).map(String::into_bytes))?,
     )];
     files.extend(
         named

@@ -16,8 +16,12 @@ use crate::pigment::PigmentBasis;
 /// The format name of `ingest.json`.
 pub const INGEST_FORMAT: &str = "skincal.ingest";
 /// Version of the `ingest.json` schema.
-/// 1.3.0: each photo records the identity code it showed (`photos[].identity`).
+/// 1.3.0: each photo records the identity code it showed
+/// (`photos[].identity`); the record carries its own seal (`checksum`, see
+/// [`crate::record_seal`]).
 pub const INGEST_SCHEMA_VERSION: &str = "1.3.0";
+/// The first schema whose records carry their own seal.
+pub const INGEST_SEALED_SINCE: &str = "1.3.0";
 /// `ingest.json`'s format, for [`crate::format`]'s check.
 pub const INGEST: FileFormat = FileFormat {
     name: INGEST_FORMAT,
@@ -129,12 +133,15 @@ pub struct IngestRecord {
 impl IngestRecord {
     /// Reads and checks an `ingest.json`.
     pub fn read(path: &Path) -> Result<Self, FormatError> {
-        INGEST.read_json(path)
+        let text = crate::format::read_to_string(path)?;
+        let record = INGEST.parse_json(path, &text)?;
+        crate::record_seal::check_seal(&INGEST, path, &text, INGEST_SEALED_SINCE)?;
+        Ok(record)
     }
 
-    /// Pretty JSON text.
+    /// Pretty JSON text with the record's own seal.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("the ingest record serialises") + "\n"
+        crate::record_seal::sealed_json(self).expect("the ingest record serialises")
     }
 
     /// The seal of `file`, a file in the directory of this record (read

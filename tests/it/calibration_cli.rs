@@ -1021,9 +1021,29 @@ fn a_stack_aware_calibration_renders_each_stack_with_its_own_models() {
         "melanin-M.tiff",
     ] {
         let bytes = |dir: &Path| std::fs::read(dir.join(plate)).unwrap();
-        assert_eq!(bytes(&at_deep), bytes(&alone), "{plate}");
         assert_ne!(bytes(&at_deep), bytes(&at_first), "{plate}");
+        if plate != "melanin-cmyk.tiff" {
+            assert_eq!(bytes(&at_deep), bytes(&alone), "{plate}");
+        }
     }
+    // The melanin layer's K also prints the job's identity code, which names
+    // the calibration: the same above the code's row, another code in it.
+    let rows_above_code = |dir: &Path| {
+        let m = skincal::chart::Manifest::read(&dir.join("manifest.json")).unwrap();
+        let code = m.identity.expect("an identity code");
+        let rows = (code.y_mm / 25.4 * m.chart.dpi[1] as f64).floor() as usize;
+        let file = std::fs::File::open(dir.join("melanin-cmyk.tiff")).unwrap();
+        let mut decoder = tiff::decoder::Decoder::new(std::io::BufReader::new(file)).unwrap();
+        let (width, _) = decoder.dimensions().unwrap();
+        let tiff::decoder::DecodingResult::U8(v) = decoder.read_image().unwrap() else {
+            panic!("8-bit CMYK")
+        };
+        (code.code, v[..rows * width as usize * 4].to_vec())
+    };
+    let (deep_code, deep_rows) = rows_above_code(&at_deep);
+    let (alone_code, alone_rows) = rows_above_code(&alone);
+    assert_eq!(deep_rows, alone_rows);
+    assert_ne!(deep_code, alone_code);
     // study clear prints each sample with its own stack's models where the
     // file has them (n2-6-n3-6 as the render at 1,6,6) and names the others.
     let study = d.join("study");
@@ -1154,20 +1174,34 @@ fn a_negated_fit_summary_is_refused_naming_the_field() {
         serde_json::from_str(&std::fs::read_to_string(source.join("summary.json")).unwrap())
             .unwrap();
     negate(&mut summary);
+    let reg = dir.path().join("reg");
+    let publish = || {
+        skincal(&[
+            "publish",
+            path(&fit),
+            "--registry",
+            path(&reg),
+            "--name",
+            "negated",
+        ])
+    };
+    // As edited, the summary's own seal no longer matches.
     std::fs::write(
         fit.join("summary.json"),
         serde_json::to_vec_pretty(&summary).unwrap(),
     )
     .unwrap();
-    let reg = dir.path().join("reg");
-    let o = skincal(&[
-        "publish",
-        path(&fit),
-        "--registry",
-        path(&reg),
-        "--name",
-        "negated",
-    ]);
+    let o = publish();
+    assert_user_error(&o, "re-run `skincal fit`", &reg.join("negated"));
+    assert!(stderr(&o).contains("summary.json"), "{}", stderr(&o));
+    // Resealed, as a hand editor with skincal's canonical form would: the
+    // figures themselves are refused, naming the field.
+    std::fs::write(
+        fit.join("summary.json"),
+        skincal::record_seal::sealed_json(&summary).unwrap(),
+    )
+    .unwrap();
+    let o = publish();
     assert_user_error(&o, "measured_range", &reg.join("negated"));
     assert!(stderr(&o).contains("summary.json"), "{}", stderr(&o));
 }

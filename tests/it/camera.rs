@@ -235,7 +235,12 @@ fn a_camera_file_whose_matrix_is_not_its_readings_fit_is_refused() {
             }
         }
         let file = tmp.path().join(format!("{name}.json"));
+        // As edited, its own seal no longer holds; resealed by hand, the
+        // matrix itself is refused.
         std::fs::write(&file, serde_json::to_vec_pretty(&bad).unwrap()).unwrap();
+        let e = CameraFile::read(&file).unwrap_err().to_string();
+        assert!(e.contains("re-run `skincal camera`"), "{name}: {e}");
+        std::fs::write(&file, skincal::record_seal::sealed_json(&bad).unwrap()).unwrap();
         let e = CameraFile::read(&file).unwrap_err().to_string();
         assert!(e.contains(hint), "{name}: {e}");
         let cmp = tmp.path().join(format!("cmp-{name}"));

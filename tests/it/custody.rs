@@ -322,7 +322,54 @@ fn a_changed_model_file_is_not_published_unless_accepted() {
     let summary_path = fit.join("summary.json");
     let mut summary = json(&summary_path);
     summary.as_object_mut().unwrap().remove("outputs");
-    std::fs::write(&summary_path, serde_json::to_vec_pretty(&summary).unwrap()).unwrap();
+    std::fs::write(
+        &summary_path,
+        skincal::record_seal::sealed_json(&summary).unwrap(),
+    )
+    .unwrap();
     let o = publish(&fit, "unsealed", &[]);
     common::assert_user_error(&o, "records no SHA-256", &reg.join("unsealed"));
+}
+
+/// Changes the first digit after `key` in the text of `p` (the file still
+/// parses; one number differs).
+fn change_digit_after(p: &Path, key: &str) {
+    let mut text = std::fs::read_to_string(p).unwrap();
+    let from = text
+        .find(key)
+        .unwrap_or_else(|| panic!("{key} in {}", p.display()));
+    let (i, d) = text[from..]
+        .char_indices()
+        .find(|(_, c)| c.is_ascii_digit())
+        .map(|(i, c)| (from + i, c))
+        .unwrap();
+    let other = char::from(b'0' + (d as u8 - b'0' + 1) % 10);
+    text.replace_range(i..i + 1, &other.to_string());
+    std::fs::write(p, text).unwrap();
+}
+
+#[test]
+fn a_changed_stage_record_is_refused_by_its_own_seal() {
+    let dir = common::scratch();
+    // ingest.json with one basis number changed: fit refuses it.
+    let meas = copy_meas(dir.path());
+    change_digit_after(&meas.join("ingest.json"), "\"basis\"");
+    let out = dir.path().join("fit");
+    let o = fit(&meas.join("measurements.parquet"), &out, &[]);
+    common::assert_user_error(&o, "re-run `skincal ingest`", &out);
+    assert!(stderr(&o).contains("ingest.json"), "{}", stderr(&o));
+    // summary.json with one measured range changed: publish refuses it.
+    let fit_dir = dir.path().join("fit-copy");
+    copy_fit(&fitted().join("fit"), &fit_dir);
+    change_digit_after(&fit_dir.join("summary.json"), "\"measured_range\"");
+    let reg = dir.path().join("reg");
+    let o = skincal(&[
+        "publish",
+        path(&fit_dir),
+        "--registry",
+        path(&reg),
+        "--name",
+        "edited",
+    ]);
+    common::assert_user_error(&o, "re-run `skincal fit`", &reg.join("edited"));
 }

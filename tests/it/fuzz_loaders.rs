@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 /// The loaders' seed files, made once per run in a shared fixture folder.
-fn seeds() -> &'static fuzz::SeedFiles {
+pub(crate) fn seeds() -> &'static fuzz::SeedFiles {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     static SEEDS: OnceLock<fuzz::SeedFiles> = OnceLock::new();
     SEEDS.get_or_init(|| {

@@ -61,7 +61,7 @@ pub struct Loader {
     pub load: fn(&Path) -> Result<(), String>,
     /// The valid file mutations start from.
     pub seed: Vec<u8>,
-    /// Whether to reseal a mutated calibration's checksum.
+    /// Whether to reseal a mutated calibration's checksum or record's seal.
     pub reseal: bool,
 }
 
@@ -335,10 +335,16 @@ fn collect_paths(v: &Value, at: String, out: &mut Vec<String>) {
     }
 }
 
-/// Recomputes a calibration's checksum, as someone editing it by hand with
-/// skincal's own canonical form would.
+/// Recomputes a calibration's checksum, or a stage record's own seal
+/// (`skincal::record_seal`), as someone editing it by hand with skincal's
+/// own canonical form would.
 pub fn reseal(value: &mut Value) {
-    let sum = skincal::calibration::canonical::checksum_of(value);
+    let is_calibration = value["format"].as_str() == Some(skincal::calibration::FORMAT);
+    let sum = if is_calibration {
+        skincal::calibration::canonical::checksum_of(value)
+    } else {
+        skincal::record_seal::seal_of(value)
+    };
     if let Value::Object(o) = value {
         o.insert("checksum".into(), Value::String(sum));
     }
@@ -797,11 +803,25 @@ pub fn loaders(seeds: &SeedFiles) -> Vec<Loader> {
             "ingest.json",
             load_ingest,
             read(&seeds.meas.join("ingest.json")),
+            true,
+        ),
+        json(
+            "ingest-unsealed",
+            "ingest-unsealed.json",
+            load_ingest,
+            read(&seeds.meas.join("ingest.json")),
             false,
         ),
         json(
             "summary",
             "summary.json",
+            load_summary,
+            read(&seeds.fit.join("summary.json")),
+            true,
+        ),
+        json(
+            "summary-unsealed",
+            "summary-unsealed.json",
             load_summary,
             read(&seeds.fit.join("summary.json")),
             false,

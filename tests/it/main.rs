@@ -7,6 +7,7 @@
 
 mod common;
 mod fuzz_support;
+mod probe_support;
 
 mod calibration_cli;
 mod camera;
@@ -18,6 +19,7 @@ mod examples;
 mod fit_cli;
 mod fuzz_loaders;
 mod ingest_cli;
+mod probe;
 mod registration;
 mod report_cli;
 mod simulate_cli;
