@@ -27,8 +27,12 @@ fn main() {
     eprintln!(
         "making the probe's files (charts, photos, fits, a calibration, a camera, two print jobs) ..."
     );
-    let fuzz = fuzz_support::seed_files(&dir.path().join("seeds"));
-    let seeds = probe::probe_seeds(&fuzz, &dir.path().join("probe"));
+    let [seeds_dir, probe_dir] = ["seeds", "probe"].map(|d| dir.path().join(d));
+    for d in [&seeds_dir, &probe_dir] {
+        std::fs::create_dir_all(d).expect("a folder for the probe's files");
+    }
+    let fuzz = fuzz_support::seed_files(&seeds_dir);
+    let seeds = probe::probe_seeds(&fuzz, &probe_dir);
     let work = dir.path().join("work");
     seeds.check_clean(&work.join("clean"));
     println!(
@@ -36,7 +40,8 @@ fn main() {
         "class", "cases", "refused", "contained", "accepted", "panic", "hang", "cases/s"
     );
     let mut clean = true;
-    let classes: [(&str, Box<dyn Fn() -> probe::ClassTally>); 5] = [
+    type Class<'a> = Box<dyn Fn() -> probe::ClassTally + 'a>;
+    let classes: [(&str, Class); 5] = [
         (
             "bit flips",
             Box::new(|| probe::bit_flips(&seeds, flips, seed, &work)),

@@ -102,7 +102,7 @@ impl IdentityMark {
         let clearance = CLEARANCE_SHARE * fiducial;
         let room = width - 2.0 * (margin + fiducial + clearance);
         let pitch = (room / BAR_PLACES as f64).min(MAX_PITCH_SHARE * fiducial);
-        if !(pitch >= MIN_PITCH_SHARE * fiducial) {
+        if pitch.is_nan() || pitch < MIN_PITCH_SHARE * fiducial {
             return None;
         }
         let bar = BAR_SHARE * pitch;

@@ -350,10 +350,9 @@ pub fn photograph_and_compare(
         .map(String::from),
     )?;
     let judged = compared.join("spectral.json");
-    let j: skincal::sim::spectral_judge::SpectralJudgement = std::fs::read(&judged)
-        .ok()
-        .and_then(|b| serde_json::from_slice(&b).ok())
-        .ok_or_else(|| Failure::internal(anyhow::anyhow!("{} unreadable", judged.display())))?;
+    // Written a moment ago by the demo itself: a refusal here is a bug.
+    let j = skincal::sim::spectral_judge::SpectralJudgement::read(&judged)
+        .map_err(Failure::internal)?;
     ui.say(&format!(
         "{:<12}         {name}: the regions' ΔE00 from the spectra D50 {:.2} (D65 {:.2}, A {:.2}), compare's camera-based {:.2}: {}",
         "judge",

@@ -33,6 +33,14 @@ use crate::color::colorimetry::{D50, D65, illuminant_a, lab_under};
 /// spectral one (D50) for which the judge is called within its error.
 pub const JUDGE_TOLERANCE: f64 = 0.5;
 
+/// `spectral.json`'s format, for [`crate::format`]'s check.
+pub const SPECTRAL_JUDGEMENT: crate::format::FileFormat = crate::format::FileFormat {
+    name: "skincal.spectral-judgement",
+    version: "1.0.0",
+    file: "spectral.json",
+    written_by: "`skincal simulate judge`",
+};
+
 /// One region's spectra and differences.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RegionSpectra {
@@ -83,7 +91,64 @@ pub struct SpectralJudgement {
     pub camera_print_error: f64,
 }
 
+impl crate::format::SelfCheck for SpectralJudgement {
+    /// Every ΔE00 finite and ≥ 0, at least one region, and the means the
+    /// regions' means (within rounding).
+    fn self_check(&self) -> Result<(), String> {
+        if self.regions.is_empty() {
+            return Err("regions is empty".into());
+        }
+        let fields = |r: &RegionSpectra| {
+            [
+                r.delta_e00_d50,
+                r.delta_e00_d65,
+                r.delta_e00_a,
+                r.camera_delta_e00,
+                r.camera_skin_error,
+                r.camera_print_error,
+            ]
+        };
+        if let Some(r) = self
+            .regions
+            .iter()
+            .find(|r| fields(r).iter().any(|v| !(v.is_finite() && *v >= 0.0)))
+        {
+            return Err(format!(
+                "region {}: a CIEDE2000 that is not a finite number >= 0",
+                crate::format::clip_to(&r.label, 20)
+            ));
+        }
+        let mean = |k: usize| {
+            self.regions.iter().map(|r| fields(r)[k]).sum::<f64>() / self.regions.len() as f64
+        };
+        let stated = [
+            ("mean_d50", self.mean_d50, mean(0)),
+            ("mean_d65", self.mean_d65, mean(1)),
+            ("mean_a", self.mean_a, mean(2)),
+            ("camera_mean", self.camera_mean, mean(3)),
+            ("camera_skin_error", self.camera_skin_error, mean(4)),
+            ("camera_print_error", self.camera_print_error, mean(5)),
+            ("judge_error", self.judge_error, mean(3) - mean(0)),
+        ];
+        for (name, value, from_regions) in stated {
+            let agrees = (value - from_regions).abs() <= 1e-9 * (1.0 + from_regions.abs());
+            if !agrees {
+                return Err(format!(
+                    "{name} is {value}, but its regions give {from_regions}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl SpectralJudgement {
+    /// Reads and checks a `spectral.json`.
+    pub fn read(path: &Path) -> Result<Self, crate::format::FormatError> {
+        let judged: Self = SPECTRAL_JUDGEMENT.read_json(path)?;
+        SPECTRAL_JUDGEMENT.self_check(path, judged)
+    }
+
     /// Whether the camera-based figure is within [`JUDGE_TOLERANCE`] of the spectral truth.
     pub fn within_tolerance(&self) -> bool {
         self.judge_error.abs() <= JUDGE_TOLERANCE
@@ -222,8 +287,8 @@ pub fn judge(
     };
     let (mean_d50, camera_mean) = (mean(|r| r.delta_e00_d50), mean(|r| r.camera_delta_e00));
     Ok(SpectralJudgement {
-        format: "skincal.spectral-judgement".into(),
-        schema_version: "1.0.0".into(),
+        format: SPECTRAL_JUDGEMENT.name.into(),
+        schema_version: SPECTRAL_JUDGEMENT.version.into(),
         mean_d65: mean(|r| r.delta_e00_d65),
         mean_a: mean(|r| r.delta_e00_a),
         judge_error: camera_mean - mean_d50,

@@ -192,9 +192,19 @@ fn demo_runs_on_the_embedded_default() {
         .expect("the demo's camera characterisation");
     // The judge held against the spectra: every region of compare's file,
     // each with its camera-based figure and the spectral ones.
-    let judged: skincal::sim::spectral_judge::SpectralJudgement =
-        serde_json::from_slice(&std::fs::read(out.join("mockup-compare/spectral.json")).unwrap())
-            .unwrap();
+    use skincal::sim::spectral_judge::SpectralJudgement;
+    let spectral = out.join("mockup-compare/spectral.json");
+    let judged = SpectralJudgement::read(&spectral).unwrap();
+    // A mean that is not its regions' mean is refused, naming it.
+    let mut edited: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&spectral).unwrap()).unwrap();
+    edited["mean_d50"] = serde_json::json!(0.01);
+    let edited_path = out.join("edited-spectral.json");
+    std::fs::write(&edited_path, edited.to_string()).unwrap();
+    let e = SpectralJudgement::read(&edited_path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mean_d50"), "{e}");
     let compared =
         skincal::closed_loop::ComparisonFile::read(&out.join("mockup-compare/comparison.json"))
             .unwrap();

@@ -2,7 +2,7 @@
 //! run on files that are known to be wrong, each case classed by how the
 //! command ended. Shared by the test (`tests/it/probe.rs`, a few cases of
 //! each class) and the benchmark (`cargo bench --bench probe`, as many bit
-//! flips as asked, the table of docs/reliability.md).
+//! flips as asked, the table in docs/benchmarks.md).
 //!
 //! Classes (every case changes what the command reads, so exit 0 is
 //! counted as *accepted with changed content*, whose target is 0):
@@ -154,6 +154,25 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+/// `skincal ingest` of the photo set `photo` of `chart` with `basis` into `out`.
+fn ingest_args(chart: &Path, basis: &Path, photo: &Path, out: &Path) -> Vec<String> {
+    args(&[
+        "ingest",
+        "--target",
+        &s(&chart.join("manifest.json")),
+        "--basis",
+        &s(basis),
+        "--photo",
+        &s(&photo.join("chart.tiff")),
+        "--white",
+        &s(&photo.join("white.tiff")),
+        "--dark",
+        &s(&photo.join("dark.tiff")),
+        "-o",
+        &s(out),
+    ])
+}
+
 /// The files the probe attacks, made by skincal itself beside the loader
 /// fuzz's seed files: a second photo of the chart and its measurement and
 /// fit, a second chart (the same layout at another dpi) and its photo, a
@@ -198,24 +217,9 @@ pub fn probe_seeds(seeds: &SeedFiles, dir: &Path) -> ProbeSeeds {
         "-o",
         &s(&photo_b),
     ]);
-    let ingest = |chart: &Path, photo: &Path, out: &Path| {
-        skincal_ok(&[
-            "ingest",
-            "--target",
-            &s(&chart.join("manifest.json")),
-            "--basis",
-            &s(&seeds.basis),
-            "--photo",
-            &s(&photo.join("chart.tiff")),
-            "--white",
-            &s(&photo.join("white.tiff")),
-            "--dark",
-            &s(&photo.join("dark.tiff")),
-            "-o",
-            &s(out),
-        ])
-    };
-    ingest(&seeds.chart, &photo_b, &d("meas-b"));
+    let ingest = ingest_args(&seeds.chart, &seeds.basis, &photo_b, &d("meas-b"));
+    let (outcome, stderr) = run(&ingest);
+    assert_eq!(outcome, Outcome::Accepted, "{ingest:?}: {stderr}");
     skincal_ok(&[
         "fit",
         &s(&d("meas-b")),
@@ -375,21 +379,7 @@ impl ProbeSeeds {
     }
 
     fn ingest(&self, chart: &Path, photo: &Path, out: &Path) -> Vec<String> {
-        args(&[
-            "ingest",
-            "--target",
-            &s(&chart.join("manifest.json")),
-            "--basis",
-            &s(&self.basis),
-            "--photo",
-            &s(&photo.join("chart.tiff")),
-            "--white",
-            &s(&photo.join("white.tiff")),
-            "--dark",
-            &s(&photo.join("dark.tiff")),
-            "-o",
-            &s(out),
-        ])
+        ingest_args(chart, &self.basis, photo, out)
     }
 
     /// Every stage the probe attacks runs on the clean files (else the
@@ -503,67 +493,65 @@ pub fn bit_flips(seeds: &ProbeSeeds, flips: usize, seed: u64, work: &Path) -> Cl
 pub fn swapped_files(seeds: &ProbeSeeds, work: &Path) -> ClassTally {
     let mut tally = ClassTally::default();
     let p = seeds;
-    let cases: Vec<(&str, Box<dyn Fn(&Path) -> Vec<String>>)> = vec![
+    type Stage = fn(&ProbeSeeds, &Path, &Path) -> Vec<String>;
+    let fit: Stage = |p, dir, out| p.fit(&dir.join("measurements.parquet"), out);
+    let publish: Stage = |p, dir, out| p.publish(dir, out);
+    let report: Stage = |p, dir, out| p.report(dir, &out.join("report.html"));
+    // (what, the run copied, the run the file or folder comes from, which, the stage)
+    let cases: [(&str, &Path, &Path, &str, Stage); 6] = [
         (
             "a measurement table under another run's ingest.json (fit)",
-            Box::new(|d| {
-                copy_dir(&p.meas_b, &d.join("m"));
-                std::fs::copy(
-                    p.meas.join("measurements.parquet"),
-                    d.join("m/measurements.parquet"),
-                )
-                .unwrap();
-                p.fit(&d.join("m/measurements.parquet"), &d.join("out"))
-            }),
+            &p.meas_b,
+            &p.meas,
+            "measurements.parquet",
+            fit,
         ),
         (
             "an ingest.json beside another run's table (fit)",
-            Box::new(|d| {
-                copy_dir(&p.meas, &d.join("m"));
-                std::fs::copy(p.meas_b.join("ingest.json"), d.join("m/ingest.json")).unwrap();
-                p.fit(&d.join("m/measurements.parquet"), &d.join("out"))
-            }),
+            &p.meas,
+            &p.meas_b,
+            "ingest.json",
+            fit,
         ),
         (
             "a model of another fit (publish)",
-            Box::new(|d| {
-                copy_dir(&p.fit, &d.join("f"));
-                std::fs::copy(
-                    p.fit_b.join("models/lut-melanin.json"),
-                    d.join("f/models/lut-melanin.json"),
-                )
-                .unwrap();
-                p.publish(&d.join("f"), &d.join("registry"))
-            }),
+            &p.fit,
+            &p.fit_b,
+            "models/lut-melanin.json",
+            publish,
         ),
         (
             "every model of another fit (publish)",
-            Box::new(|d| {
-                copy_dir(&p.fit, &d.join("f"));
-                copy_dir(&p.fit_b.join("models"), &d.join("f/models"));
-                p.publish(&d.join("f"), &d.join("registry"))
-            }),
+            &p.fit,
+            &p.fit_b,
+            "models",
+            publish,
         ),
         (
             "a summary.json of another fit (publish)",
-            Box::new(|d| {
-                copy_dir(&p.fit, &d.join("f"));
-                std::fs::copy(p.fit_b.join("summary.json"), d.join("f/summary.json")).unwrap();
-                p.publish(&d.join("f"), &d.join("registry"))
-            }),
+            &p.fit,
+            &p.fit_b,
+            "summary.json",
+            publish,
         ),
         (
             "a loo.parquet of another fit (report)",
-            Box::new(|d| {
-                copy_dir(&p.fit, &d.join("f"));
-                std::fs::copy(p.fit_b.join("loo.parquet"), d.join("f/loo.parquet")).unwrap();
-                p.report(&d.join("f"), &d.join("report.html"))
-            }),
+            &p.fit,
+            &p.fit_b,
+            "loo.parquet",
+            report,
         ),
     ];
-    for (n, (what, case)) in cases.iter().enumerate() {
+    for (n, (what, base, other, swapped, stage)) in cases.into_iter().enumerate() {
         let d = case_dir(work, "swap", n);
-        let (outcome, stderr) = run(&case(&d));
+        let copy = d.join("run");
+        copy_dir(base, &copy);
+        if other.join(swapped).is_dir() {
+            copy_dir(&other.join(swapped), &copy.join(swapped));
+        } else {
+            std::fs::copy(other.join(swapped), copy.join(swapped)).unwrap();
+        }
+        let (outcome, stderr) = run(&stage(p, &copy, &d.join("out")));
         tally.add(what, outcome, &stderr);
     }
     tally
@@ -726,7 +714,7 @@ pub fn pixel_flips(
     let mean = |dir: &Path| -> Option<f64> {
         let text = std::fs::read_to_string(dir.join("comparison.json")).ok()?;
         let v: Value = serde_json::from_str(&text).ok()?;
-        v["comparison"]["appearance"]["delta_e00"]["mean"].as_f64()
+        v["comparison"]["appearance"]["mean"].as_f64()
     };
     let clean_dir = work.join("pixels-clean");
     let _ = std::fs::remove_dir_all(&clean_dir);
