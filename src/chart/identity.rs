@@ -204,8 +204,10 @@ mod tests {
             mark.bars().unwrap().len(),
             bits_of(0xbeef).iter().filter(|b| **b).count()
         );
-        // A 5 mm job's frame has no room for it.
-        assert!(IdentityMark::place(1, 18.0, 18.0, 2.0, 3.0).is_none());
+        // A job's plate is 13 mm wider than its image: from 14.4 mm of
+        // image on the 24 bars have their 0.6 mm pitch, below it no room.
+        assert!(IdentityMark::place(1, 14.0 + 13.0, 20.0, 2.0, 3.0).is_none());
+        assert!(IdentityMark::place(1, 15.0 + 13.0, 20.0, 2.0, 3.0).is_some());
         let bad = IdentityMark {
             code: "xyz1".into(),
             ..mark.clone()
