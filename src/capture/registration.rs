@@ -22,7 +22,7 @@ use crate::stats::percentile;
 pub enum RegistrationError {
     /// Too few fiducial-like blobs.
     #[error(
-        "found {found} of the 4 corner fiducials in the photo: is the whole chart in the frame and lit? Give the corners by hand with --corners"
+        "found {found} of the 4 corner fiducials in the photo: is the whole chart or job in the frame and lit?"
     )]
     FiducialsNotFound {
         /// How many were found.
@@ -30,12 +30,12 @@ pub enum RegistrationError {
     },
     /// No orientation mark next to any corner.
     #[error(
-        "found the 4 corner fiducials but no orientation mark beside any of them: is this a skincal chart? Give the corners by hand with --corners"
+        "found the 4 corner fiducials but no orientation mark beside any of them: is this a skincal chart or print job?"
     )]
     NoOrientationMark,
     /// The fiducials do not fit the chart's geometry.
     #[error(
-        "the fiducials found do not match this chart's layout (reprojection residual {residual_px:.1} px): the photo may be of another chart; check --target, or give the corners by hand with --corners"
+        "the fiducials found do not match the manifest's layout (reprojection residual {residual_px:.1} px): the photo may be of another chart or job; check the manifest given"
     )]
     LayoutMismatch {
         /// Largest fiducial residual, pixels.

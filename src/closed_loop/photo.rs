@@ -336,10 +336,18 @@ pub enum ClosedLoopError {
     },
     /// The job's marks were not found in the photo.
     #[error("the photo does not show this print job's registration marks: {0}")]
-    Registration(#[from] crate::capture::registration::RegistrationError),
+    Registration(crate::capture::registration::RegistrationError),
     /// The photo is of another job (or shows no readable code).
     #[error(transparent)]
     Identity(#[from] crate::capture::identity::IdentityError),
+}
+
+/// By hand, not `#[from]`: the message already holds the registration's,
+/// and a source would print it a second time in the error chain.
+impl From<crate::capture::registration::RegistrationError> for ClosedLoopError {
+    fn from(e: crate::capture::registration::RegistrationError) -> Self {
+        ClosedLoopError::Registration(e)
+    }
 }
 
 impl ClosedLoopError {

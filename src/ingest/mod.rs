@@ -143,7 +143,9 @@ pub fn ingest(
                 register(&lum, image.width, image.height, &manifest.fiducials).map_err(|e| {
                     IngestError::Registration {
                         photo: name.clone(),
-                        reason: e.to_string(),
+                        reason: format!(
+                            "{e} (if the marks are in the photo, give the corners by hand with --corners)"
+                        ),
                     }
                 })?
             }
