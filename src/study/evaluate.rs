@@ -96,7 +96,15 @@ pub enum EvaluateError {
         "factor analysis of the ratings failed: {0} (observations are subject × sample, \
          variables are adjective pairs)"
     )]
-    Factor(#[from] FactorError),
+    Factor(FactorError),
+}
+
+/// By hand, not `#[from]`: the message already holds the factor analysis's,
+/// and a source would print it a second time in the error chain.
+impl From<FactorError> for EvaluateError {
+    fn from(e: FactorError) -> Self {
+        EvaluateError::Factor(e)
+    }
 }
 
 fn names(list: &[String]) -> String {
