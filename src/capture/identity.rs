@@ -78,17 +78,18 @@ pub fn read_bars(
         mark.y_mm + 0.25 * mark.height_mm,
         mark.y_mm + 0.75 * mark.height_mm,
     ];
-    // The inner half of the white space left of place `i` (for i = 0, the
-    // clearance before the row, as white as a gap).
-    let white_left = |i: usize| {
-        let right = mark.place_x(i);
-        mean_over([right - 0.75 * gap, right - 0.25 * gap], rows)
-    };
+    // The inner half of the white space left of each place, and right of
+    // the last (the clearance at either end is as white as a gap).
+    let whites: Vec<Option<f32>> = (0..=BAR_PLACES)
+        .map(|i| {
+            let right = mark.place_x(i);
+            mean_over([right - 0.75 * gap, right - 0.25 * gap], rows)
+        })
+        .collect();
     std::array::from_fn(|i| {
         let x = mark.place_x(i);
         let bar = mean_over([x + 0.25 * mark.bar_mm, x + 0.75 * mark.bar_mm], rows)?;
-        let (left, right) = (white_left(i)?, white_left(i + 1)?);
-        let white = 0.5 * (left + right);
+        let white = 0.5 * (whites[i]? + whites[i + 1]?);
         (white >= MIN_WHITE).then_some(bar < DARK_SHARE * white)
     })
 }

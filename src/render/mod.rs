@@ -198,8 +198,9 @@ impl Frame {
 /// The identity code of a print job (`chart::identity`): the SHA-256 of
 /// what it prints — the calibration (by checksum) and its method, the source
 /// and its size, the original photo's record, the print's width, dpi, stack
-/// and screen, the profile — never when. Two jobs with the same code print
-/// the same plates.
+/// and screen, the profile — never when: two renders of the same inputs
+/// get the same code (16 bits: two different jobs share one with a chance
+/// of 1 in 65 536).
 pub(crate) fn job_code(
     settings: &RenderSettings,
     dpi: [u32; 2],

@@ -154,23 +154,31 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+/// The arguments that name the photo set `photo` (as `simulate
+/// print-photo` writes it): `--photo`, `--white`, `--dark`.
+fn photo_set(photo: &Path) -> Vec<String> {
+    [
+        ("--photo", "chart.tiff"),
+        ("--white", "white.tiff"),
+        ("--dark", "dark.tiff"),
+    ]
+    .into_iter()
+    .flat_map(|(flag, file)| [flag.to_string(), s(&photo.join(file))])
+    .collect()
+}
+
 /// `skincal ingest` of the photo set `photo` of `chart` with `basis` into `out`.
 fn ingest_args(chart: &Path, basis: &Path, photo: &Path, out: &Path) -> Vec<String> {
-    args(&[
+    let mut a = args(&[
         "ingest",
         "--target",
         &s(&chart.join("manifest.json")),
         "--basis",
         &s(basis),
-        "--photo",
-        &s(&photo.join("chart.tiff")),
-        "--white",
-        &s(&photo.join("white.tiff")),
-        "--dark",
-        &s(&photo.join("dark.tiff")),
-        "-o",
-        &s(out),
-    ])
+    ]);
+    a.extend(photo_set(photo));
+    a.extend(args(&["-o", &s(out)]));
+    a
 }
 
 /// The files the probe attacks, made by skincal itself beside the loader
@@ -357,21 +365,10 @@ impl ProbeSeeds {
     }
 
     fn compare(&self, job: &Path, photo: &Path, camera: &Path, out: &Path) -> Vec<String> {
-        args(&[
-            "compare",
-            "--job",
-            &s(job),
-            "--photo",
-            &s(&photo.join("chart.tiff")),
-            "--white",
-            &s(&photo.join("white.tiff")),
-            "--dark",
-            &s(&photo.join("dark.tiff")),
-            "--camera",
-            &s(camera),
-            "-o",
-            &s(out),
-        ])
+        let mut a = args(&["compare", "--job", &s(job)]);
+        a.extend(photo_set(photo));
+        a.extend(args(&["--camera", &s(camera), "-o", &s(out)]));
+        a
     }
 
     fn report(&self, fit: &Path, out: &Path) -> Vec<String> {
@@ -398,6 +395,18 @@ impl ProbeSeeds {
             assert_eq!(outcome, Outcome::Accepted, "{a:?}: {stderr}");
         }
     }
+}
+
+/// Runs a case's command on its files unchanged, which must be accepted:
+/// else its refusals would be for another reason than the change (a path
+/// the case got wrong), and the probe could not fail.
+fn control(what: &str, command: &[String]) {
+    let (outcome, stderr) = run(command);
+    assert_eq!(
+        outcome,
+        Outcome::Accepted,
+        "{what}, unchanged: {command:?}: {stderr}"
+    );
 }
 
 /// Flips `count` distinct random bits of the file at `path`.
@@ -477,6 +486,8 @@ pub fn bit_flips(seeds: &ProbeSeeds, flips: usize, seed: u64, work: &Path) -> Cl
         }),
     ];
     for (what, stage) in stages {
+        let (_, unchanged) = stage(seeds, &case_dir(work, "flip-control", 0));
+        control(what, &unchanged);
         for n in 0..flips {
             let d = case_dir(work, "flip", n);
             let (file, command) = stage(seeds, &d);
@@ -546,6 +557,7 @@ pub fn swapped_files(seeds: &ProbeSeeds, work: &Path) -> ClassTally {
         let d = case_dir(work, "swap", n);
         let copy = d.join("run");
         copy_dir(base, &copy);
+        control(what, &stage(p, &copy, &d.join("control")));
         if other.join(swapped).is_dir() {
             copy_dir(&other.join(swapped), &copy.join(swapped));
         } else {
@@ -609,6 +621,21 @@ pub fn camera_matrices(seeds: &ProbeSeeds, work: &Path) -> ClassTally {
         ("doubled", 2.0),
         ("x 1e6", 1e6),
     ];
+    let unchanged = case_dir(work, "camera-control", 0).join("camera.json");
+    std::fs::write(
+        &unchanged,
+        skincal::record_seal::sealed_json(&good).unwrap(),
+    )
+    .unwrap();
+    control(
+        "camera.json resealed",
+        &seeds.compare(
+            &seeds.job,
+            &seeds.job_photo,
+            &unchanged,
+            &unchanged.with_file_name("out"),
+        ),
+    );
     for (n, (name, scale)) in scales.iter().enumerate() {
         for resealed in [false, true] {
             let mut bad = good.clone();
@@ -651,6 +678,14 @@ pub fn numbers_that_set_work(seeds: &ProbeSeeds, work: &Path) -> ClassTally {
     let mut n = 0;
     // The job's manifest, read by compare (written beside the job's own:
     // the original it records is found as for the job).
+    let copy = seeds.job.with_file_name("probe-control.json");
+    std::fs::write(&copy, read(&seeds.job).to_string()).unwrap();
+    let out = case_dir(work, "numbers-control", 0);
+    control(
+        "a job's manifest rewritten",
+        &seeds.compare(&copy, &seeds.job_photo, &seeds.camera, &out.join("job")),
+    );
+    let _ = std::fs::remove_file(&copy);
     for pointer in ["/render/original/white_smooth_px", "/render/source_px/0"] {
         for value in &huge {
             let mut m = read(&seeds.job);
@@ -666,6 +701,13 @@ pub fn numbers_that_set_work(seeds: &ProbeSeeds, work: &Path) -> ClassTally {
         }
     }
     // The chart's manifest, read by ingest.
+    std::fs::create_dir_all(out.join("chart")).unwrap();
+    let copy = read(&seeds.chart.join("manifest.json")).to_string();
+    std::fs::write(out.join("chart/manifest.json"), copy).unwrap();
+    control(
+        "a chart's manifest rewritten alone",
+        &seeds.ingest(&out.join("chart"), &seeds.photo, &out.join("meas")),
+    );
     for pointer in ["/chart/width_px", "/chart/dpi/0", "/spec/layout/patch_mm"] {
         for value in &huge {
             let mut m = read(&seeds.chart.join("manifest.json"));
@@ -680,6 +722,13 @@ pub fn numbers_that_set_work(seeds: &ProbeSeeds, work: &Path) -> ClassTally {
         }
     }
     // The calibration's baked grid, resealed as a hand editor would.
+    let mut copy = read(&seeds.calibration);
+    crate::fuzz_support::reseal(&mut copy);
+    std::fs::write(out.join("v0001.json"), copy.to_string()).unwrap();
+    control(
+        "a calibration resealed",
+        &seeds.render(&out.join("v0001.json"), &out.join("render")),
+    );
     for pointer in ["/baked/c_m/count", "/baked/c_h/count"] {
         for value in &huge {
             let mut c = read(&seeds.calibration);
