@@ -298,6 +298,7 @@ pub fn from_fit_dir(
             .clone()
             .map(|chart_shading| super::GreyCalibration {
                 grey_balance: manifest.spec.color.grey_balance,
+                grey_offset: manifest.spec.color.grey_offset,
                 chart_shading,
             }),
         stacks: Vec::new(),

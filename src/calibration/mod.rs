@@ -48,7 +48,7 @@ pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat 
 };
 /// The schema this build writes (checksum over RFC 8785 canonical JSON); it
 /// reads every `2.x.y` and `1.x.y`.
-pub const SCHEMA_VERSION: &str = "2.3.0";
+pub const SCHEMA_VERSION: &str = "2.4.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -178,8 +178,16 @@ pub struct Calibration {
 pub struct GreyCalibration {
     /// Melanin and hemoglobin layers' grey balance, density per unit concentration.
     pub grey_balance: [f64; 2],
+    /// The chart's grey offset (neutral density added at every level;
+    /// absent when 0, and in files before schema 2.4.0).
+    #[serde(default, skip_serializing_if = "crate::calibration::is_zero_pair")]
+    pub grey_offset: [f64; 2],
     /// The chart's measured shading.
     pub chart_shading: crate::fit::grey_balance::ShadingFigures,
+}
+
+fn is_zero_pair(v: &[f64; 2]) -> bool {
+    *v == [0.0, 0.0]
 }
 
 /// The out-of-range rule stated in every file.

@@ -18,6 +18,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::color::{CmykConverter, Transfer};
 
+/// The largest grey balance either way, density per unit concentration:
+/// 1 takes out as much neutral density as a unit of pigment brings; a
+/// negative balance adds neutral density (a darker, greyer design, for a
+/// skin the pigments' own colours print lighter than).
+pub const GREY_BALANCE_LIMIT: f64 = 1.0;
+
+/// The largest grey offset (neutral density added at every level), density.
+pub const GREY_OFFSET_LIMIT: f64 = 1.0;
+
 /// One level of one layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LayerInk {
@@ -33,18 +42,31 @@ pub struct LayerInk {
 
 /// The inks of every level of a layer with pigment vector `vector`, with
 /// the grey balance `grey` (density taken out per unit concentration in
-/// every channel, 0 = none; no channel goes below zero density).
+/// every channel, 0 = none, negative = added, within ±[`GREY_BALANCE_LIMIT`];
+/// no channel goes below zero density).
 pub fn layer_inks(
     levels: &[f64],
     vector: [f64; 3],
     grey: f64,
     converter: &CmykConverter,
 ) -> Vec<LayerInk> {
+    layer_inks_offset(levels, vector, grey, 0.0, converter)
+}
+
+/// As [`layer_inks`], with `offset` of neutral density (0..=[`GREY_OFFSET_LIMIT`])
+/// added in every channel at every level: `exp(-c max(s - γ, 0) - offset)`.
+pub fn layer_inks_offset(
+    levels: &[f64],
+    vector: [f64; 3],
+    grey: f64,
+    offset: f64,
+    converter: &CmykConverter,
+) -> Vec<LayerInk> {
     let design = vector.map(|s| (s - grey).max(0.0));
     let colours: Vec<([f64; 3], [f64; 3])> = levels
         .iter()
         .map(|&c| {
-            let linear = design.map(|s| (-c * s).exp());
+            let linear = design.map(|s| (-c * s - offset).exp());
             let srgb = linear.map(|v| Transfer::Srgb.from_linear(v as f32) as f64);
             (linear, srgb)
         })

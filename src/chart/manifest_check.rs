@@ -51,10 +51,10 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
     let grey = m.spec.color.grey_balance;
     if !grey
         .iter()
-        .all(|g| g.is_finite() && (0.0..=1.0).contains(g))
+        .all(|g| g.is_finite() && g.abs() <= super::inks::GREY_BALANCE_LIMIT)
     {
         return Err(format!(
-            "spec.color.grey_balance is {grey:?}: each must be 0..=1 (density per unit concentration)"
+            "spec.color.grey_balance is {grey:?}: each must be -1..=1 (density per unit concentration)"
         ));
     }
     check_stack("stack.spec", &m.stack.spec)?;

@@ -26,7 +26,7 @@ pub use spec::ChartSpec;
 
 use crate::color::{CmykConverter, ColorError};
 use crate::pigment::PigmentBasis;
-use inks::layer_inks;
+use inks::layer_inks_offset;
 use manifest::{ChartSize, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION};
 use raster::{RasterGrid, planned_bytes, render_plates};
 use stack::StackDescription;
@@ -160,8 +160,15 @@ pub fn build_chart(
         }
     }
     let [grey_m, grey_h] = spec.color.grey_balance;
-    let melanin = layer_inks(&levels.melanin, basis.melanin, grey_m, converter);
-    let hemoglobin = layer_inks(&levels.hemoglobin, basis.hemoglobin, grey_h, converter);
+    let [offset_m, offset_h] = spec.color.grey_offset;
+    let melanin = layer_inks_offset(&levels.melanin, basis.melanin, grey_m, offset_m, converter);
+    let hemoglobin = layer_inks_offset(
+        &levels.hemoglobin,
+        basis.hemoglobin,
+        grey_h,
+        offset_h,
+        converter,
+    );
     let plates = render_plates(
         &layout,
         &melanin,

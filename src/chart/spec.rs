@@ -248,11 +248,19 @@ pub struct ColorSpec {
     #[serde(default)]
     pub intent: RenderingIntent,
     /// Grey balance of the melanin and hemoglobin layers' design colours:
-    /// neutral density taken out per unit concentration (0..=1; 0 = the
-    /// pigments' own colours, the paper's design). Chosen from measured
+    /// neutral density taken out per unit concentration (−1..=1; 0 = the
+    /// pigments' own colours, the paper's design; negative adds neutral
+    /// density, for a skin darker than the design prints). Chosen from measured
     /// charts by `skincal grey-balance` (see `chart::inks`).
     #[serde(default, skip_serializing_if = "is_zero_pair")]
     pub grey_balance: [f64; 2],
+    /// Neutral density added to each layer's design colour at every level,
+    /// its white included (0..=1, [`super::inks::GREY_OFFSET_LIMIT`]; 0 =
+    /// none): for a skin darker along the grey axis than the printer's
+    /// white, which no balance can reach (a balance scales with the level).
+    /// Chosen by `skincal grey-balance --chart` (see `chart::inks`).
+    #[serde(default, skip_serializing_if = "is_zero_pair")]
+    pub grey_offset: [f64; 2],
 }
 
 fn is_zero_pair(v: &[f64; 2]) -> bool {
@@ -405,11 +413,22 @@ impl ChartSpec {
             .color
             .grey_balance
             .iter()
-            .any(|g| !(g.is_finite() && (0.0..=1.0).contains(g)))
+            .any(|g| !(g.is_finite() && g.abs() <= super::inks::GREY_BALANCE_LIMIT))
         {
             return bad(format!(
-                "color.grey_balance {:?} is invalid: each must be 0..=1 (density per unit concentration)",
+                "color.grey_balance {:?} is invalid: each must be -1..=1 (density per unit concentration)",
                 self.color.grey_balance
+            ));
+        }
+        if self
+            .color
+            .grey_offset
+            .iter()
+            .any(|o| !(o.is_finite() && (0.0..=super::inks::GREY_OFFSET_LIMIT).contains(o)))
+        {
+            return bad(format!(
+                "color.grey_offset {:?} is invalid: each must be 0..=1 (density)",
+                self.color.grey_offset
             ));
         }
         self.halftone.check().or_else(bad)?;

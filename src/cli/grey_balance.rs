@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 use skincal::fit::grey_balance::{
     GREY_BALANCE_FORMAT, GREY_BALANCE_SCHEMA_VERSION, GreyBalanceFile, fit_grey_balance,
-    printer_white,
+    printer_white, refine_grey_balance,
 };
 use skincal::fit::grey_chart::read_grey_chart;
 use skincal::io::{Custody, write_atomic};
@@ -26,14 +26,28 @@ use super::progress::Ui;
 /// balance, level by level; the balance written is the one that brings k
 /// nearest zero. Print the calibration chart with
 /// `skincal target --grey-balance-from grey-balance.json`.
+///
+/// The small charts' single-layer patches miss the skin's higher levels and
+/// both layers inked at once, so the balance they give still prints darker
+/// than the skin. Close the loop where the skin lies: print a chart at the
+/// skin's levels with that balance (`target --levels-from SKIN
+/// --grey-balance-from grey-balance.json`), measure it, and give it with
+/// `--chart`; the balance is then refined on all its patches.
+/// Give two or more such charts at different balances to measure the
+/// balance's effect on them too.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Example:\n  skincal target --basis basis.json --spec small.toml --grey-balance 0,0 -o grey-a\n  skincal target --basis basis.json --spec small.toml --grey-balance 0.3,0.3 -o grey-b\n  (print, photograph and ingest both into meas-a and meas-b)\n  skincal grey-balance meas-a meas-b -o grey-balance.json\n  skincal target --basis basis.json --grey-balance-from grey-balance.json -o chart"
+    after_help = "Example:\n  skincal target --basis basis.json --spec small.toml --grey-balance 0,0 -o grey-a\n  skincal target --basis basis.json --spec small.toml --grey-balance 0.3,0.3 -o grey-b\n  (print, photograph and ingest both into meas-a and meas-b)\n  skincal grey-balance meas-a meas-b -o grey-balance.json\n  skincal target --basis basis.json --spec small.toml --levels-from skin.tiff --grey-balance-from grey-balance.json -o first\n  (print, photograph and ingest it into first-meas)\n  skincal grey-balance meas-a meas-b --chart first-meas -o grey-balance-2.json\n  skincal target --basis basis.json --levels-from skin.tiff --grey-balance-from grey-balance-2.json -o chart"
 )]
 pub struct GreyBalanceArgs {
     /// Measurement directories (measurements.parquet and ingest.json), two or more.
     #[arg(value_name = "MEAS_DIR", num_args = 2.., required = true)]
     pub measurements: Vec<PathBuf>,
+    /// A measurement directory of a chart printed at the skin's levels
+    /// (`target --levels-from`) on which to refine the balance; repeat for
+    /// several (at different balances, they measure its effect).
+    #[arg(long = "chart", value_name = "MEAS_DIR")]
+    pub charts: Vec<PathBuf>,
     /// Use this measurement table although it differs from what `skincal
     /// ingest` recorded of it in ingest.json (a table you changed on
     /// purpose); it is recorded in grey-balance.json's `accepted_modified`.
@@ -56,23 +70,46 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
         charts.push(chart);
         records.push(record);
     }
+    let mut skin_charts = Vec::new();
+    let mut skin_records = Vec::new();
+    for dir in &args.charts {
+        ui.step(&format!("reading {}", dir.display()));
+        let (chart, record) = read_grey_chart(dir, &mut custody)?;
+        skin_charts.push(chart);
+        skin_records.push(record);
+    }
     custody.finish()?;
     for w in &custody.warnings {
         ui.warn(w);
     }
-    let [melanin, hemoglobin] =
-        fit_grey_balance(&charts).map_err(|e| Failure::user(anyhow::anyhow!(e)))?;
+    let user = |e: String| Failure::user(anyhow::anyhow!(e));
+    let [melanin, hemoglobin] = fit_grey_balance(&charts).map_err(user)?;
+    let mut balance = [melanin.grey_balance, hemoglobin.grey_balance];
+    let mut offset = [0.0; 2];
+    let refined = if skin_charts.is_empty() {
+        None
+    } else {
+        let (refined, mut record) =
+            refine_grey_balance(&[melanin.clone(), hemoglobin.clone()], &skin_charts)
+                .map_err(user)?;
+        record.charts = skin_records;
+        balance = refined;
+        offset[1] = record.grey_offset;
+        Some(record)
+    };
     let file = GreyBalanceFile {
         format: GREY_BALANCE_FORMAT.into(),
         schema_version: GREY_BALANCE_SCHEMA_VERSION.into(),
         created: skincal::io::utc_timestamp(),
         producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
-        grey_balance: [melanin.grey_balance, hemoglobin.grey_balance],
+        grey_balance: balance,
+        grey_offset: offset,
         white: printer_white(&charts),
         melanin,
         hemoglobin,
         charts: records,
         accepted_modified: custody.accepted,
+        refined,
     };
     write_atomic(&args.output, file.to_json().as_bytes())?;
     ui.clear();
@@ -87,6 +124,33 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
                 .collect::<Vec<_>>()
                 .join(" / "),
             l.rms_shading_predicted
+        ));
+    }
+    if let Some(r) = &file.refined {
+        let measured: Vec<String> = r
+            .measured_mean
+            .iter()
+            .zip(&r.measured_rms)
+            .map(|(m, q)| format!("{m:+.3} (RMS {q:.3})"))
+            .collect();
+        ui.say(&format!(
+            "refined on {} patch(es) at the skin's levels: melanin {:.3}, hemoglobin {:.3} (from {:.3}, {:.3}), hemoglobin grey offset {:.3}; their shading {} measured, {:+.3} (RMS {:.3}) predicted at the refined balance; slope per level {:.2}, {:.2} ({})",
+            r.patches,
+            file.grey_balance[0],
+            file.grey_balance[1],
+            r.single_layer_balance[0],
+            r.single_layer_balance[1],
+            r.grey_offset,
+            measured.join(" / "),
+            r.predicted_mean,
+            r.predicted_rms,
+            r.slope_per_level[0],
+            r.slope_per_level[1],
+            if r.slope_measured {
+                "its scale measured on the charts"
+            } else {
+                "from the grey charts"
+            }
         ));
     }
     if let Some(w) = file.white {

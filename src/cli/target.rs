@@ -61,8 +61,8 @@ pub struct TargetArgs {
     pub no_scramble: bool,
 
     /// Grey balance of the melanin and hemoglobin layers' design colours,
-    /// GM,GH: neutral density taken out per unit concentration (0..1;
-    /// overrides the spec's `color.grey_balance`).
+    /// GM,GH: neutral density taken out per unit concentration (-1..1,
+    /// negative adds it; overrides the spec's `color.grey_balance`).
     #[arg(long, value_name = "GM,GH", value_parser = parse_grey_balance, conflicts_with = "grey_balance_from")]
     pub grey_balance: Option<[f64; 2]>,
 
@@ -243,6 +243,7 @@ fn apply_overrides(
     if let Some(path) = &args.grey_balance_from {
         let file = skincal::fit::grey_balance::GreyBalanceFile::read(path)?;
         spec.color.grey_balance = file.grey_balance;
+        spec.color.grey_offset = file.grey_offset;
         if let (Some(from), Some(w)) = (spec.levels.from_image.as_mut(), file.white) {
             from.printer_white = Some([w[0], w[1]]);
         }
@@ -324,9 +325,15 @@ fn parse_grey_balance(s: &str) -> Result<[f64; 2], String> {
         .collect::<Result<_, _>>()
         .map_err(|_| format!("{s:?} is not a grey balance: give GM,GH, e.g. 0.18,0.2"))?;
     match v[..] {
-        [m, h] if [m, h].iter().all(|g| (0.0..=1.0).contains(g)) => Ok([m, h]),
+        [m, h]
+            if [m, h]
+                .iter()
+                .all(|g| g.abs() <= skincal::chart::inks::GREY_BALANCE_LIMIT) =>
+        {
+            Ok([m, h])
+        }
         _ => Err(format!(
-            "{s:?} is not a grey balance: give two numbers GM,GH in 0..1, e.g. 0.18,0.2"
+            "{s:?} is not a grey balance: give two numbers GM,GH in -1..1, e.g. 0.18,0.2"
         )),
     }
 }

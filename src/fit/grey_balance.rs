@@ -12,8 +12,29 @@
 //! index 5: 0.163, 0.035, −0.107 at γ = 0, 0.15, 0.30), so each level gets
 //! a straight line `k_i(γ) = α_i + β_i γ` by least squares, and the layer's
 //! `γ` is the one that minimises `Σ k_i(γ)²`, `γ = −Σ α_i β_i / Σ β_i²`
-//! (clamped to 0..=1). Hand-written: a two-parameter least-squares line
+//! (clamped to −1..=1, [`GREY_BALANCE_LIMIT`]). Hand-written: a two-parameter least-squares line
 //! per level, smaller than any crate's set-up.
+//!
+//! Where the skin lies ([`refine_grey_balance`]): the single-layer patches
+//! of the small charts miss two things the calibration chart has — levels
+//! beyond theirs (a skin's melanin reaches 2.6 above the printer's white,
+//! the grey charts stop at 0.9) and both layers inked at once. Measured on
+//! the demo's skin, the chart printed at the single-layer balance carried a
+//! mean `k` of +0.185 (its mockup 3.7 L* darker than the skin). So a chart
+//! printed at the skin's levels with that balance is measured, and the
+//! balance is refined on all its patches: each patch's `k` is taken as
+//! linear in both layers' balance, `k(γ) = k₀ + b_m c_m (γ_m − γ_m₀) +
+//! b_h c_h (γ_h − γ_h₀) − b_h (o − o₀)`, with `c` the patch's design levels,
+//! `b` the slope per unit level of the grey charts' lines (`β_i ≈ b c_i`,
+//! least squares through the origin) and `o` a grey offset of the
+//! hemoglobin layer: neutral density added at every level, for a skin
+//! darker along the grey axis than the printer's white, which a balance
+//! cannot reach (it scales with the level; a unit of neutral design density
+//! moves `k` by `−b`). `(γ_m, γ_h, o)` minimises `Σ k²` within the limits
+//! (±1 for `γ`, 0..1 for `o`): a 3 × 3 least squares with box constraints,
+//! solved exactly by trying every set of active bounds. With two or more such charts at different balances the
+//! slopes' scale is measured on them instead (a secant), since the grey
+//! charts' slope, extrapolated to the skin's levels, is only an estimate.
 
 use serde::{Deserialize, Serialize};
 
@@ -22,7 +43,7 @@ use crate::format::{FileFormat, FormatError};
 /// The format name of `grey-balance.json`.
 pub const GREY_BALANCE_FORMAT: &str = "skincal.grey-balance";
 /// Version of its schema.
-pub const GREY_BALANCE_SCHEMA_VERSION: &str = "1.1.0";
+pub const GREY_BALANCE_SCHEMA_VERSION: &str = "1.2.0";
 /// `grey-balance.json`'s format.
 pub const GREY_BALANCE: FileFormat = FileFormat {
     name: GREY_BALANCE_FORMAT,
@@ -65,11 +86,17 @@ pub fn printer_white(charts: &[GreyChart]) -> Option<[f64; 3]> {
     }))
 }
 
+fn is_zero_pair(v: &[f64; 2]) -> bool {
+    *v == [0.0, 0.0]
+}
+
 /// One measured chart.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GreyChart {
     /// The chart's design grey balance (melanin, hemoglobin).
     pub grey_balance: [f64; 2],
+    /// Its design grey offset (melanin, hemoglobin), density.
+    pub grey_offset: [f64; 2],
     /// Its levels (melanin, hemoglobin), design density units.
     pub levels: [Vec<f64>; 2],
     pub patches: Vec<GreyPatch>,
@@ -88,6 +115,37 @@ pub struct LayerGreyFit {
     pub rms_shading_predicted: f64,
     /// Mean slope `dk/dγ` over the levels (how strongly the balance acts).
     pub mean_slope: f64,
+    /// The slope per unit design level, `b` in `dk/dγ ≈ b c` (least squares
+    /// through the origin over the levels; absent before schema 1.2.0).
+    #[serde(default)]
+    pub slope_per_level: f64,
+}
+
+/// The balance refined on charts printed at the skin's levels (see the
+/// module documentation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GreyRefinement {
+    /// The balance of the single-layer patches alone (what the charts
+    /// refined on were printed with, when they were made from it).
+    pub single_layer_balance: [f64; 2],
+    /// `b_m`, `b_h`: `dk/dγ` per unit design level used, density units.
+    pub slope_per_level: [f64; 2],
+    /// The hemoglobin layer's grey offset chosen, density (0 when the
+    /// balances alone null the shading).
+    pub grey_offset: f64,
+    /// Whether that slope's scale was measured on the charts (two or more
+    /// balances among them) rather than taken from the grey charts.
+    pub slope_measured: bool,
+    /// The charts it was refined on, with the balance each was printed at.
+    pub charts: Vec<GreyChartRecord>,
+    /// Their unflagged patches used.
+    pub patches: usize,
+    /// Mean and RMS `k` of those patches as measured on each chart.
+    pub measured_mean: Vec<f64>,
+    pub measured_rms: Vec<f64>,
+    /// Mean and RMS `k` predicted at the refined balance (pooled).
+    pub predicted_mean: f64,
+    pub predicted_rms: f64,
 }
 
 /// `grey-balance.json`: the fitted balance and what it was fitted from.
@@ -99,6 +157,11 @@ pub struct GreyBalanceFile {
     pub producer: String,
     /// Melanin and hemoglobin: give to `skincal target --grey-balance-from`.
     pub grey_balance: [f64; 2],
+    /// Neutral density added to each layer's design at every level
+    /// (`chart::spec::ColorSpec::grey_offset`), set by the refinement
+    /// (absent when 0; schema 1.2.0).
+    #[serde(default, skip_serializing_if = "is_zero_pair")]
+    pub grey_offset: [f64; 2],
     /// The printer's unprinted white (the charts' blank patch, median over
     /// them) in the basis the charts were read with: `c_m`, `c_h`, `k`.
     /// A skin's concentrations count from its own origin, a chart's design
@@ -114,6 +177,86 @@ pub struct GreyBalanceFile {
     /// schema 1.1.0).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub accepted_modified: Vec<crate::io::AcceptedModified>,
+    /// The refinement on charts at the skin's levels (`--chart`), whose
+    /// balance `grey_balance` then is (absent without; schema 1.2.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refined: Option<GreyRefinement>,
+}
+
+pub use crate::chart::inks::GREY_BALANCE_LIMIT;
+
+/// The minimum of `θᵀ N θ + 2 vᵀ θ` (the normal equations `N θ = −v` of a
+/// least squares) with each `θ_i` within `bounds[i]`: for every choice of
+/// which variables sit on which bound (3ⁿ, 27 for three), the others solved
+/// freely; the best of the choices inside the box is the exact minimum of
+/// this convex problem. `None` when no choice has a solvable free system
+/// (the regressors do not vary). Hand-written: three variables, smaller
+/// than a quadratic-programming crate's set-up.
+fn box_least_squares<const N: usize>(
+    normal: &[[f64; N]; N],
+    v: &[f64; N],
+    bounds: &[[f64; 2]; N],
+) -> Option<[f64; N]> {
+    let cost = |t: &[f64; N]| -> f64 {
+        (0..N)
+            .map(|i| t[i] * (2.0 * v[i] + (0..N).map(|j| normal[i][j] * t[j]).sum::<f64>()))
+            .sum()
+    };
+    let scale = (0..N).map(|i| normal[i][i]).fold(0.0, f64::max);
+    if free_systems_singular(normal, scale) {
+        return None;
+    }
+    let mut best: Option<([f64; N], f64)> = None;
+    for pattern in 0..3usize.pow(N as u32) {
+        // Digit i of the pattern: 0 free, 1 on the lower bound, 2 on the upper.
+        let state: [usize; N] = std::array::from_fn(|i| pattern / 3usize.pow(i as u32) % 3);
+        let mut t = [0.0; N];
+        let free: Vec<usize> = (0..N).filter(|&i| state[i] == 0).collect();
+        for i in 0..N {
+            if state[i] > 0 {
+                t[i] = bounds[i][state[i] - 1];
+            }
+        }
+        if !free.is_empty() {
+            let m = free.len();
+            let a = nalgebra::DMatrix::from_fn(m, m, |r, c| normal[free[r]][free[c]]);
+            let rhs = nalgebra::DVector::from_fn(m, |r, _| {
+                let i = free[r];
+                -v[i]
+                    - (0..N)
+                        .filter(|j| state[*j] > 0)
+                        .map(|j| normal[i][j] * t[j])
+                        .sum::<f64>()
+            });
+            if a.determinant().abs() <= 1e-12 * scale.powi(m as i32).max(1e-300) {
+                continue;
+            }
+            let Some(x) = a.lu().solve(&rhs) else {
+                continue;
+            };
+            for (r, &i) in free.iter().enumerate() {
+                t[i] = x[r];
+            }
+            if free
+                .iter()
+                .any(|&i| !(bounds[i][0] - 1e-12..=bounds[i][1] + 1e-12).contains(&t[i]))
+            {
+                continue;
+            }
+        }
+        let c = cost(&t);
+        if best.is_none_or(|(_, b)| c < b) {
+            best = Some((t, c));
+        }
+    }
+    best.map(|(t, _)| t)
+}
+
+/// True when the full normal matrix is singular (its regressors do not
+/// vary independently): then the problem has no single answer.
+fn free_systems_singular<const N: usize>(normal: &[[f64; N]; N], scale: f64) -> bool {
+    let a = nalgebra::DMatrix::from_fn(N, N, |r, c| normal[r][c]);
+    a.determinant().abs() <= 1e-12 * scale.powi(N as i32).max(1e-300)
 }
 
 /// One input chart of a grey-balance fit.
@@ -192,7 +335,7 @@ pub fn fit_grey_balance(charts: &[GreyChart]) -> Result<[LayerGreyFit; 2], Strin
             .iter()
             .fold((0.0, 0.0), |(n, d), (a, b)| (n + a * b, d + b * b));
         let gamma = if den > 0.0 {
-            (-num / den).clamp(0.0, 1.0)
+            (-num / den).clamp(-GREY_BALANCE_LIMIT, GREY_BALANCE_LIMIT)
         } else {
             0.0
         };
@@ -202,15 +345,154 @@ pub fn fit_grey_balance(charts: &[GreyChart]) -> Result<[LayerGreyFit; 2], Strin
             .sum::<f64>()
             / lines.len() as f64)
             .sqrt();
+        // β_i ≈ b c_i through the origin, over the levels with a line.
+        let (num, den) = points
+            .iter()
+            .zip(levels)
+            .filter_map(|(pts, &c)| line(pts).map(|(_, b)| (b * c, c * c)))
+            .fold((0.0, 0.0), |(n, d), (bc, cc)| (n + bc, d + cc));
         Ok(LayerGreyFit {
             grey_balance: gamma,
             levels_used: lines.len(),
             rms_shading_measured: measured,
             rms_shading_predicted: predicted,
             mean_slope: lines.iter().map(|l| l.1).sum::<f64>() / lines.len() as f64,
+            slope_per_level: if den > 0.0 { num / den } else { 0.0 },
         })
     };
     Ok([fit(0)?, fit(1)?])
+}
+
+/// Refines the balance on `charts` measured at the skin's levels (see the
+/// module documentation), from the grey charts' fits `single` (their
+/// balance and slope per level). Returns the refined balance (each layer
+/// within ±[`GREY_BALANCE_LIMIT`]) and the record of the refinement, `charts` left for
+/// the caller to fill in. Errors say what to print: no usable patch, a
+/// chart whose levels do not move the shading (all at 0).
+pub fn refine_grey_balance(
+    single: &[LayerGreyFit; 2],
+    charts: &[GreyChart],
+) -> Result<([f64; 2], GreyRefinement), String> {
+    // Per patch: design levels (c_m, c_h), printed balance, measured k,
+    // printed hemoglobin offset.
+    let mut rows: Vec<([f64; 2], [f64; 2], f64, f64)> = Vec::new();
+    let mut measured_mean = Vec::new();
+    let mut measured_rms = Vec::new();
+    for (n, chart) in charts.iter().enumerate() {
+        if chart.grey_offset[0] != 0.0 {
+            return Err(format!(
+                "chart {} (--chart) has a melanin grey offset: the refinement sets only the hemoglobin layer's",
+                n + 1
+            ));
+        }
+        let used: Vec<_> = chart
+            .patches
+            .iter()
+            .filter(|p| !p.flagged && p.shading.is_finite())
+            .filter_map(|p| {
+                let c_m = *chart.levels[0].get(p.melanin_index)?;
+                let c_h = *chart.levels[1].get(p.hemoglobin_index)?;
+                Some((
+                    [c_m, c_h],
+                    chart.grey_balance,
+                    p.shading,
+                    chart.grey_offset[1],
+                ))
+            })
+            .collect();
+        if used.is_empty() {
+            return Err(format!(
+                "chart {} (--chart) has no unflagged patch with a shading reading: look at its ingest overlay",
+                n + 1
+            ));
+        }
+        let k: Vec<f64> = used.iter().map(|r| r.2).collect();
+        measured_mean.push(k.iter().sum::<f64>() / k.len() as f64);
+        measured_rms.push((k.iter().map(|v| v * v).sum::<f64>() / k.len() as f64).sqrt());
+        rows.extend(used);
+    }
+    let mut slope = [single[0].slope_per_level, single[1].slope_per_level];
+    // Two or more balances among the charts: the slopes' common scale from
+    // them (least squares of k's change against the predicted change over
+    // the patches the charts share by design).
+    let balances: Vec<[f64; 2]> = charts.iter().map(|c| c.grey_balance).collect();
+    let distinct = balances
+        .iter()
+        .any(|b| (b[0] - balances[0][0]).abs() + (b[1] - balances[0][1]).abs() > 1e-9);
+    let mut slope_measured = false;
+    if distinct {
+        let mut by_design: std::collections::BTreeMap<[u64; 2], Vec<usize>> = Default::default();
+        for (i, r) in rows.iter().enumerate() {
+            by_design.entry(r.0.map(f64::to_bits)).or_default().push(i);
+        }
+        let (mut num, mut den) = (0.0, 0.0);
+        for same in by_design.values() {
+            for (a, &i) in same.iter().enumerate() {
+                for &j in &same[a + 1..] {
+                    let (ri, rj) = (&rows[i], &rows[j]);
+                    let predicted = slope[0] * ri.0[0] * (rj.1[0] - ri.1[0])
+                        + slope[1] * ri.0[1] * (rj.1[1] - ri.1[1])
+                        - slope[1] * (rj.3 - ri.3);
+                    num += predicted * (rj.2 - ri.2);
+                    den += predicted * predicted;
+                }
+            }
+        }
+        if den > 1e-12 && num / den > 0.0 {
+            slope = slope.map(|b| b * num / den);
+            slope_measured = true;
+        }
+    }
+    // r = y + x·θ with x = (b_m c_m, b_h c_h, −b_h), θ = (γ_m, γ_h, o) and
+    // y = k − x·θ₀: the normal equations N θ = −v.
+    let regressors = |c: &[f64; 2]| [slope[0] * c[0], slope[1] * c[1], -slope[1]];
+    let mut normal = [[0.0; 3]; 3];
+    let mut v = [0.0; 3];
+    for (c, g, k, o) in &rows {
+        let x = regressors(c);
+        let y = k - x[0] * g[0] - x[1] * g[1] - x[2] * o;
+        for i in 0..3 {
+            v[i] += x[i] * y;
+            for j in 0..3 {
+                normal[i][j] += x[i] * x[j];
+            }
+        }
+    }
+    let bounds = [
+        [-GREY_BALANCE_LIMIT, GREY_BALANCE_LIMIT],
+        [-GREY_BALANCE_LIMIT, GREY_BALANCE_LIMIT],
+        [0.0, crate::chart::inks::GREY_OFFSET_LIMIT],
+    ];
+    let Some(theta) = box_least_squares(&normal, &v, &bounds) else {
+        return Err(
+            "the charts given with --chart do not tell the layers' balance apart (their levels do not vary, or the grey charts' slopes are 0): print them with `target --levels-from`"
+                .into(),
+        );
+    };
+    let gamma = [theta[0], theta[1]];
+    let predicted: Vec<f64> = rows
+        .iter()
+        .map(|(c, g, k, o)| {
+            let x = regressors(c);
+            k + x[0] * (theta[0] - g[0]) + x[1] * (theta[1] - g[1]) + x[2] * (theta[2] - o)
+        })
+        .collect();
+    let n = predicted.len() as f64;
+    Ok((
+        gamma,
+        GreyRefinement {
+            single_layer_balance: [single[0].grey_balance, single[1].grey_balance],
+            slope_per_level: slope,
+            grey_offset: theta[2],
+            slope_measured,
+            charts: Vec::new(),
+            patches: rows.len(),
+            measured_mean,
+            measured_rms,
+            predicted_mean: predicted.iter().sum::<f64>() / n,
+            predicted_rms: (predicted.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
+        },
+    ))
 }
 
 /// The least-squares line `k = α + β γ` through `(γ, k)` points, when they
@@ -293,6 +575,7 @@ mod tests {
         }
         GreyChart {
             grey_balance: gamma,
+            grey_offset: [0.0; 2],
             levels: [levels.clone(), levels],
             patches,
         }
@@ -321,6 +604,153 @@ mod tests {
         other.levels[0][3] = 0.7;
         let e = fit_grey_balance(&[chart([0.0, 0.0], g0), other]).unwrap_err();
         assert!(e.contains("other melanin levels"), "{e}");
+    }
+
+    /// A chart at the skin's levels whose every patch measures
+    /// `k = c_m (0.3 + s b γ_m) + c_h (0.2 + s b γ_h)` with `b = −1.5`:
+    /// nulled at `γ = (0.2, 0.1333…)` whatever the scale `s`.
+    fn skin_chart(gamma: [f64; 2], scale: f64) -> GreyChart {
+        skin_chart_with(gamma, scale, [0.3, 0.2])
+    }
+
+    /// As [`skin_chart`] with `k = c_m (k0_m + s b γ_m) + c_h (k0_h + s b γ_h)`.
+    fn skin_chart_with(gamma: [f64; 2], scale: f64, k0: [f64; 2]) -> GreyChart {
+        let levels = vec![0.0, 0.5, 1.0, 1.5];
+        let b = -1.5 * scale;
+        let mut patches = Vec::new();
+        for m in 0..4 {
+            for h in 0..4 {
+                patches.push(GreyPatch {
+                    melanin_index: m,
+                    hemoglobin_index: h,
+                    shading: levels[m] * (k0[0] + b * gamma[0])
+                        + levels[h] * (k0[1] + b * gamma[1]),
+                    pigments: [levels[m], levels[h]],
+                    flagged: false,
+                });
+            }
+        }
+        GreyChart {
+            grey_balance: gamma,
+            grey_offset: [0.0; 2],
+            levels: [levels.clone(), levels],
+            patches,
+        }
+    }
+
+    fn single_fits(slope: f64) -> [LayerGreyFit; 2] {
+        let fit = LayerGreyFit {
+            grey_balance: 0.1,
+            levels_used: 3,
+            rms_shading_measured: vec![0.1],
+            rms_shading_predicted: 0.0,
+            mean_slope: slope,
+            slope_per_level: slope,
+        };
+        [fit.clone(), fit]
+    }
+
+    #[test]
+    fn the_refinement_nulls_the_shading_of_a_chart_at_the_skins_levels() {
+        let want = [0.2, 0.2 / 1.5];
+        // The grey charts' slope right: one chart is enough.
+        let (g, r) =
+            refine_grey_balance(&single_fits(-1.5), &[skin_chart([0.1, 0.1], 1.0)]).unwrap();
+        for k in 0..2 {
+            assert!((g[k] - want[k]).abs() < 1e-9, "{g:?}");
+        }
+        assert!(r.predicted_rms < 1e-9 && r.measured_rms[0] > 0.1 && !r.slope_measured);
+        assert_eq!(r.patches, 16);
+        // The grey charts' slope 25 % too steep (the chart's is −1.2, its
+        // null at 0.3 / 1.2, 0.2 / 1.2): one chart falls short of the balance…
+        let want = [0.25, 0.2 / 1.2];
+        let (g, _) =
+            refine_grey_balance(&single_fits(-1.5), &[skin_chart([0.1, 0.1], 0.8)]).unwrap();
+        assert!(g[0] < want[0] - 0.01 && g[0] > 0.1, "{g:?}");
+        // …two at different balances measure the scale and hit it.
+        let two = [skin_chart([0.1, 0.1], 0.8), skin_chart([0.15, 0.12], 0.8)];
+        let (g, r) = refine_grey_balance(&single_fits(-1.5), &two).unwrap();
+        assert!(r.slope_measured);
+        for k in 0..2 {
+            assert!((g[k] - want[k]).abs() < 1e-9, "{g:?}");
+        }
+        assert!((r.slope_per_level[0] + 1.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_balance_beyond_the_limit_ends_on_the_boxs_best_edge() {
+        // The hemoglobin layer would need γ_h = −2 / 1.5 = −1.33.
+        let chart = skin_chart_with([0.1, 0.1], 1.0, [0.3, -2.0]);
+        let (g, r) = refine_grey_balance(&single_fits(-1.5), &[chart.clone()]).unwrap();
+        assert_eq!(g[1], -GREY_BALANCE_LIMIT);
+        // The offset takes up part of what the balance cannot.
+        assert!(r.grey_offset > 0.0, "{r:?}");
+        // No point of the box does better (a 41 × 41 × 21 grid).
+        let rms = |gamma: [f64; 2], offset: f64| {
+            let k: Vec<f64> = chart
+                .patches
+                .iter()
+                .map(|p| {
+                    let c = [
+                        chart.levels[0][p.melanin_index],
+                        chart.levels[1][p.hemoglobin_index],
+                    ];
+                    p.shading - 1.5 * c[0] * (gamma[0] - 0.1) - 1.5 * c[1] * (gamma[1] - 0.1)
+                        + 1.5 * offset
+                })
+                .collect();
+            (k.iter().map(|v| v * v).sum::<f64>() / k.len() as f64).sqrt()
+        };
+        assert!((rms(g, r.grey_offset) - r.predicted_rms).abs() < 1e-12);
+        for i in 0..=40 {
+            for j in 0..=40 {
+                for o in 0..=20 {
+                    let p = [i as f64 / 20.0 - 1.0, j as f64 / 20.0 - 1.0];
+                    let o = o as f64 / 20.0;
+                    assert!(
+                        rms(p, o) >= r.predicted_rms - 1e-12,
+                        "{p:?} {o} beats {g:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_skin_darker_than_the_white_gets_a_grey_offset() {
+        // k = −0.3 + c_m (0.3 − 1.5 γ_m) + c_h (0.2 − 1.5 γ_h) + 1.5 o: the
+        // balances null the slopes, the offset o = 0.2 the intercept.
+        let mut chart = skin_chart([0.1, 0.1], 1.0);
+        chart.patches.iter_mut().for_each(|p| p.shading -= 0.3);
+        let (g, r) = refine_grey_balance(&single_fits(-1.5), &[chart]).unwrap();
+        assert!(
+            (g[0] - 0.2).abs() < 1e-9 && (g[1] - 0.2 / 1.5).abs() < 1e-9,
+            "{g:?}"
+        );
+        assert!(
+            (r.grey_offset - 0.2).abs() < 1e-9 && r.predicted_rms < 1e-9,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn a_refinement_without_levels_or_readings_is_refused() {
+        let mut flat = skin_chart([0.1, 0.1], 1.0);
+        flat.levels = [vec![0.0; 4], vec![0.0; 4]];
+        let e = refine_grey_balance(&single_fits(-1.5), &[flat]).unwrap_err();
+        assert!(e.contains("--levels-from"), "{e}");
+        let mut dark = skin_chart([0.1, 0.1], 1.0);
+        dark.patches.iter_mut().for_each(|p| p.flagged = true);
+        let e = refine_grey_balance(&single_fits(-1.5), &[dark]).unwrap_err();
+        assert!(e.contains("no unflagged patch"), "{e}");
+    }
+
+    #[test]
+    fn the_slope_per_level_is_fitted_through_the_origin() {
+        let g0 = [0.18, 0.22];
+        let [m, _] = fit_grey_balance(&[chart([0.0, 0.0], g0), chart([0.3, 0.3], g0)]).unwrap();
+        // k = 0.4 c (1 − γ / 0.18): dk/dγ = −0.4 c / 0.18.
+        assert!((m.slope_per_level + 0.4 / 0.18).abs() < 1e-9, "{m:?}");
     }
 
     #[test]

@@ -88,6 +88,7 @@ pub fn read_grey_chart(
     Ok((
         GreyChart {
             grey_balance,
+            grey_offset: manifest.spec.color.grey_offset,
             levels: [
                 manifest.melanin_levels.clone(),
                 manifest.hemoglobin_levels.clone(),

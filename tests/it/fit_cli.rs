@@ -309,6 +309,17 @@ fn grey_balance_refuses_charts_that_cannot_fit_it() {
     let o = skincal(&["grey-balance", path(&meas), "-o", path(&out)]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(!out.exists());
+    // A chart to refine on that is no measurement directory.
+    let o = skincal(&[
+        "grey-balance",
+        path(&meas),
+        path(&meas),
+        "--chart",
+        path(&empty),
+        "-o",
+        path(&out),
+    ]);
+    common::assert_user_error(&o, "ingest.json", &out);
     // The fit reports the chart's shading (the default chart, no balance).
     let fit = dir.path().join("fit");
     let o = skincal(&["fit", path(&meas), "--methods", "lut", "-o", path(&fit)]);
