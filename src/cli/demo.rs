@@ -70,8 +70,9 @@ pub struct DemoArgs {
     pub spectrum: Option<std::path::PathBuf>,
 
     /// The closed-loop benchmark: the whole demo for 3 seeds x the 6 skin
-    /// tones (DIR/SEED-TONE/), one table of the closed loop's figures
-    /// (about 20 minutes on 2 cores).
+    /// tones (DIR/SEED-TONE/) and for three measured ISSA spectra (light,
+    /// tan, dark; DIR/2026-issa-…/), one table of the closed loop's figures
+    /// with the metric's floor (about 22 minutes on 2 cores).
     #[arg(long, conflicts_with = "fast")]
     pub benchmark: bool,
 
@@ -90,29 +91,64 @@ pub struct DemoArgs {
 /// The seeds of `demo --benchmark`.
 const BENCHMARK_SEEDS: [u64; 3] = [2026, 7, 11];
 
+/// The measured skins of `demo --benchmark` (ISSA spectra, one light, one
+/// tan, one dark; `examples/spectra/`), run at the first seed: name and CSV.
+const BENCHMARK_SPECTRA: [(&str, &str); 3] = [
+    (
+        "issa-light-2943",
+        include_str!("../../examples/spectra/issa-light-2943.csv"),
+    ),
+    (
+        "issa-tan-2460",
+        include_str!("../../examples/spectra/issa-tan-2460.csv"),
+    ),
+    (
+        "issa-dark-416",
+        include_str!("../../examples/spectra/issa-dark-416.csv"),
+    ),
+];
+
 /// Runs `skincal demo --benchmark`: the demo per seed and tone, quietly,
 /// and one row of figures each, then the medians.
 fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     use super::simulate::Tone;
     ui.say("closed-loop benchmark: the calibrated two-layer mockup (and the conventional print through its ICC profile) against the skin; map RMSE % of range / r, S-CIELAB CIEDE2000 mean / p95");
-    ui.say("seed  tone         | mockup: melanin      hemoglobin     ΔE00 mean  p95 | conventional: melanin  hemoglobin    ΔE00 mean  p95 | time");
-    let mut rows: Vec<[f64; 8]> = Vec::new();
+    ui.say("seed  skin            | mockup: melanin      hemoglobin     ΔE00 mean  p95 | conventional: melanin  hemoglobin    ΔE00 mean  p95 | floor ΔE00 mean p95 | time");
+    let spectra = args.output.join("spectra");
+    let mut files = Vec::new();
+    for (name, csv) in BENCHMARK_SPECTRA {
+        let path = spectra.join(format!("{name}.csv"));
+        files.push((path, csv.as_bytes().to_vec()));
+    }
+    skincal::io::write_all_atomic(&files)?;
+    let mut cases: Vec<(u64, String, Tone, Option<std::path::PathBuf>)> = Vec::new();
     for seed in BENCHMARK_SEEDS {
         for tone in Tone::ALL {
-            let name = format!("{seed}-{}", tone.name());
-            let started = std::time::Instant::now();
-            ui.step(&format!(
-                "demo {name} ({} of {})",
-                rows.len() + 1,
-                BENCHMARK_SEEDS.len() * Tone::ALL.len()
-            ));
+            cases.push((seed, tone.name().to_string(), tone, None));
+        }
+    }
+    for ((name, _), (path, _)) in BENCHMARK_SPECTRA.iter().zip(files) {
+        cases.push((
+            BENCHMARK_SEEDS[0],
+            name.to_string(),
+            Tone::Intermediate,
+            Some(path),
+        ));
+    }
+    let mut rows: Vec<[f64; 10]> = Vec::new();
+    let total = cases.len();
+    for (seed, skin, tone, spectrum) in cases {
+        let name = format!("{seed}-{skin}");
+        let started = std::time::Instant::now();
+        ui.step(&format!("demo {name} ({} of {total})", rows.len() + 1));
+        {
             let closed = run_once(
                 &DemoArgs {
                     output: args.output.join(&name),
                     seed,
                     fast: false,
                     tone,
-                    spectrum: None,
+                    spectrum,
                     benchmark: false,
                     method: args.method,
                     clear: args.clear,
@@ -131,21 +167,21 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
                 ]
             };
             let (m, c) = (figures(&closed.comparison), figures(&closed.conventional));
+            let f = closed.floor.as_ref().map_or([f64::NAN; 6], |f| figures(f));
             ui.clear();
             ui.say(&format!(
-                "{seed:<5} {:<12} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:.0} s",
-                tone.name(),
-                m[0], m[1], m[2], m[3], m[4], m[5], c[0], c[1], c[2], c[3], c[4], c[5],
+                "{seed:<5} {skin:<15} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:.0} s",
+                m[0], m[1], m[2], m[3], m[4], m[5], c[0], c[1], c[2], c[3], c[4], c[5], f[4], f[5],
                 started.elapsed().as_secs_f64()
             ));
-            rows.push([m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5]]);
+            rows.push([m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5], f[4], f[5]]);
         }
     }
     let median = |k: usize| skincal::stats::median(&rows.iter().map(|r| r[k]).collect::<Vec<_>>());
     ui.say(&format!(
-        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2}",
+        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2} | floor {:5.2} {:5.2}",
         rows.len(),
-        median(0), median(1), median(2), median(3), median(4), median(5), median(6), median(7)
+        median(0), median(1), median(2), median(3), median(4), median(5), median(6), median(7), median(8), median(9)
     ));
     ui.say("targets: ΔE00 mean ≤ 1.0, p95 ≤ 2.0; each map RMSE ≤ 4 % with r ≥ 0.97");
     Ok(())
@@ -210,7 +246,7 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     // stops below the skin's nevi (melanin p99.9 1.94), whose clamping
     // alone made the melanin map's top decile 29 % of range wrong.
     let dpi = format!("{},{}", DEMO_CHART_DPI[0], DEMO_CHART_DPI[1]);
-    let grey = s(&dir.join("grey-balance/grey-balance.json"));
+    let grey = s(&dir.join("grey-balance/grey-balance-refined.json"));
     let mut target = owned(&[
         "target",
         "--basis",

@@ -54,15 +54,19 @@ pub(super) fn s(p: &Path) -> String {
 /// conversion and resolution) printed at grey balance 0 and
 /// [`GREY_BALANCE_PROBE`], photographed, ingested and given to
 /// `skincal grey-balance`: what a calibration engineer prints before the
-/// calibration chart.
-/// Returns the grey balance and the printer's white (`c_m`, `c_h`) in the skin's basis.
-/// `clear` (N1,N2,N3) overrides the spec's stack.
+/// calibration chart. Then the loop closed where the skin lies: a chart of
+/// the same 6 × 6 size at the skin's levels (`--levels-from`) printed with
+/// that balance, photographed, ingested and given to `grey-balance --chart`,
+/// which refines the balance on its two-layer patches
+/// (`grey-balance/grey-balance-refined.json`, what the calibration chart
+/// is printed with).
+/// Returns the refined grey balance. `clear` (N1,N2,N3) overrides the spec's stack.
 pub fn grey_balance(
     dir: &Path,
     seed: u64,
     clear: Option<[u32; 3]>,
     ui: &Ui,
-) -> Result<([f64; 2], [f64; 2]), Failure> {
+) -> Result<[f64; 2], Failure> {
     let work = dir.join("grey-balance");
     let spec = work.join("spec.toml");
     // `target` takes its spec from a file.
@@ -103,12 +107,62 @@ pub fn grey_balance(
     }
     let out = work.join("grey-balance.json");
     let mut line = vec!["grey-balance".to_string()];
-    line.extend(measured);
+    line.extend(measured.iter().cloned());
     line.extend(["-o".to_string(), s(&out)]);
     stage(ui, "grey-balance", &line)?;
-    let file = skincal::fit::grey_balance::GreyBalanceFile::read(&out)?;
-    let white = file.white.map_or([0.0; 2], |w| [w[0], w[1]]);
-    Ok((file.grey_balance, white))
+
+    // The loop where the skin lies: a skin chart printed with the balance so
+    // far, measured, the balance refined on every skin chart measured.
+    let skin = dir.join("skin");
+    let mut balance = out;
+    let mut skin_meas: Vec<String> = Vec::new();
+    for round in 1..=SKIN_CHART_ROUNDS {
+        let (chart, photo, meas) = (
+            work.join(format!("chart-skin-{round}")),
+            work.join(format!("photo-skin-{round}")),
+            work.join(format!("meas-skin-{round}")),
+        );
+        let mut target = args(&[
+            "target",
+            "--spec",
+            &s(&spec),
+            "--basis",
+            &s(&dir.join("basis.json")),
+            "--profile",
+            skincal::color::icc::FALLBACK_NAME,
+            "--dpi",
+            "720,1200",
+            "--levels-from",
+            &s(&skin.join("skin.tiff")),
+            "--white",
+            &s(&skin.join("white.tiff")),
+            "--dark",
+            &s(&skin.join("dark.tiff")),
+            "--grey-balance-from",
+            &s(&balance),
+            "-o",
+            &s(&chart),
+        ]);
+        if let Some(clear) = &clear {
+            target.extend(["--clear".to_string(), clear.clone()]);
+        }
+        stage(ui, "skin chart", &target)?;
+        photograph_and_ingest(dir, &chart, "1200x900", &seed_s, &photo, &[], &meas, ui)?;
+        skin_meas.extend(["--chart".to_string(), s(&meas)]);
+        balance = if round == SKIN_CHART_ROUNDS {
+            work.join("grey-balance-refined.json")
+        } else {
+            work.join(format!("grey-balance-skin-{round}.json"))
+        };
+        let mut line = vec!["grey-balance".to_string()];
+        line.extend(measured.iter().cloned());
+        line.extend(skin_meas.iter().cloned());
+        line.extend(["-o".to_string(), s(&balance)]);
+        stage(ui, "grey-balance", &line)?;
+    }
+    let refined = balance;
+    let file = skincal::fit::grey_balance::GreyBalanceFile::read(&refined)?;
+    Ok(file.grey_balance)
 }
 
 /// Prints and photographs the chart in `chart` (`camera` = WxH, `seed`)
@@ -158,6 +212,14 @@ fn photograph_and_ingest(
     ingest.extend(["-o".to_string(), s(meas)]);
     stage(ui, "ingest", &ingest)
 }
+
+/// Skin charts the demo's grey balance is refined on: the first printed
+/// with the grey charts' balance, the second with the first refinement, so
+/// that the second refinement measures the balance's effect at the skin's
+/// levels. Measured on the brown skin, one round left the calibration
+/// chart at k +0.24 (the grey charts' slope, extrapolated from their
+/// levels 0..0.9 to the skin's 0.9..1.8, overstates the balance's effect).
+const SKIN_CHART_ROUNDS: usize = 2;
 
 /// The second grey balance the demo's grey-balance charts are printed at
 /// (the first is 0): measured, it overshoots (the shading turns negative),

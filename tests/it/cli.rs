@@ -241,14 +241,28 @@ fn demo_runs_on_the_embedded_default() {
     ]);
     assert_user_error(&o, "it is not a comparison of", &wrong);
     // The lightness is calibrated: the grey balance fitted from the two
-    // grey-balance charts leaves the calibration chart nearly without
-    // shading (0.29 mean k without it), and the calibration file says so.
-    let balance = skincal::fit::grey_balance::GreyBalanceFile::read(
+    // grey-balance charts, refined on a chart at the skin's levels, leaves
+    // the calibration chart nearly without shading, and the calibration
+    // file says so. Measured (full demo): 0.185 mean k at the single-layer
+    // balance, 0.028 at the refined one.
+    let single = skincal::fit::grey_balance::GreyBalanceFile::read(
         &out.join("grey-balance/grey-balance.json"),
     )
     .unwrap();
+    let balance = skincal::fit::grey_balance::GreyBalanceFile::read(
+        &out.join("grey-balance/grey-balance-refined.json"),
+    )
+    .unwrap();
+    assert!(single.refined.is_none());
+    let refined = balance.refined.as_ref().expect("refined on the skin chart");
+    assert_eq!(refined.single_layer_balance, single.grey_balance);
     assert!(
-        balance.grey_balance.iter().all(|g| (0.05..0.5).contains(g)),
+        refined.measured_mean[0] > 0.1 && refined.predicted_rms < refined.measured_rms[0] / 2.0,
+        "{refined:?}"
+    );
+    assert!(
+        balance.grey_balance.iter().all(|g| (0.05..0.5).contains(g))
+            && balance.grey_balance[0] > single.grey_balance[0],
         "{balance:?}"
     );
     let calibration: serde_json::Value = serde_json::from_str(
@@ -258,11 +272,11 @@ fn demo_runs_on_the_embedded_default() {
     let shading = calibration["grey"]["chart_shading"]["mean"]
         .as_f64()
         .unwrap();
-    // On the median measured skin the balance leaves 0.18 (0.02 on the
-    // lab's former, lighter skin). It is fitted at levels 0 and 0.3, and the
-    // chart's melanin levels now run 0.86 to 2.6; whether that is the cause
-    // is not measured.
-    assert!(shading.abs() < 0.25, "chart shading {shading}");
+    assert_eq!(
+        calibration["grey"]["grey_balance"][0].as_f64(),
+        Some(balance.grey_balance[0])
+    );
+    assert!(shading.abs() < 0.08, "chart shading {shading}");
     let ti3 = std::fs::read_to_string(out.join("meas/measurements-melanin.ti3")).unwrap();
     assert!(
         ti3.contains("characterised camera"),
