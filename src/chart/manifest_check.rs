@@ -57,6 +57,15 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
             "spec.color.grey_balance is {grey:?}: each must be -1..=1 (density per unit concentration)"
         ));
     }
+    let offset = m.spec.color.grey_offset;
+    if !offset
+        .iter()
+        .all(|o| o.is_finite() && (0.0..=super::inks::GREY_OFFSET_LIMIT).contains(o))
+    {
+        return Err(format!(
+            "spec.color.grey_offset is {offset:?}: each must be 0..=1 (density)"
+        ));
+    }
     check_stack("stack.spec", &m.stack.spec)?;
     check_print_order(m)?;
     for (key, file) in &m.files {
@@ -302,7 +311,8 @@ mod tests {
         fails(&|m| m.patches[2].x_mm = 1e6, "outside the chart");
         fails(&|m| m.fiducials[0].size_mm = f64::NAN, "fiducial");
         fails(&|m| m.spec.halftone.threshold_noise = 0.9, "spec.halftone");
-        fails(&|m| m.spec.color.grey_balance = [-0.2, 0.1], "grey_balance");
+        fails(&|m| m.spec.color.grey_balance = [-1.2, 0.1], "grey_balance");
+        fails(&|m| m.spec.color.grey_offset = [0.0, -0.1], "grey_offset");
     }
 
     /// A render job's original: each number within its flag's range.

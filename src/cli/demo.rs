@@ -167,7 +167,7 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
                 ]
             };
             let (m, c) = (figures(&closed.comparison), figures(&closed.conventional));
-            let f = closed.floor.as_ref().map_or([f64::NAN; 6], |f| figures(f));
+            let f = closed.floor.as_ref().map_or([f64::NAN; 6], figures);
             ui.clear();
             ui.say(&format!(
                 "{seed:<5} {skin:<15} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:.0} s",

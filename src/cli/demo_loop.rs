@@ -74,16 +74,16 @@ pub fn grey_balance(
     skincal::io::write_all_atomic(&[(spec.clone(), text.into_bytes())])?;
     let seed_s = seed.to_string();
     let probe = format!("{GREY_BALANCE_PROBE},{GREY_BALANCE_PROBE}");
-    let args = |v: &[&str]| v.iter().map(|a| a.to_string()).collect::<Vec<_>>();
-    let mut measured = Vec::new();
     let clear = clear.map(|[a, b, c]| format!("{a},{b},{c}"));
-    for (name, balance) in [("a", "0,0"), ("b", probe.as_str())] {
+    // A 6 × 6 chart of the spec with the `design` arguments, printed,
+    // photographed and ingested: its measurement directory.
+    let small_chart = |label: &str, name: &str, design: &[String]| -> Result<String, Failure> {
         let (chart, photo, meas) = (
             work.join(format!("chart-{name}")),
             work.join(format!("photo-{name}")),
             work.join(format!("meas-{name}")),
         );
-        let mut target = args(&[
+        let mut target: Vec<String> = [
             "target",
             "--spec",
             &s(&spec),
@@ -93,45 +93,37 @@ pub fn grey_balance(
             skincal::color::icc::FALLBACK_NAME,
             "--dpi",
             "720,1200",
-            "--grey-balance",
-            balance,
-            "-o",
-            &s(&chart),
-        ]);
+        ]
+        .map(String::from)
+        .to_vec();
+        target.extend(design.iter().cloned());
+        target.extend(["-o".to_string(), s(&chart)]);
         if let Some(clear) = &clear {
             target.extend(["--clear".to_string(), clear.clone()]);
         }
-        stage(ui, "grey chart", &target)?;
+        stage(ui, label, &target)?;
         photograph_and_ingest(dir, &chart, "1200x900", &seed_s, &photo, &[], &meas, ui)?;
-        measured.push(s(&meas));
+        Ok(s(&meas))
+    };
+    let grey_balance = |charts: &[String], out: &Path| {
+        let mut line = vec!["grey-balance".to_string()];
+        line.extend(charts.iter().cloned());
+        line.extend(["-o".to_string(), s(out)]);
+        stage(ui, "grey-balance", &line)
+    };
+    let mut measured = Vec::new();
+    for (name, balance) in [("a", "0,0"), ("b", probe.as_str())] {
+        let design = ["--grey-balance".to_string(), balance.to_string()];
+        measured.push(small_chart("grey chart", name, &design)?);
     }
-    let out = work.join("grey-balance.json");
-    let mut line = vec!["grey-balance".to_string()];
-    line.extend(measured.iter().cloned());
-    line.extend(["-o".to_string(), s(&out)]);
-    stage(ui, "grey-balance", &line)?;
+    let mut balance = work.join("grey-balance.json");
+    grey_balance(&measured, &balance)?;
 
     // The loop where the skin lies: a skin chart printed with the balance so
     // far, measured, the balance refined on every skin chart measured.
     let skin = dir.join("skin");
-    let mut balance = out;
-    let mut skin_meas: Vec<String> = Vec::new();
     for round in 1..=SKIN_CHART_ROUNDS {
-        let (chart, photo, meas) = (
-            work.join(format!("chart-skin-{round}")),
-            work.join(format!("photo-skin-{round}")),
-            work.join(format!("meas-skin-{round}")),
-        );
-        let mut target = args(&[
-            "target",
-            "--spec",
-            &s(&spec),
-            "--basis",
-            &s(&dir.join("basis.json")),
-            "--profile",
-            skincal::color::icc::FALLBACK_NAME,
-            "--dpi",
-            "720,1200",
+        let design: Vec<String> = [
             "--levels-from",
             &s(&skin.join("skin.tiff")),
             "--white",
@@ -140,28 +132,19 @@ pub fn grey_balance(
             &s(&skin.join("dark.tiff")),
             "--grey-balance-from",
             &s(&balance),
-            "-o",
-            &s(&chart),
-        ]);
-        if let Some(clear) = &clear {
-            target.extend(["--clear".to_string(), clear.clone()]);
-        }
-        stage(ui, "skin chart", &target)?;
-        photograph_and_ingest(dir, &chart, "1200x900", &seed_s, &photo, &[], &meas, ui)?;
-        skin_meas.extend(["--chart".to_string(), s(&meas)]);
+        ]
+        .map(String::from)
+        .to_vec();
+        let meas = small_chart("skin chart", &format!("skin-{round}"), &design)?;
+        measured.extend(["--chart".to_string(), meas]);
         balance = if round == SKIN_CHART_ROUNDS {
             work.join("grey-balance-refined.json")
         } else {
             work.join(format!("grey-balance-skin-{round}.json"))
         };
-        let mut line = vec!["grey-balance".to_string()];
-        line.extend(measured.iter().cloned());
-        line.extend(skin_meas.iter().cloned());
-        line.extend(["-o".to_string(), s(&balance)]);
-        stage(ui, "grey-balance", &line)?;
+        grey_balance(&measured, &balance)?;
     }
-    let refined = balance;
-    let file = skincal::fit::grey_balance::GreyBalanceFile::read(&refined)?;
+    let file = skincal::fit::grey_balance::GreyBalanceFile::read(&balance)?;
     Ok(file.grey_balance)
 }
 

@@ -559,16 +559,29 @@ mod tests {
     /// A chart whose single-layer patches measure `k = a_layer · c (1 − γ / g0)`:
     /// the balance that nulls it is `g0` for every level.
     fn chart(gamma: [f64; 2], g0: [f64; 2]) -> GreyChart {
-        let levels = vec![0.0, 0.2, 0.4, 0.6];
+        let levels = [0.0, 0.2, 0.4, 0.6];
+        let k = |layer: usize, i: usize| 0.4 * levels[i] * (1.0 - gamma[layer] / g0[layer]);
+        grid_chart(gamma, levels, [0.1, 0.2], |m, h| {
+            k(0, m) + k(1, h) + 0.01 * (m * h) as f64
+        })
+    }
+
+    /// A 4 × 4 chart at `levels` (both layers) printed at `gamma`, patch
+    /// `(m, h)` measuring `shading(m, h)` and pigments `levels − below`.
+    fn grid_chart(
+        gamma: [f64; 2],
+        levels: [f64; 4],
+        below: [f64; 2],
+        shading: impl Fn(usize, usize) -> f64,
+    ) -> GreyChart {
         let mut patches = Vec::new();
         for m in 0..4 {
             for h in 0..4 {
-                let k = |layer: usize, i: usize| 0.4 * levels[i] * (1.0 - gamma[layer] / g0[layer]);
                 patches.push(GreyPatch {
                     melanin_index: m,
                     hemoglobin_index: h,
-                    shading: k(0, m) + k(1, h) + 0.01 * (m * h) as f64,
-                    pigments: [levels[m] - 0.1, levels[h] - 0.2],
+                    shading: shading(m, h),
+                    pigments: [levels[m] - below[0], levels[h] - below[1]],
                     flagged: false,
                 });
             }
@@ -576,7 +589,7 @@ mod tests {
         GreyChart {
             grey_balance: gamma,
             grey_offset: [0.0; 2],
-            levels: [levels.clone(), levels],
+            levels: [levels.to_vec(), levels.to_vec()],
             patches,
         }
     }
@@ -615,27 +628,11 @@ mod tests {
 
     /// As [`skin_chart`] with `k = c_m (k0_m + s b γ_m) + c_h (k0_h + s b γ_h)`.
     fn skin_chart_with(gamma: [f64; 2], scale: f64, k0: [f64; 2]) -> GreyChart {
-        let levels = vec![0.0, 0.5, 1.0, 1.5];
+        let levels = [0.0, 0.5, 1.0, 1.5];
         let b = -1.5 * scale;
-        let mut patches = Vec::new();
-        for m in 0..4 {
-            for h in 0..4 {
-                patches.push(GreyPatch {
-                    melanin_index: m,
-                    hemoglobin_index: h,
-                    shading: levels[m] * (k0[0] + b * gamma[0])
-                        + levels[h] * (k0[1] + b * gamma[1]),
-                    pigments: [levels[m], levels[h]],
-                    flagged: false,
-                });
-            }
-        }
-        GreyChart {
-            grey_balance: gamma,
-            grey_offset: [0.0; 2],
-            levels: [levels.clone(), levels],
-            patches,
-        }
+        grid_chart(gamma, levels, [0.0; 2], |m, h| {
+            levels[m] * (k0[0] + b * gamma[0]) + levels[h] * (k0[1] + b * gamma[1])
+        })
     }
 
     fn single_fits(slope: f64) -> [LayerGreyFit; 2] {
@@ -681,7 +678,7 @@ mod tests {
     fn a_balance_beyond_the_limit_ends_on_the_boxs_best_edge() {
         // The hemoglobin layer would need γ_h = −2 / 1.5 = −1.33.
         let chart = skin_chart_with([0.1, 0.1], 1.0, [0.3, -2.0]);
-        let (g, r) = refine_grey_balance(&single_fits(-1.5), &[chart.clone()]).unwrap();
+        let (g, r) = refine_grey_balance(&single_fits(-1.5), std::slice::from_ref(&chart)).unwrap();
         assert_eq!(g[1], -GREY_BALANCE_LIMIT);
         // The offset takes up part of what the balance cannot.
         assert!(r.grey_offset > 0.0, "{r:?}");
