@@ -464,10 +464,30 @@ mod tests {
         // Every spec round-trips, the optional keys included.
         let mut other = ChartSpec::default_spec();
         other.color.grey_balance = [0.18, 0.2];
+        other.color.grey_offset = [0.2, 0.0];
         other.color.profile = Some("printer.icc".into());
         other.levels.spacing = Spacing::Sqrt;
         let back = ChartSpec::from_toml(&other.to_toml().unwrap(), "t").unwrap();
         assert_eq!(back, other);
+    }
+
+    #[test]
+    fn a_grey_balance_may_add_density_within_its_limits() {
+        let mut spec = ChartSpec::default_spec();
+        spec.color.grey_balance = [-0.5, 1.0];
+        spec.color.grey_offset = [1.0, 0.0];
+        assert!(spec.validate().is_ok());
+        for (balance, offset, named) in [
+            ([-1.01, 0.0], [0.0, 0.0], "grey_balance"),
+            ([0.0, f64::NAN], [0.0, 0.0], "grey_balance"),
+            ([0.0, 0.0], [-0.1, 0.0], "grey_offset"),
+            ([0.0, 0.0], [0.0, 1.5], "grey_offset"),
+        ] {
+            spec.color.grey_balance = balance;
+            spec.color.grey_offset = offset;
+            let e = spec.validate().unwrap_err().to_string();
+            assert!(e.contains(named), "{e}");
+        }
     }
 
     #[test]

@@ -94,7 +94,7 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
                 .map_err(user)?;
         record.charts = skin_records;
         balance = refined;
-        offset[1] = record.grey_offset;
+        offset[0] = record.grey_offset;
         Some(record)
     };
     let file = GreyBalanceFile {
@@ -134,7 +134,7 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
             .map(|(m, q)| format!("{m:+.3} (RMS {q:.3})"))
             .collect();
         ui.say(&format!(
-            "refined on {} patch(es) at the skin's levels: melanin {:.3}, hemoglobin {:.3} (from {:.3}, {:.3}), hemoglobin grey offset {:.3}; their shading {} measured, {:+.3} (RMS {:.3}) predicted at the refined balance; slope per level {:.2}, {:.2} ({})",
+            "refined on {} patch(es) at the skin's levels: melanin {:.3}, hemoglobin {:.3} (from {:.3}, {:.3}), melanin grey offset {:.3}; their shading {} measured, {:+.3} (RMS {:.3}) predicted at the refined balance; slope per level {:.2}, {:.2} ({})",
             r.patches,
             file.grey_balance[0],
             file.grey_balance[1],

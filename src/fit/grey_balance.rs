@@ -24,16 +24,19 @@
 //! printed at the skin's levels with that balance is measured, and the
 //! balance is refined on all its patches: each patch's `k` is taken as
 //! linear in both layers' balance, `k(γ) = k₀ + b_m c_m (γ_m − γ_m₀) +
-//! b_h c_h (γ_h − γ_h₀) − b_h (o − o₀)`, with `c` the patch's design levels,
+//! b_h c_h (γ_h − γ_h₀) − b_m (o − o₀)`, with `c` the patch's design levels,
 //! `b` the slope per unit level of the grey charts' lines (`β_i ≈ b c_i`,
-//! least squares through the origin) and `o` a grey offset of the
-//! hemoglobin layer: neutral density added at every level, for a skin
-//! darker along the grey axis than the printer's white, which a balance
-//! cannot reach (it scales with the level; a unit of neutral design density
-//! moves `k` by `−b`). `(γ_m, γ_h, o)` minimises `Σ k²` within the limits
+//! least squares through the origin) and `o` a grey offset of the melanin
+//! layer: neutral density added at every level, for a skin darker along the
+//! grey axis than the printer's white, which a balance cannot reach (it
+//! scales with the level; a unit of neutral design density moves `k` by
+//! `−b`). In the melanin layer rather than the hemoglobin one: measured on
+//! the very-light skin (seeds 7 and 11), the melanin map's r rose from
+//! 0.895–0.898 to 0.974–0.976 and ΔE00 fell from 0.61–0.65 to 0.42–0.44;
+//! on the intermediate and brown skins it moved within 0.08. `(γ_m, γ_h, o)` minimises `Σ k²` within the limits
 //! (±1 for `γ`, 0..1 for `o`): a 3 × 3 least squares with box constraints,
-//! solved exactly by trying every set of active bounds. With two or more such charts at different balances the
-//! slopes' scale is measured on them instead (a secant), since the grey
+//! solved exactly by trying every set of active bounds. With two or more
+//! such charts at different balances the slopes' scale is measured on them instead (a secant), since the grey
 //! charts' slope, extrapolated to the skin's levels, is only an estimate.
 
 use serde::{Deserialize, Serialize};
@@ -130,7 +133,7 @@ pub struct GreyRefinement {
     pub single_layer_balance: [f64; 2],
     /// `b_m`, `b_h`: `dk/dγ` per unit design level used, density units.
     pub slope_per_level: [f64; 2],
-    /// The hemoglobin layer's grey offset chosen, density (0 when the
+    /// The melanin layer's grey offset chosen, density (0 when the
     /// balances alone null the shading).
     pub grey_offset: f64,
     /// Whether that slope's scale was measured on the charts (two or more
@@ -374,14 +377,14 @@ pub fn refine_grey_balance(
     charts: &[GreyChart],
 ) -> Result<([f64; 2], GreyRefinement), String> {
     // Per patch: design levels (c_m, c_h), printed balance, measured k,
-    // printed hemoglobin offset.
+    // printed melanin offset.
     let mut rows: Vec<([f64; 2], [f64; 2], f64, f64)> = Vec::new();
     let mut measured_mean = Vec::new();
     let mut measured_rms = Vec::new();
     for (n, chart) in charts.iter().enumerate() {
-        if chart.grey_offset[0] != 0.0 {
+        if chart.grey_offset[1] != 0.0 {
             return Err(format!(
-                "chart {} (--chart) has a melanin grey offset: the refinement sets only the hemoglobin layer's",
+                "chart {} (--chart) has a hemoglobin grey offset: the refinement sets only the melanin layer's",
                 n + 1
             ));
         }
@@ -396,7 +399,7 @@ pub fn refine_grey_balance(
                     [c_m, c_h],
                     chart.grey_balance,
                     p.shading,
-                    chart.grey_offset[1],
+                    chart.grey_offset[0],
                 ))
             })
             .collect();
@@ -432,7 +435,7 @@ pub fn refine_grey_balance(
                     let (ri, rj) = (&rows[i], &rows[j]);
                     let predicted = slope[0] * ri.0[0] * (rj.1[0] - ri.1[0])
                         + slope[1] * ri.0[1] * (rj.1[1] - ri.1[1])
-                        - slope[1] * (rj.3 - ri.3);
+                        - slope[0] * (rj.3 - ri.3);
                     num += predicted * (rj.2 - ri.2);
                     den += predicted * predicted;
                 }
@@ -445,7 +448,7 @@ pub fn refine_grey_balance(
     }
     // r = y + x·θ with x = (b_m c_m, b_h c_h, −b_h), θ = (γ_m, γ_h, o) and
     // y = k − x·θ₀: the normal equations N θ = −v.
-    let regressors = |c: &[f64; 2]| [slope[0] * c[0], slope[1] * c[1], -slope[1]];
+    let regressors = |c: &[f64; 2]| [slope[0] * c[0], slope[1] * c[1], -slope[0]];
     let mut normal = [[0.0; 3]; 3];
     let mut v = [0.0; 3];
     for (c, g, k, o) in &rows {
