@@ -32,7 +32,10 @@ use super::progress::Ui;
 /// than the skin. Close the loop where the skin lies: print a chart at the
 /// skin's levels with that balance (`target --levels-from SKIN
 /// --grey-balance-from grey-balance.json`), measure it, and give it with
-/// `--chart`; the balance is then refined on all its patches.
+/// `--chart`; the balance is then refined on all its patches, with a grey
+/// offset of the melanin layer (neutral density at every level, written as
+/// `grey_offset`) for a skin darker than the printer's white along the grey
+/// axis.
 /// Give two or more such charts at different balances to measure the
 /// balance's effect on them too.
 #[derive(Debug, Args)]
