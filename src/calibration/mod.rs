@@ -180,14 +180,10 @@ pub struct GreyCalibration {
     pub grey_balance: [f64; 2],
     /// The chart's grey offset (neutral density added at every level;
     /// absent when 0, and in files before schema 2.4.0).
-    #[serde(default, skip_serializing_if = "crate::calibration::is_zero_pair")]
+    #[serde(default, skip_serializing_if = "crate::chart::spec::is_zero_pair")]
     pub grey_offset: [f64; 2],
     /// The chart's measured shading.
     pub chart_shading: crate::fit::grey_balance::ShadingFigures,
-}
-
-fn is_zero_pair(v: &[f64; 2]) -> bool {
-    *v == [0.0, 0.0]
 }
 
 /// The out-of-range rule stated in every file.

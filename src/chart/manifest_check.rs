@@ -48,24 +48,7 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
     m.spec.layout.check().map_err(|e| format!("spec.{e}"))?;
     check_stack("spec.stack", &m.spec.stack)?;
     m.spec.halftone.check().map_err(|e| format!("spec.{e}"))?;
-    let grey = m.spec.color.grey_balance;
-    if !grey
-        .iter()
-        .all(|g| g.is_finite() && g.abs() <= super::inks::GREY_BALANCE_LIMIT)
-    {
-        return Err(format!(
-            "spec.color.grey_balance is {grey:?}: each must be -1..=1 (density per unit concentration)"
-        ));
-    }
-    let offset = m.spec.color.grey_offset;
-    if !offset
-        .iter()
-        .all(|o| o.is_finite() && (0.0..=super::inks::GREY_OFFSET_LIMIT).contains(o))
-    {
-        return Err(format!(
-            "spec.color.grey_offset is {offset:?}: each must be 0..=1 (density)"
-        ));
-    }
+    m.spec.color.check_grey().map_err(|e| format!("spec.{e}"))?;
     check_stack("stack.spec", &m.stack.spec)?;
     check_print_order(m)?;
     for (key, file) in &m.files {

@@ -263,8 +263,37 @@ pub struct ColorSpec {
     pub grey_offset: [f64; 2],
 }
 
-fn is_zero_pair(v: &[f64; 2]) -> bool {
+/// True for `[0, 0]` (a pair serde leaves out).
+pub(crate) fn is_zero_pair(v: &[f64; 2]) -> bool {
     *v == [0.0, 0.0]
+}
+
+impl ColorSpec {
+    /// The grey balance within ±[`super::inks::GREY_BALANCE_LIMIT`] and the
+    /// grey offset within 0..=[`super::inks::GREY_OFFSET_LIMIT`], finite;
+    /// the message names the field (`color.grey_balance`, …). Shared by
+    /// the spec's validation and the manifest check.
+    pub fn check_grey(&self) -> Result<(), String> {
+        let balance = self.grey_balance;
+        if !balance
+            .iter()
+            .all(|g| g.is_finite() && g.abs() <= super::inks::GREY_BALANCE_LIMIT)
+        {
+            return Err(format!(
+                "color.grey_balance {balance:?} is invalid: each must be -1..=1 (density per unit concentration)"
+            ));
+        }
+        let offset = self.grey_offset;
+        if !offset
+            .iter()
+            .all(|o| o.is_finite() && (0.0..=super::inks::GREY_OFFSET_LIMIT).contains(o))
+        {
+            return Err(format!(
+                "color.grey_offset {offset:?} is invalid: each must be 0..=1 (density)"
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Halftoning: Floyd–Steinberg error diffusion, each plate's threshold
@@ -409,28 +438,7 @@ impl ChartSpec {
             }
         }
         self.layout.check().map_err(ChartError::Spec)?;
-        if self
-            .color
-            .grey_balance
-            .iter()
-            .any(|g| !(g.is_finite() && g.abs() <= super::inks::GREY_BALANCE_LIMIT))
-        {
-            return bad(format!(
-                "color.grey_balance {:?} is invalid: each must be -1..=1 (density per unit concentration)",
-                self.color.grey_balance
-            ));
-        }
-        if self
-            .color
-            .grey_offset
-            .iter()
-            .any(|o| !(o.is_finite() && (0.0..=super::inks::GREY_OFFSET_LIMIT).contains(o)))
-        {
-            return bad(format!(
-                "color.grey_offset {:?} is invalid: each must be 0..=1 (density)",
-                self.color.grey_offset
-            ));
-        }
+        self.color.check_grey().or_else(bad)?;
         self.halftone.check().or_else(bad)?;
         self.stack.check().or_else(bad)
     }

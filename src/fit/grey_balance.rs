@@ -33,11 +33,13 @@
 //! `−b`). In the melanin layer rather than the hemoglobin one: measured on
 //! the very-light skin (seeds 7 and 11), the melanin map's r rose from
 //! 0.895–0.898 to 0.974–0.976 and ΔE00 fell from 0.61–0.65 to 0.42–0.44;
-//! on the intermediate and brown skins it moved within 0.08. `(γ_m, γ_h, o)` minimises `Σ k²` within the limits
-//! (±1 for `γ`, 0..1 for `o`): a 3 × 3 least squares with box constraints,
-//! solved exactly by trying every set of active bounds. With two or more
-//! such charts at different balances the slopes' scale is measured on them instead (a secant), since the grey
-//! charts' slope, extrapolated to the skin's levels, is only an estimate.
+//! on the intermediate and brown skins it moved within 0.08.
+//! `(γ_m, γ_h, o)` minimises `Σ k²` within the limits (±1 for `γ`, 0..1
+//! for `o`): a 3 × 3 least squares with box constraints, solved exactly by
+//! trying every set of active bounds. With two or more such charts at
+//! different balances the slopes' scale is measured on them instead (a
+//! secant), since the grey charts' slope, extrapolated to the skin's
+//! levels, is only an estimate.
 
 use serde::{Deserialize, Serialize};
 
@@ -87,10 +89,6 @@ pub fn printer_white(charts: &[GreyChart]) -> Option<[f64; 3]> {
         let v: Vec<f64> = blanks.iter().map(|b| b[k]).collect();
         crate::stats::high_median(&v)
     }))
-}
-
-fn is_zero_pair(v: &[f64; 2]) -> bool {
-    *v == [0.0, 0.0]
 }
 
 /// One measured chart.
@@ -163,7 +161,7 @@ pub struct GreyBalanceFile {
     /// Neutral density added to each layer's design at every level
     /// (`chart::spec::ColorSpec::grey_offset`), set by the refinement
     /// (absent when 0; schema 1.2.0).
-    #[serde(default, skip_serializing_if = "is_zero_pair")]
+    #[serde(default, skip_serializing_if = "crate::chart::spec::is_zero_pair")]
     pub grey_offset: [f64; 2],
     /// The printer's unprinted white (the charts' blank patch, median over
     /// them) in the basis the charts were read with: `c_m`, `c_h`, `k`.
@@ -192,8 +190,8 @@ pub use crate::chart::inks::GREY_BALANCE_LIMIT;
 /// least squares) with each `θ_i` within `bounds[i]`: for every choice of
 /// which variables sit on which bound (3ⁿ, 27 for three), the others solved
 /// freely; the best of the choices inside the box is the exact minimum of
-/// this convex problem. `None` when no choice has a solvable free system
-/// (the regressors do not vary). Hand-written: three variables, smaller
+/// this convex problem. `None` when `N` is singular (the regressors do not
+/// vary independently: no single answer). Hand-written: three variables, smaller
 /// than a quadratic-programming crate's set-up.
 fn box_least_squares<const N: usize>(
     normal: &[[f64; N]; N],
@@ -206,7 +204,10 @@ fn box_least_squares<const N: usize>(
             .sum()
     };
     let scale = (0..N).map(|i| normal[i][i]).fold(0.0, f64::max);
-    if free_systems_singular(normal, scale) {
+    let singular = |a: &nalgebra::DMatrix<f64>| {
+        a.determinant().abs() <= 1e-12 * scale.powi(a.nrows() as i32).max(1e-300)
+    };
+    if singular(&nalgebra::DMatrix::from_fn(N, N, |r, c| normal[r][c])) {
         return None;
     }
     let mut best: Option<([f64; N], f64)> = None;
@@ -231,7 +232,7 @@ fn box_least_squares<const N: usize>(
                         .map(|j| normal[i][j] * t[j])
                         .sum::<f64>()
             });
-            if a.determinant().abs() <= 1e-12 * scale.powi(m as i32).max(1e-300) {
+            if singular(&a) {
                 continue;
             }
             let Some(x) = a.lu().solve(&rhs) else {
@@ -253,13 +254,6 @@ fn box_least_squares<const N: usize>(
         }
     }
     best.map(|(t, _)| t)
-}
-
-/// True when the full normal matrix is singular (its regressors do not
-/// vary independently): then the problem has no single answer.
-fn free_systems_singular<const N: usize>(normal: &[[f64; N]; N], scale: f64) -> bool {
-    let a = nalgebra::DMatrix::from_fn(N, N, |r, c| normal[r][c]);
-    a.determinant().abs() <= 1e-12 * scale.powi(N as i32).max(1e-300)
 }
 
 /// One input chart of a grey-balance fit.
@@ -409,9 +403,9 @@ pub fn refine_grey_balance(
                 n + 1
             ));
         }
-        let k: Vec<f64> = used.iter().map(|r| r.2).collect();
-        measured_mean.push(k.iter().sum::<f64>() / k.len() as f64);
-        measured_rms.push((k.iter().map(|v| v * v).sum::<f64>() / k.len() as f64).sqrt());
+        let (mean, rms) = mean_and_rms(used.iter().map(|r| r.2));
+        measured_mean.push(mean);
+        measured_rms.push(rms);
         rows.extend(used);
     }
     let mut slope = [single[0].slope_per_level, single[1].slope_per_level];
@@ -446,7 +440,7 @@ pub fn refine_grey_balance(
             slope_measured = true;
         }
     }
-    // r = y + x·θ with x = (b_m c_m, b_h c_h, −b_h), θ = (γ_m, γ_h, o) and
+    // r = y + x·θ with x = (b_m c_m, b_h c_h, −b_m), θ = (γ_m, γ_h, o) and
     // y = k − x·θ₀: the normal equations N θ = −v.
     let regressors = |c: &[f64; 2]| [slope[0] * c[0], slope[1] * c[1], -slope[0]];
     let mut normal = [[0.0; 3]; 3];
@@ -480,7 +474,7 @@ pub fn refine_grey_balance(
             k + x[0] * (theta[0] - g[0]) + x[1] * (theta[1] - g[1]) + x[2] * (theta[2] - o)
         })
         .collect();
-    let n = predicted.len() as f64;
+    let (predicted_mean, predicted_rms) = mean_and_rms(predicted.iter().copied());
     Ok((
         gamma,
         GreyRefinement {
@@ -492,10 +486,17 @@ pub fn refine_grey_balance(
             patches: rows.len(),
             measured_mean,
             measured_rms,
-            predicted_mean: predicted.iter().sum::<f64>() / n,
-            predicted_rms: (predicted.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
+            predicted_mean,
+            predicted_rms,
         },
     ))
+}
+
+/// Mean and RMS of `values` (NaN for none).
+fn mean_and_rms(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (n, sum, squares) =
+        values.fold((0usize, 0.0, 0.0), |(n, s, q), v| (n + 1, s + v, q + v * v));
+    (sum / n as f64, (squares / n as f64).sqrt())
 }
 
 /// The least-squares line `k = α + β γ` through `(γ, k)` points, when they
