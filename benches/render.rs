@@ -106,6 +106,7 @@ fn calibration(basis: skincal::pigment::PigmentBasis) -> Calibration {
         accepted_modified: Vec::new(),
         grey: None,
         stacks: Vec::new(),
+        refinements: Vec::new(),
         checksum: String::new(),
     }
 }

@@ -36,6 +36,28 @@ impl Axis {
     }
 }
 
+/// Bilinear interpolation at `(c_m, c_h)` (clamped to the axes' range) of
+/// `values` on the grid `c_m × c_h` ([`BILINEAR_RULE`]'s order: `c_m`
+/// varies fastest); `values` holds `c_m.count · c_h.count` nodes.
+pub fn bilinear<const N: usize>(
+    c_m_axis: Axis,
+    c_h_axis: Axis,
+    values: &[[f64; N]],
+    c_m: f64,
+    c_h: f64,
+) -> [f64; N] {
+    let (i, fx) = c_m_axis.locate(c_m);
+    let (j, fy) = c_h_axis.locate(c_h);
+    let n = c_m_axis.count;
+    let (a, b) = (values[j * n + i], values[j * n + i + 1]);
+    let (c, d) = (values[(j + 1) * n + i], values[(j + 1) * n + i + 1]);
+    std::array::from_fn(|k| {
+        let top = a[k] + (b[k] - a[k]) * fx;
+        let bottom = c[k] + (d[k] - c[k]) * fx;
+        top + (bottom - top) * fy
+    })
+}
+
 /// CMYK (0..1) of both layers on a `(c_m, c_h)` grid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BakedTable {
@@ -87,18 +109,7 @@ impl BakedTable {
 
     /// Bilinear interpolation of both layers at `(c_m, c_h)`, clamped to the range.
     pub fn lookup(&self, c_m: f64, c_h: f64) -> ([f64; 4], [f64; 4]) {
-        let (i, fx) = self.c_m.locate(c_m);
-        let (j, fy) = self.c_h.locate(c_h);
-        let n = self.c_m.count;
-        let at = |table: &[[f64; 4]]| -> [f64; 4] {
-            let (a, b) = (table[j * n + i], table[j * n + i + 1]);
-            let (c, d) = (table[(j + 1) * n + i], table[(j + 1) * n + i + 1]);
-            std::array::from_fn(|k| {
-                let top = a[k] + (b[k] - a[k]) * fx;
-                let bottom = c[k] + (d[k] - c[k]) * fx;
-                top + (bottom - top) * fy
-            })
-        };
+        let at = |table: &[[f64; 4]]| bilinear(self.c_m, self.c_h, table, c_m, c_h);
         (at(&self.melanin), at(&self.hemoglobin))
     }
 

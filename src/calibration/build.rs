@@ -302,6 +302,7 @@ pub fn from_fit_dir(
                 chart_shading,
             }),
         stacks: Vec::new(),
+        refinements: Vec::new(),
         checksum: String::new(),
     };
     // The range and every model checked before the bake evaluates them.

@@ -13,6 +13,7 @@
 pub mod baked;
 pub mod build;
 pub mod canonical;
+pub mod refinement;
 pub mod registry;
 pub mod stacks;
 
@@ -48,7 +49,7 @@ pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat 
 };
 /// The schema this build writes (checksum over RFC 8785 canonical JSON); it
 /// reads every `2.x.y` and `1.x.y`.
-pub const SCHEMA_VERSION: &str = "2.4.0";
+pub const SCHEMA_VERSION: &str = "2.5.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -165,6 +166,12 @@ pub struct Calibration {
     /// read one with [`Calibration::for_stack`].
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub stacks: Vec<stacks::StackCalibration>,
+    /// The corrections measured on photographed prints of the versions
+    /// before (`skincal refine`), oldest first; [`Self::predict`] applies
+    /// them to its input, the newest first (absent when there are none, and
+    /// in files before schema 2.5.0). They belong to the first stack.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub refinements: Vec<refinement::Refinement>,
     /// SHA-256 (hex) of the canonical serialisation of every other field.
     pub checksum: String,
 }
@@ -281,6 +288,10 @@ impl Calibration {
                 self.selected_method
             )));
         }
+        for (k, r) in self.refinements.iter().enumerate() {
+            r.validate(&self.range)
+                .map_err(|p| invalid(format!("refinements[{k}]: {p}")))?;
+        }
         for (m, models) in &self.models {
             for l in Layer::BOTH {
                 let model = models.layer(l);
@@ -341,7 +352,9 @@ impl Calibration {
     }
 
     /// Both layers' CMYK (0..1) for each `(c_m, c_h)`, through the selected
-    /// method's models; inputs outside the range are clamped and counted.
+    /// method's models at the target the file's refinements shift it to
+    /// ([`refinement::shifted_target`]); inputs outside the range after the
+    /// shift are clamped and counted.
     pub fn predict(&self, concentrations: &[(f64, f64)]) -> Prediction {
         self.predict_with(self.selected_method, concentrations)
             .expect("the selected method is validated to exist")
@@ -373,6 +386,7 @@ impl Calibration {
         let inputs: Vec<(f64, f64)> = concentrations
             .iter()
             .map(|&(m, h)| {
+                let (m, h) = refinement::shifted_target(&self.refinements, m, h);
                 let (cm, ch) = (clamp(m, self.range.c_m), clamp(h, self.range.c_h));
                 if cm != m || ch != h {
                     clamped += 1;

@@ -88,8 +88,10 @@ impl Calibration {
     }
 
     fn with_stack(&self, s: &StackCalibration) -> Calibration {
+        // The refinements were measured on prints of the first stack.
         let mut c = Calibration {
             stacks: Vec::new(),
+            refinements: Vec::new(),
             ..self.clone()
         };
         c.device.stack = s.stack;

@@ -11,7 +11,7 @@ use skincal::chart::Manifest;
 use skincal::closed_loop::comparison::{AGAINST_ORIGINAL, AGAINST_SECOND_PHOTO};
 use skincal::closed_loop::{
     AppearanceSettings, ComparisonFile, OriginalFiles, compare_job, job_placement, load_original,
-    print_as_original, side_by_side_images,
+    print_as_original, record_original, side_by_side_images,
 };
 use skincal::color::camera_model::CameraColorimetry;
 use skincal::io::{InputFile, write_all_atomic};
@@ -148,7 +148,20 @@ pub fn run(args: CompareArgs, ui: &Ui) -> Result<(), Failure> {
     ui.step("finding the job's marks and comparing");
     let compared = compare_job(&manifest, &original, &photo, &radiometry, &appearance)?;
     let inputs = input_files(&args, &original_files, against)?;
-    let file = ComparisonFile::new(&compared, render, inputs, against, &appearance.colorimetry);
+    let photo_reading = record_original(
+        &args.radiometry.original_files(&args.photo),
+        &radiometry,
+        args.radiometry.white_smooth,
+        None,
+    )?;
+    let file = ComparisonFile::new(
+        &compared,
+        render,
+        inputs,
+        photo_reading,
+        against,
+        &appearance.colorimetry,
+    );
     let mut files = vec![(
         args.output.join("comparison.json"),
         serde_json::to_vec_pretty(&file).map_err(Failure::internal)?,

@@ -290,6 +290,31 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The mockup's figures after 0, 1, … refinements, one line.
+fn refinement_line(closed: &skincal::closed_loop::ClosedLoopFile) -> String {
+    let all: Vec<&skincal::closed_loop::MockupComparison> = std::iter::once(&closed.comparison)
+        .chain(closed.refined.iter().map(|r| &r.comparison))
+        .collect();
+    let joined = |f: &dyn Fn(&skincal::closed_loop::MockupComparison) -> String| {
+        all.iter().map(|c| f(c)).collect::<Vec<_>>().join(", ")
+    };
+    let rounds: Vec<String> = (0..all.len()).map(|k| k.to_string()).collect();
+    format!(
+        "refinement  after {} refinements ({}): S-CIELAB CIEDE2000 mean / p95 {}; melanin RMSE {} % of range; hemoglobin RMSE {} %",
+        rounds.join(", "),
+        std::iter::once(closed.calibration.clone())
+            .chain(closed.refined.iter().map(|r| r.calibration.clone()))
+            .collect::<Vec<_>>()
+            .join(", "),
+        joined(&|c| c
+            .appearance
+            .as_ref()
+            .map_or("-".into(), |a| format!("{:.2} / {:.2}", a.mean, a.p95))),
+        joined(&|c| format!("{:.1}", c.maps.melanin.rmse_percent_of_range)),
+        joined(&|c| format!("{:.1}", c.maps.hemoglobin.rmse_percent_of_range)),
+    )
+}
+
 /// One demo: everything `run` does without `--benchmark`; its closed loop.
 fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoopFile, Failure> {
     let started = std::time::Instant::now();
@@ -339,8 +364,11 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
             f.maps.hemoglobin.correlation,
         ));
     }
+    if !closed.refined.is_empty() {
+        ui.say(&refinement_line(&closed));
+    }
     ui.say(&format!(
-        "wrote {0}/: skin/, basis.json, maps/, grey-balance/, chart/, checker/, camera/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-compare,-photo-2,-floor}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
+        "wrote {0}/: skin/, basis.json, maps/, grey-balance/, chart/, checker/, camera/, chart-photo/, meas/, fit/, registry/, mockup{{,-photo,-compare,-photo-2,-floor}}/, mockup-refined-K{{,-photo,-compare}}/, conventional{{,-photo,-compare}}/, closed-loop.json — in {1:.1} s\nopen {0}/report.html in a browser for the report",
         dir.display(),
         started.elapsed().as_secs_f64()
     ));

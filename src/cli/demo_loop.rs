@@ -219,7 +219,7 @@ pub fn calibration_loop(
     method: Option<skincal::fit::MethodName>,
     ui: &Ui,
 ) -> Result<ClosedLoopFile, Failure> {
-    let (chart, skin) = (dir.join("chart"), dir.join("skin"));
+    let chart = dir.join("chart");
     let photos = dir.join("chart-photo");
     let camera = if fast { "1600x1200" } else { "2400x1800" };
     let seed_s = seed.to_string();
@@ -274,48 +274,30 @@ pub fn calibration_loop(
         publish.extend(["--method".to_string(), m.to_string()]);
     }
     stage(ui, "publish", &publish)?;
-    // The skin through the calibration (or, `conventional`, through the
-    // printer's ICC profile alone) into `out`.
-    let render = |out: &Path, conventional: bool| {
-        let mut line = args(&[
-            "render",
-            &s(&skin.join("skin.tiff")),
-            "--white",
-            &s(&skin.join("white.tiff")),
-            "--dark",
-            &s(&skin.join("dark.tiff")),
-            "--white-smooth",
-            "3",
-            "--calibration",
-            DEMO_CALIBRATION,
-            "--registry",
-            &s(&registry),
-            "--width-mm",
-            &MOCKUP_WIDTH_MM.to_string(),
-        ]);
-        if conventional {
-            line.push("--conventional".to_string());
-        }
-        line.extend(["-o".to_string(), s(out)]);
-        line
-    };
+    let render = |out: &Path, conventional: bool| render_args(dir, out, conventional);
     stage(ui, "render", &render(&dir.join("mockup"), false))?;
-    let calibrated = photograph_and_compare(dir, "mockup", seed, ui)?;
+    let calibrated = photograph_and_compare(dir, "mockup", seed, None, ui)?;
 
     // The paper's comparison: the skin photo's colour through a printing
     // ICC profile (the paper's Japan Color 2011 Coated; here the virtual
     // printer's vendor profile, perceptual, since the demo chart's
     // conversion is no profile file) into one CMYK layer, no calibration.
     stage(ui, "conventional", &render(&dir.join("conventional"), true))?;
-    let conventional = photograph_and_compare(dir, "conventional", seed, ui)?;
+    let conventional = photograph_and_compare(dir, "conventional", seed, None, ui)?;
     let floor = metric_floor(dir, "mockup", seed, ui)?;
-    let file = ClosedLoopFile::new(
-        format!("{DEMO_CALIBRATION} (latest in {})", registry.display()),
+    let first = skincal::calibration::registry::versions(&registry.join(DEMO_CALIBRATION))?
+        .last()
+        .copied()
+        .unwrap_or(1);
+    let refined = super::demo_refine::refinement_rounds(dir, seed, ui)?;
+    let mut file = ClosedLoopFile::new(
+        format!("{DEMO_CALIBRATION}@{first}"),
         MOCKUP_WIDTH_MM,
         calibrated,
         conventional,
         Some(floor),
     );
+    file.refined = refined;
     file.write(&dir.join("closed-loop.json"))?;
     // Everything above is done and written; a report that cannot be drawn
     // (e.g. no font for the plots' labels) is a warning, not a lost demo.
@@ -326,7 +308,7 @@ pub fn calibration_loop(
             "report",
             &s(&dir.join("fit")),
             "--calibration",
-            DEMO_CALIBRATION,
+            &format!("{DEMO_CALIBRATION}@{first}"),
             "--registry",
             &s(&registry),
             "--closed-loop",
@@ -343,8 +325,39 @@ pub fn calibration_loop(
     Ok(file)
 }
 
+/// `render` of the demo skin into `out` with the latest version of the
+/// demo's calibration (or, `conventional`, through the printer's ICC
+/// profile alone).
+pub(super) fn render_args(dir: &Path, out: &Path, conventional: bool) -> Vec<String> {
+    let skin = dir.join("skin");
+    let mut line: Vec<String> = [
+        "render",
+        &s(&skin.join("skin.tiff")),
+        "--white",
+        &s(&skin.join("white.tiff")),
+        "--dark",
+        &s(&skin.join("dark.tiff")),
+        "--white-smooth",
+        "3",
+        "--calibration",
+        DEMO_CALIBRATION,
+        "--registry",
+        &s(&dir.join("registry")),
+        "--width-mm",
+        &MOCKUP_WIDTH_MM.to_string(),
+    ]
+    .map(String::from)
+    .to_vec();
+    if conventional {
+        line.push("--conventional".to_string());
+    }
+    line.extend(["-o".to_string(), s(out)]);
+    line
+}
+
 /// Prints and photographs `DIR/{name}/manifest.json` into `DIR/{name}-photo`
-/// (as `skincal simulate print-photo` does) and compares the photo with the
+/// (as `skincal simulate print-photo` does; `photo_seed` gives the camera
+/// noise its own seed) and compares the photo with the
 /// job's original into `DIR/{name}-compare` (as `skincal compare` does:
 /// registered from the job's own marks). The lab's truth only measures
 /// that registration's error, which is reported, and holds compare's
@@ -355,6 +368,7 @@ pub fn photograph_and_compare(
     dir: &Path,
     name: &str,
     seed: u64,
+    photo_seed: Option<u64>,
     ui: &Ui,
 ) -> Result<MockupComparison, Failure> {
     let print = dir.join(name);
@@ -362,7 +376,7 @@ pub fn photograph_and_compare(
     stage(
         ui,
         "print-photo",
-        &print_photo_args(&print, &photo, seed, &MOCKUP_CAMERA, None),
+        &print_photo_args(&print, &photo, seed, &MOCKUP_CAMERA, photo_seed),
     )?;
     let compared = dir.join(format!("{name}-compare"));
     stage(

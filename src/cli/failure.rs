@@ -12,6 +12,7 @@ use skincal::calibration::CalibrationError;
 use skincal::capture::CaptureError;
 use skincal::capture::checker::CheckerError;
 use skincal::chart::ChartError;
+use skincal::closed_loop::refine::RefineError;
 use skincal::closed_loop::{ClosedLoopError, OriginalError};
 use skincal::color::camera_model::FitError as CameraFitError;
 use skincal::color::profile_builder::ProfileBuildError;
@@ -112,6 +113,7 @@ as_the_error_says!(
     IngestError,
     ClosedLoopError,
     OriginalError,
+    RefineError,
     TableError,
     ProfileBuildError,
 );

@@ -8,12 +8,14 @@ mod camera;
 mod compare;
 mod demo;
 mod demo_loop;
+mod demo_refine;
 mod evaluate;
 mod failure;
 mod fit;
 mod grey_balance;
 mod ingest;
 mod progress;
+mod refine;
 mod render;
 mod report;
 mod separate;
@@ -39,7 +41,7 @@ pub use failure::Failure;
 #[derive(Debug, Parser)]
 #[command(name = "skincal", version, about, long_about, propagate_version = true)]
 #[command(
-    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal grey-balance meas-a meas-b -o grey-balance.json\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print\n  skincal camera --photo checker.tiff --white white.tiff -o camera\n  skincal compare --job print/manifest.json --photo print.tiff --white white.tiff --camera camera/camera.json -o cmp\n  skincal report fit --calibration ujf-skin --registry cal -o report.html\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff -o study\n  skincal evaluate study/ratings.csv --study study/study.json -o eval"
+    after_help = "Examples:\n  skincal demo -o demo-out\n  skincal basis face.tiff --roi 800,600,1200,900 -o basis.json\n  skincal separate face.tiff --basis basis.json -o face-maps\n  skincal target --basis basis.json --profile printer.icc -o chart\n  skincal simulate print-photo --target chart/manifest.json -o photos\n  skincal ingest --target chart/manifest.json --basis basis.json --photo photos/chart.tiff --white photos/white.tiff -o meas\n  skincal grey-balance meas-a meas-b -o grey-balance.json\n  skincal fit meas/measurements.parquet -o fit\n  skincal publish fit --registry cal --name ujf-skin\n  skincal render face.tiff --calibration ujf-skin@1 --registry cal --width-mm 100 -o print\n  skincal camera --photo checker.tiff --white white.tiff -o camera\n  skincal compare --job print/manifest.json --photo print.tiff --white white.tiff --camera camera/camera.json -o cmp\n  skincal refine cmp --calibration ujf-skin@1 --registry cal\n  skincal report fit --calibration ujf-skin --registry cal -o report.html\n  skincal study clear --calibration ujf-skin --registry cal --photo hand.tiff -o study\n  skincal evaluate study/ratings.csv --study study/study.json -o eval"
 )]
 struct Cli {
     /// No progress display (results, warnings and errors still print).
@@ -65,6 +67,7 @@ enum Command {
     Render(render::RenderArgs),
     Camera(camera::CameraArgs),
     Compare(compare::CompareArgs),
+    Refine(refine::RefineArgs),
     Report(report::ReportArgs),
     Study(study::StudyArgs),
     Evaluate(evaluate::EvaluateArgs),
@@ -88,6 +91,7 @@ fn dispatch(command: Command, ui: &progress::Ui) -> Result<(), Failure> {
         Command::Render(a) => render::run(a, ui),
         Command::Camera(a) => camera::run(a, ui),
         Command::Compare(a) => compare::run(a, ui),
+        Command::Refine(a) => refine::run(a, ui),
         Command::Report(a) => report::run(a, ui),
         Command::Study(a) => study::run(a, ui),
         Command::Evaluate(a) => evaluate::run(a, ui),

@@ -18,7 +18,9 @@ use crate::io::InputFile;
 pub const COMPARISON_FORMAT: &str = "skincal.comparison";
 /// Version of the `comparison.json` schema.
 /// 1.2.0: the registration records the job's identity code the photo showed.
-pub const COMPARISON_SCHEMA_VERSION: &str = "1.2.0";
+/// 1.3.0: how the photo was read (`photo_reading`), so the comparison can be
+/// made again from its files (`skincal refine`).
+pub const COMPARISON_SCHEMA_VERSION: &str = "1.3.0";
 /// `comparison.json`'s format, for [`crate::format`]'s check.
 pub const COMPARISON: FileFormat = FileFormat {
     name: COMPARISON_FORMAT,
@@ -80,6 +82,10 @@ pub struct ComparisonFile {
     /// Every file read, by role: `job`, `photo`, `white`, `dark`,
     /// `original`, `original_white`, `original_dark` (those given).
     pub inputs: BTreeMap<String, InputFile>,
+    /// The photo of the print, its frames (absolute paths, SHA-256) and
+    /// how they were read (absent in files before schema 1.3.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub photo_reading: Option<crate::chart::manifest::OriginalPhoto>,
     /// What the photo was compared with: [`AGAINST_ORIGINAL`] or
     /// [`AGAINST_SECOND_PHOTO`].
     pub against: String,
@@ -102,6 +108,7 @@ impl ComparisonFile {
         job: &JobComparison,
         render: &crate::chart::manifest::RenderInfo,
         inputs: BTreeMap<String, InputFile>,
+        photo_reading: crate::chart::manifest::OriginalPhoto,
         against: &str,
         colorimetry: &crate::color::camera_model::CameraColorimetry,
     ) -> Self {
@@ -112,6 +119,7 @@ impl ComparisonFile {
             created: crate::io::utc_timestamp(),
             producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
             inputs,
+            photo_reading: Some(photo_reading),
             against: against.into(),
             colour: colorimetry.describe(),
             print: PrintedImage {

@@ -13,8 +13,9 @@ pub const CLOSED_LOOP_FORMAT: &str = "skincal.closed-loop";
 /// Version of the `closed-loop.json` schema.
 /// 1.1.0 adds `appearance.method` and `appearance.viewing_distance_mm`
 /// (S-CIELAB); 1.2.0 `maps.rim_px` (the rim left out of the map figures),
-/// `maps.*.decile_rmse_percent` and `floor`.
-pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.3.0";
+/// `maps.*.decile_rmse_percent` and `floor`; 1.4.0 `refined` (the mockups
+/// after each `skincal refine`).
+pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.4.0";
 /// `closed-loop.json`'s format, for [`crate::format`]'s check.
 pub const CLOSED_LOOP: FileFormat = FileFormat {
     name: CLOSED_LOOP_FORMAT,
@@ -50,6 +51,20 @@ pub struct ClosedLoopFile {
     /// schema 1.2.0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub floor: Option<MockupComparison>,
+    /// The mockup printed with each refined version of the calibration
+    /// (`skincal refine` of the comparison before), first refinement first.
+    /// Absent before schema 1.4.0, and where no refinement was made.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub refined: Vec<RefinedComparison>,
+}
+
+/// A mockup printed with a refined version of the calibration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RefinedComparison {
+    /// The version it was printed with, `NAME@VERSION`.
+    pub calibration: String,
+    /// Its comparison with the skin.
+    pub comparison: MockupComparison,
 }
 
 impl ClosedLoopFile {
@@ -71,6 +86,7 @@ impl ClosedLoopFile {
             comparison,
             conventional,
             floor,
+            refined: Vec::new(),
         }
     }
 
@@ -108,9 +124,14 @@ impl SelfCheck for ClosedLoopFile {
         self.conventional
             .check()
             .map_err(|m| format!("conventional.{m}"))?;
-        match &self.floor {
-            Some(f) => f.check().map_err(|m| format!("floor.{m}")),
-            None => Ok(()),
+        if let Some(f) = &self.floor {
+            f.check().map_err(|m| format!("floor.{m}"))?;
         }
+        for (k, r) in self.refined.iter().enumerate() {
+            r.comparison
+                .check()
+                .map_err(|m| format!("refined[{k}].comparison.{m}"))?;
+        }
+        Ok(())
     }
 }

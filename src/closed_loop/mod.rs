@@ -17,7 +17,9 @@ pub mod job;
 pub mod maps;
 pub mod original;
 pub mod photo;
+pub mod refine;
 pub mod regions;
+pub mod response;
 
 pub use appearance::{AppearanceSettings, VIEWING_DISTANCE_MM, compare_appearance};
 pub use comparison::{COMPARISON, COMPARISON_FORMAT, COMPARISON_SCHEMA_VERSION, ComparisonFile};

@@ -206,7 +206,7 @@ pub fn load_original(
 
 /// The radiometry `record` describes (without one: `render`'s defaults
 /// and the file's own transfer curve), with the frames of `files`.
-fn original_radiometry(
+pub(super) fn original_radiometry(
     record: Option<&OriginalPhoto>,
     files: &OriginalFiles,
     image: &RgbImage,

@@ -336,6 +336,43 @@ fn demo_runs_on_the_embedded_default() {
             "{pigment}"
         );
     }
+    // Two refinements, each the next version, measured from the comparison
+    // before it and printed, photographed and compared again.
+    let refined = closed["refined"].as_array().expect("the refined mockups");
+    let ids: Vec<&str> = refined
+        .iter()
+        .map(|r| r["calibration"].as_str().unwrap())
+        .collect();
+    assert_eq!(ids, ["demo-skin@2", "demo-skin@3"], "{closed}");
+    let registry = out.join("registry");
+    let load = |v: u32| {
+        skincal::calibration::Calibration::load(&registry.join(format!("demo-skin/v{v:04}.json")))
+            .unwrap()
+    };
+    let (v1, v2, v3) = (load(1), load(2), load(3));
+    let r = &v2.refinements[0];
+    assert_eq!(
+        (r.refines.as_str(), &r.refines_checksum),
+        ("demo-skin@1", &v1.checksum)
+    );
+    let sha = |p: &str| skincal::io::sha256_file(&out.join(p)).unwrap();
+    assert_eq!(r.comparison.sha256, sha("mockup-compare/comparison.json"));
+    assert_eq!(r.photo.sha256, sha("mockup-photo/chart.tiff"));
+    assert_eq!(
+        v3.refinements[1].comparison.sha256,
+        sha("mockup-refined-1-compare/comparison.json")
+    );
+    // A refined version prints what the one before printed at the shifted target.
+    for (m, h) in [(0.3, 0.15), (0.5, 0.3), (1.2, 0.1)] {
+        let [dm, dh] = r.shift.at(m, h);
+        assert_eq!(v2.predict_one(m, h), v1.predict_one(m + dm, h + dh));
+    }
+    let o = skincal(&["verify", path(&registry)]);
+    assert!(
+        o.status.success(),
+        "the refined tables verify: {}",
+        stderr(&o)
+    );
     // The report has every section, the closed loop included, with its figures.
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     for id in skincal::report::SECTIONS

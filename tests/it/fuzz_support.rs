@@ -595,6 +595,7 @@ fn closed_loop_seed() -> Vec<u8> {
         comparison: comparison(22.8),
         conventional: comparison(63.7),
         floor: Some(comparison(0.4)),
+        refined: Vec::new(),
     };
     serde_json::to_vec_pretty(&file).unwrap()
 }
@@ -616,6 +617,7 @@ fn comparison_seed() -> Vec<u8> {
             .map(|r| (r.to_string(), input(r)))
             .into_iter()
             .collect(),
+        photo_reading: None,
         against: skincal::closed_loop::comparison::AGAINST_ORIGINAL.into(),
         colour: skincal::closed_loop::comparison::APPROXIMATE_COLOUR.into(),
         print: PrintedImage {

@@ -20,6 +20,7 @@ mod fit_cli;
 mod fuzz_loaders;
 mod ingest_cli;
 mod probe;
+mod refine_cli;
 mod registration;
 mod report_cli;
 mod simulate_cli;
