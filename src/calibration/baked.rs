@@ -28,6 +28,20 @@ impl Axis {
         self.min + (self.max - self.min) * i as f64 / (self.count - 1) as f64
     }
 
+    /// 2..=[`MAX_GRID`] nodes over a finite, non-empty range; `Err` names
+    /// the `table` and the axis `name`.
+    pub fn check(&self, table: &str, name: &str) -> Result<(), String> {
+        let ok = (2..=MAX_GRID).contains(&self.count)
+            && self.min.is_finite()
+            && self.max.is_finite()
+            && self.max > self.min;
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("{table} axis {name} is invalid ({self:?})"))
+        }
+    }
+
     /// The cell index and the fraction within it of `v` (clamped to the range).
     fn locate(&self, v: f64) -> (usize, f64) {
         let t = ((v - self.min) / (self.max - self.min)).clamp(0.0, 1.0) * (self.count - 1) as f64;
@@ -115,15 +129,8 @@ impl BakedTable {
 
     /// Shapes and values are what a reader may rely on.
     pub fn validate(&self) -> Result<(), String> {
-        for (name, a) in [("c_m", self.c_m), ("c_h", self.c_h)] {
-            let ok = (2..=MAX_GRID).contains(&a.count)
-                && a.min.is_finite()
-                && a.max.is_finite()
-                && a.max > a.min;
-            if !ok {
-                return Err(format!("baked table axis {name} is invalid ({a:?})"));
-            }
-        }
+        self.c_m.check("baked table", "c_m")?;
+        self.c_h.check("baked table", "c_h")?;
         let n = self.c_m.count * self.c_h.count;
         for (name, v) in [("melanin", &self.melanin), ("hemoglobin", &self.hemoglobin)] {
             if v.len() != n {

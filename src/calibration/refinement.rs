@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::baked::{Axis, MAX_GRID, bilinear};
+use super::baked::{Axis, bilinear};
 use crate::io::InputFile;
 
 /// The largest shift a correction may hold, as a share of the calibrated
@@ -60,15 +60,8 @@ impl TargetShift {
     /// Shapes, finite values, each shift within [`MAX_SHIFT_SHARE`] of the
     /// calibrated `range` width of its pigment.
     pub fn validate(&self, range: &super::Range) -> Result<(), String> {
-        for (name, a) in [("c_m", self.c_m), ("c_h", self.c_h)] {
-            let ok = (2..=MAX_GRID).contains(&a.count)
-                && a.min.is_finite()
-                && a.max.is_finite()
-                && a.max > a.min;
-            if !ok {
-                return Err(format!("shift axis {name} is invalid ({a:?})"));
-            }
-        }
+        self.c_m.check("shift", "c_m")?;
+        self.c_h.check("shift", "c_h")?;
         let n = self.c_m.count * self.c_h.count;
         if self.values.len() != n {
             return Err(format!(

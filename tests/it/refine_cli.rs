@@ -14,16 +14,7 @@ use skincal::calibration::registry::versions;
 /// into `dir/cmp`. Returns the registry.
 fn compared_mockup(dir: &Path) -> PathBuf {
     let reg = dir.join("reg");
-    let fit = crate::calibration_cli::fitted().join("fit");
-    let o = skincal(&[
-        "publish",
-        path(&fit),
-        "--registry",
-        path(&reg),
-        "--name",
-        "cal",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    publish(&reg);
     let skin = dir.join("skin");
     let o = skincal(&[
         "simulate",
@@ -40,6 +31,20 @@ fn compared_mockup(dir: &Path) -> PathBuf {
     photograph(dir, "job", "photo", &[]);
     compare(dir, "job", "photo", "cmp", &[]);
     reg
+}
+
+/// Publishes the shared fitted chart as the next version of `cal` in `reg`.
+fn publish(reg: &Path) {
+    let fit = crate::calibration_cli::fitted().join("fit");
+    let o = skincal(&[
+        "publish",
+        path(&fit),
+        "--registry",
+        path(reg),
+        "--name",
+        "cal",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 /// `render` of `dir/skin` with `calibration` into `dir/{out}`.
@@ -207,16 +212,7 @@ fn what_does_not_match_is_refused_and_nothing_is_published() {
     refused(&refine(&figures, &reg, "cal"), "made again", &reg, &[1]);
 
     // Another calibration than the job's: a newer version published since.
-    let fit = crate::calibration_cli::fitted().join("fit");
-    let o = skincal(&[
-        "publish",
-        path(&fit),
-        "--registry",
-        path(&reg),
-        "--name",
-        "cal",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    publish(&reg);
     refused(
         &refine(&cmp, &reg, "cal"),
         "printed with cal@1",
