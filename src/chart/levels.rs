@@ -107,14 +107,31 @@ pub struct SkinLevels {
 /// photo `from` names separated with the chart's basis): per pigment
 /// [`levels_from_map`] with `from`'s percentiles and margin, `levels`'
 /// count and spacing, counted from `from.printer_white` (else from the
-/// skin's origin). What `skincal target --levels-from` and the demo's
-/// chart print. `None` when every pixel of a map is masked.
+/// skin's origin) — or, with `from.design_response`, the designs each
+/// pixel's concentrations need through that measured chart
+/// ([`DesignResponse::design_of`](super::design_response::DesignResponse::design_of)).
+/// What `skincal target --levels-from` and the demo's chart print. `None`
+/// when every pixel of a map is masked.
 pub fn levels_from_maps(
     levels: &LevelsSpec,
     from: &FromImage,
     melanin: &[f32],
     hemoglobin: &[f32],
 ) -> Option<SkinLevels> {
+    if let Some(response) = &from.design_response {
+        let designs: Vec<[f64; 2]> = melanin
+            .iter()
+            .zip(hemoglobin)
+            .map(|(&m, &h)| response.design_of([f64::from(m), f64::from(h)]))
+            .collect();
+        let map = |k: usize| -> Vec<f32> { designs.iter().map(|d| d[k] as f32).collect() };
+        let direct = FromImage {
+            design_response: None,
+            printer_white: None,
+            ..from.clone()
+        };
+        return levels_from_maps(levels, &direct, &map(0), &map(1));
+    }
     let white = from.printer_white.unwrap_or([0.0; 2]);
     let pick = |map: &[f32], count: usize, white: f64| {
         levels_from_map(

@@ -4,6 +4,7 @@
 //! Fits nothing.
 
 pub mod cgats;
+pub mod design_response;
 pub mod identity;
 pub mod inks;
 pub mod layout;

@@ -141,6 +141,12 @@ pub struct FromImage {
     /// skin's origin taken for the printer's white.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub printer_white: Option<[f64; 2]>,
+    /// How a chart printed before this one measured its design levels
+    /// (`target --measured-chart`): the levels are then the designs the
+    /// skin's concentrations need through it, and `printer_white` is not
+    /// used. Absent: the levels count from the printer's white.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_response: Option<super::design_response::DesignResponse>,
 }
 
 /// The percentiles `target --levels-from` takes: the skin's freckles and
@@ -172,6 +178,7 @@ impl FromImage {
             white,
             dark,
             printer_white,
+            design_response: None,
         }
     }
 }

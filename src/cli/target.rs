@@ -9,7 +9,7 @@ use skincal::chart::levels::levels_from_maps;
 use skincal::chart::spec::{DEFAULT_SPEC_TOML, FromImage, Spacing};
 use skincal::chart::stack::parse_clear_series;
 use skincal::chart::{ChartError, ChartLevels, ChartSpec, build_chart};
-use skincal::color::icc::FALLBACK_NAME;
+use skincal::color::icc::{FALLBACK_NAME, VIRTUAL_PRINTER_NAME};
 use skincal::color::{CmykConverter, RenderingIntent};
 use skincal::io::{read_text, write_all_atomic};
 use skincal::pigment::PigmentBasis;
@@ -39,8 +39,9 @@ pub struct TargetArgs {
 
     /// The printer's CMYK ICC output profile (overrides the spec's)
     /// [default: the built-in vendor profile of skincal's virtual ujf-like
-    /// printer, patches/virtual-printer-ujf.icc]; `builtin-fallback` for
-    /// the approximate complement formula that ignores the inks.
+    /// printer, patches/virtual-printer-ujf.icc, with a warning;
+    /// `virtual-printer` names it without one]; `builtin-fallback` for the
+    /// approximate complement formula that ignores the inks.
     #[arg(long, value_name = "P.icc")]
     pub profile: Option<PathBuf>,
 
@@ -87,6 +88,15 @@ pub struct TargetArgs {
     #[arg(long, value_name = "DARK.tiff", requires = "levels_from")]
     pub dark: Option<PathBuf>,
 
+    /// A chart printed before, with this basis and colour conversion, and
+    /// measured (`skincal ingest`'s directory): the levels of --levels-from
+    /// become the designs each skin pixel needs through that chart's
+    /// measured response to its design (a plane in both levels, fitted on
+    /// its patches) instead of counting from the printer's white. Print a
+    /// first chart, measure it, and design the next one where the skin lies.
+    #[arg(long, value_name = "MEAS_DIR", requires = "levels_from")]
+    pub measured_chart: Option<PathBuf>,
+
     /// The plates' screen (overrides the spec's `[halftone]`).
     #[command(flatten)]
     pub screen: super::args::ScreenArgs,
@@ -126,8 +136,11 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
         .map_err(ChartError::from)?;
     if spec.color.profile.is_none() {
         ui.warn(&format!(
-            "no ICC profile given: using the built-in vendor profile of skincal's virtual ujf-like printer; pass --profile with your printer's CMYK profile for a real print (or --profile {FALLBACK_NAME} for the old approximate conversion)"
+            "no ICC profile given: using the built-in vendor profile of skincal's virtual ujf-like printer; pass --profile with your printer's CMYK profile for a real print (--profile {VIRTUAL_PRINTER_NAME} asks for this one by name, --profile {FALLBACK_NAME} for the approximate conversion)"
         ));
+    }
+    if let (Some(dir), Some(from)) = (&args.measured_chart, spec.levels.from_image.as_mut()) {
+        from.design_response = Some(design_response(dir, &basis, converter.info(), ui)?);
     }
     let chart_levels = match spec.levels.from_image.clone() {
         Some(from) => levels_from_image(&spec, &from, &spec_dir, &basis, ui)?,
@@ -205,6 +218,7 @@ fn apply_overrides(
         spec.color.profile = Some(p.clone());
     } else if let Some(p) = &spec.color.profile
         && p != Path::new(FALLBACK_NAME)
+        && p != Path::new(VIRTUAL_PRINTER_NAME)
     {
         spec.color.profile = Some(spec_dir.join(p));
     }
@@ -249,6 +263,44 @@ fn apply_overrides(
         }
     }
     Ok(())
+}
+
+/// The response to its design of the chart measured in `dir`, which must
+/// have been printed with `basis` and the colour conversion `profile`.
+fn design_response(
+    dir: &Path,
+    basis: &PigmentBasis,
+    profile: &skincal::color::ProfileInfo,
+    ui: &Ui,
+) -> Result<skincal::chart::design_response::DesignResponse, Failure> {
+    ui.step(&format!("reading the measured chart {}", dir.display()));
+    let mut custody = skincal::io::Custody::new("target", &[])?;
+    let (response, measured) = skincal::fit::grey_chart::read_design_response(dir, &mut custody)?;
+    for w in &custody.warnings {
+        ui.warn(w);
+    }
+    let refuse = |what: String| {
+        Failure::user(anyhow::anyhow!(
+            "--measured-chart {}: {what}: its response says nothing of this chart's; measure a chart printed like this one",
+            dir.display()
+        ))
+    };
+    if measured.basis != *basis {
+        return Err(refuse("that chart was designed with another basis".into()));
+    }
+    let (a, b) = (&measured.profile, profile);
+    if a.sha256 != b.sha256 || a.description != b.description || a.intent != b.intent {
+        return Err(refuse(format!(
+            "that chart's colours went through {} ({:?}), this one's through {} ({:?})",
+            a.description, a.intent, b.description, b.intent
+        )));
+    }
+    let c = &response.coefficients;
+    ui.say(&format!(
+        "measured chart: melanin {:+.3} {:+.3}·design {:+.3}·design hemoglobin, hemoglobin {:+.3} {:+.3}·design melanin {:+.3}·design (RMS {:.4}, {:.4} over {} patches)",
+        c[0][0], c[0][1], c[0][2], c[1][0], c[1][1], c[1][2], response.rms[0], response.rms[1], response.patches
+    ));
+    Ok(response)
 }
 
 /// The `from_image` rule: separate the photo with the basis and take the

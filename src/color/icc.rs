@@ -38,6 +38,10 @@ pub const VIRTUAL_PRINTER_PROFILE: &[u8] = include_bytes!("../../patches/virtual
 /// approximate built-in conversion by, instead of a file.
 pub const FALLBACK_NAME: &str = "builtin-fallback";
 
+/// What `--profile` names the virtual printer's vendor profile
+/// ([`VIRTUAL_PRINTER_PROFILE`]) by: the default, asked for by name.
+pub const VIRTUAL_PRINTER_NAME: &str = "virtual-printer";
+
 /// What a profile is, for manifests and calibration files.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProfileInfo {
@@ -151,12 +155,14 @@ impl CmykConverter {
         .expect("the embedded profile builds a transform for every intent (tested)")
     }
 
-    /// The conversion a chart spec's or `--profile`'s value names: none,
-    /// the virtual printer's vendor profile; [`FALLBACK_NAME`], the
-    /// approximate fallback; anything else, that profile file.
+    /// The conversion a chart spec's or `--profile`'s value names: none or
+    /// [`VIRTUAL_PRINTER_NAME`], the virtual printer's vendor profile;
+    /// [`FALLBACK_NAME`], the approximate fallback; anything else, that
+    /// profile file.
     pub fn named(profile: Option<&Path>, intent: RenderingIntent) -> Result<Self, ColorError> {
         match profile {
             None => Ok(Self::virtual_printer(intent)),
+            Some(p) if p == Path::new(VIRTUAL_PRINTER_NAME) => Ok(Self::virtual_printer(intent)),
             Some(p) if p == Path::new(FALLBACK_NAME) => Ok(Self::fallback()),
             Some(p) => Self::from_profile(p, intent),
         }
@@ -263,6 +269,17 @@ mod tests {
         .iter()
         .map(PathBuf::from)
         .find(|p| p.is_file())
+    }
+
+    #[test]
+    fn the_vendor_profile_answers_to_its_name_and_the_fallback_to_its_own() {
+        let intent = RenderingIntent::Perceptual;
+        let default = CmykConverter::named(None, intent).unwrap();
+        let named = CmykConverter::named(Some(Path::new(VIRTUAL_PRINTER_NAME)), intent).unwrap();
+        assert_eq!(named.info(), default.info());
+        assert!(default.info().sha256.is_some());
+        let fallback = CmykConverter::named(Some(Path::new(FALLBACK_NAME)), intent).unwrap();
+        assert_eq!(fallback.info().sha256, None);
     }
 
     #[test]

@@ -9,6 +9,7 @@ use std::path::Path;
 use super::FitError;
 use super::grey_balance::{GreyChart, GreyChartRecord, GreyPatch, ShadingFigures, shading_figures};
 use crate::chart::Manifest;
+use crate::chart::design_response::DesignResponse;
 use crate::ingest::IngestRecord;
 use crate::io::{Custody, InputFile};
 use crate::table::{MeasurementRow, MeasurementTable, read_measurements_bytes};
@@ -35,6 +36,81 @@ pub fn read_grey_chart(
     dir: &Path,
     custody: &mut Custody,
 ) -> Result<(GreyChart, GreyChartRecord), FitError> {
+    let user = |m: String| FitError::Input(m);
+    let (manifest, rows, measurements) = read_measured_chart(dir, custody)?;
+    let table = Path::new(&measurements.path);
+    let patches = rows
+        .rows
+        .iter()
+        .map(|r| {
+            Ok(GreyPatch {
+                melanin_index: r.melanin_index.max(0) as usize,
+                hemoglobin_index: r.hemoglobin_index.max(0) as usize,
+                shading: r.shading.ok_or_else(|| {
+                    user(format!(
+                        "{}: the table has no column 'shading'",
+                        table.display()
+                    ))
+                })?,
+                pigments: [r.melanin, r.hemoglobin],
+                flagged: left_out_of_grey_fit(r),
+            })
+        })
+        .collect::<Result<Vec<_>, FitError>>()?;
+    let grey_balance = manifest.spec.color.grey_balance;
+    Ok((
+        GreyChart {
+            grey_balance,
+            grey_offset: manifest.spec.color.grey_offset,
+            levels: [
+                manifest.melanin_levels.clone(),
+                manifest.hemoglobin_levels.clone(),
+            ],
+            patches,
+        },
+        GreyChartRecord {
+            measurements,
+            grey_balance,
+        },
+    ))
+}
+
+/// The response of a measured chart (a measurement directory, as
+/// [`read_grey_chart`] reads it) to its design levels, fitted on its
+/// patches that [`left_out_of_grey_fit`] keeps
+/// ([`DesignResponse::fit`]), and the chart's manifest. What
+/// `target --measured-chart` designs the next chart's levels through.
+pub fn read_design_response(
+    dir: &Path,
+    custody: &mut Custody,
+) -> Result<(DesignResponse, Manifest), FitError> {
+    let (manifest, rows, measurements) = read_measured_chart(dir, custody)?;
+    let level =
+        |levels: &[f64], i: i64| usize::try_from(i).ok().and_then(|i| levels.get(i).copied());
+    let pairs: Vec<([f64; 2], [f64; 2])> = rows
+        .rows
+        .iter()
+        .filter(|r| !left_out_of_grey_fit(r))
+        .filter_map(|r| {
+            let d = [
+                level(&manifest.melanin_levels, r.melanin_index)?,
+                level(&manifest.hemoglobin_levels, r.hemoglobin_index)?,
+            ];
+            Some((d, [r.melanin, r.hemoglobin]))
+        })
+        .collect();
+    let response = DesignResponse::fit(&pairs, measurements)
+        .map_err(|e| FitError::Input(format!("{}: {e}", dir.display())))?;
+    Ok((response, manifest))
+}
+
+/// A measurement directory's chart manifest (unchanged since the ingest,
+/// SHA-256), its table (checked by `custody` against the record's seal)
+/// and the table's path and SHA-256.
+fn read_measured_chart(
+    dir: &Path,
+    custody: &mut Custody,
+) -> Result<(Manifest, MeasurementTable, InputFile), FitError> {
     let user = |m: String| FitError::Input(m);
     let table = dir.join("measurements.parquet");
     let record_path = dir.join("ingest.json");
@@ -66,43 +142,11 @@ pub fn read_grey_chart(
         .check(&table, &bytes, &record.seal_of(&record_path, &table))
         .map_err(|e| user(e.to_string()))?;
     let rows = read_measurements_bytes(&table, &bytes).map_err(|e| user(e.to_string()))?;
-    let patches = rows
-        .rows
-        .iter()
-        .map(|r| {
-            Ok(GreyPatch {
-                melanin_index: r.melanin_index.max(0) as usize,
-                hemoglobin_index: r.hemoglobin_index.max(0) as usize,
-                shading: r.shading.ok_or_else(|| {
-                    user(format!(
-                        "{}: the table has no column 'shading'",
-                        table.display()
-                    ))
-                })?,
-                pigments: [r.melanin, r.hemoglobin],
-                flagged: left_out_of_grey_fit(r),
-            })
-        })
-        .collect::<Result<Vec<_>, FitError>>()?;
-    let grey_balance = manifest.spec.color.grey_balance;
-    Ok((
-        GreyChart {
-            grey_balance,
-            grey_offset: manifest.spec.color.grey_offset,
-            levels: [
-                manifest.melanin_levels.clone(),
-                manifest.hemoglobin_levels.clone(),
-            ],
-            patches,
-        },
-        GreyChartRecord {
-            measurements: InputFile {
-                path: table.display().to_string(),
-                sha256: crate::io::sha256_hex(&bytes),
-            },
-            grey_balance,
-        },
-    ))
+    let measurements = InputFile {
+        path: table.display().to_string(),
+        sha256: crate::io::sha256_hex(&bytes),
+    };
+    Ok((manifest, rows, measurements))
 }
 
 /// The shading figures ([`shading_figures`]) of a measurement table's

@@ -516,3 +516,148 @@ fn levels_from_a_skin_photo_span_it_and_are_recorded() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// `--measured-chart`: a small chart printed and measured; the next chart's
+/// levels are the designs the skin's concentrations need through its
+/// measured response, recorded with that response, and the next chart,
+/// measured, spans the skin; a measured chart of another basis or colour
+/// conversion is refused (exit 2, nothing written).
+#[test]
+fn levels_designed_through_a_measured_chart_span_the_skin() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let basis = write_basis(d);
+    let skin = d.join("skin");
+    let o = skincal(&["simulate", "skin", "--size", "200x150", "-o", path(&skin)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let spec = common::small_spec(d, 6);
+    let [photo, white, dark] = ["skin.tiff", "white.tiff", "dark.tiff"].map(|f| skin.join(f));
+    let chart = |out: &str, extra: &[&str]| {
+        let out = d.join(out);
+        let mut args = vec![
+            "target",
+            "--spec",
+            path(&spec),
+            "--basis",
+            path(&basis),
+            "--levels-from",
+            path(&photo),
+            "--white",
+            path(&white),
+            "--dark",
+            path(&dark),
+            "--dpi",
+            "180,300",
+        ];
+        args.extend_from_slice(extra);
+        args.extend(["-o", path(&out)]);
+        (skincal(&args), out)
+    };
+    // A chart, photographed as the default one is at 1600 x 1200, ingested.
+    let measure = |chart: &Path, name: &str| {
+        let (w, h) = common::frame_like_default(chart, (1600, 1200));
+        let shot = d.join(format!("photo-{name}"));
+        common::print_photo(
+            chart,
+            &shot,
+            &["--camera-size", &format!("{w}x{h}"), "--seed", "3"],
+        );
+        let meas = d.join(format!("meas-{name}"));
+        common::ingest(chart, &basis, &shot, &meas);
+        meas
+    };
+    let (o, first) = chart("chart-1", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let meas = measure(&first, "1");
+    let (o, second) = chart("chart-2", &["--measured-chart", path(&meas)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("measured chart: melanin"));
+    let m = manifest(&second);
+    let response = &m["spec"]["levels"]["from_image"]["design_response"];
+    assert_eq!(
+        response["measurements"]["sha256"].as_str().unwrap(),
+        skincal::io::sha256_file(&meas.join("measurements.parquet")).unwrap()
+    );
+    assert!(response["patches"].as_u64().unwrap() >= 30, "{response}");
+
+    // Measured, the second chart spans the skin's p1..p99 in both pigments.
+    let maps = d.join("maps");
+    let o = skincal(&[
+        "separate",
+        path(&photo),
+        "--white",
+        path(&white),
+        "--dark",
+        path(&dark),
+        "--basis",
+        path(&basis),
+        "-o",
+        path(&maps),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let separation: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(maps.join("separation.json")).unwrap())
+            .unwrap();
+    let table =
+        skincal::table::read_measurements(&measure(&second, "2").join("measurements.parquet"))
+            .unwrap();
+    for (k, pigment) in ["melanin", "hemoglobin"].iter().enumerate() {
+        let measured: Vec<f64> = table
+            .rows
+            .iter()
+            .map(|r| if k == 0 { r.melanin } else { r.hemoglobin })
+            .collect();
+        let lo = measured.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = measured.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (p1, p99) = (
+            separation[pigment]["p1"].as_f64().unwrap(),
+            separation[pigment]["p99"].as_f64().unwrap(),
+        );
+        assert!(
+            lo <= p1 + 0.02 && hi >= p99 - 0.02,
+            "{pigment}: the chart measured {lo:.3}..{hi:.3}, the skin's p1..p99 {p1:.3}..{p99:.3}"
+        );
+    }
+
+    // Refused: a measured chart of another basis, or through another conversion.
+    let other = d.join("other-basis.json");
+    let mut b = skincal::sim::skin::reference_basis();
+    b.hemoglobin = [0.3, 0.75, 0.59];
+    let b = skincal::pigment::PigmentBasis::new(b.melanin, b.hemoglobin, b.origin).unwrap();
+    std::fs::write(
+        &other,
+        skincal::pigment::BasisFile::new(b, None, Default::default()).to_json(),
+    )
+    .unwrap();
+    let out = d.join("refused");
+    let mut args = vec!["target", "--spec", path(&spec), "--basis", path(&other)];
+    args.extend([
+        "--levels-from",
+        path(&photo),
+        "--measured-chart",
+        path(&meas),
+    ]);
+    args.extend(["--dpi", "180,300", "-o", path(&out)]);
+    assert_user_error(&skincal(&args), "another basis", &out);
+    let (o, out) = chart(
+        "refused-2",
+        &[
+            "--measured-chart",
+            path(&meas),
+            "--profile",
+            "builtin-fallback",
+        ],
+    );
+    assert_user_error(&o, "went through", &out);
+    // Without --levels-from it has nothing to design.
+    let o = skincal(&[
+        "target",
+        "--basis",
+        path(&basis),
+        "--measured-chart",
+        path(&meas),
+        "-o",
+        path(&d.join("refused-3")),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
