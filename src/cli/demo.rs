@@ -17,12 +17,13 @@ use std::path::PathBuf;
 use clap::Args;
 use skincal::capture::image_file::load_map;
 use skincal::closed_loop::MapAgreement;
-use skincal::color::icc::FALLBACK_NAME;
 use skincal::stats::pearson;
 
 use super::Failure;
 use super::demo_loop::{s, stage};
+use super::demo_refine::REFINEMENT_ROUNDS;
 use super::progress::Ui;
+use skincal::color::icc::FALLBACK_NAME;
 
 /// Plate resolution of the demo chart and mockup, dpi (x, y): the printer's own
 /// (at a quarter of it, halftone noise dominated the closed loop: melanin
@@ -37,12 +38,15 @@ const DEMO_SKIN_SIZE: (usize, usize) = (640, 480);
 /// from known melanin, hemoglobin and shading maps (seeded; 14-bit studio
 /// camera noise, vignetting, with white reference and dark frame), estimates
 /// the pigment basis from it, separates it, compares the maps with the
-/// truth, fits the grey balance from two small charts, makes the 900-patch
-/// chart with levels from the skin, and runs the stages a user runs: print
-/// and photograph the chart (2400x1800), characterise the camera on the
-/// virtual colour checker (1600x1200), ingest, fit, publish, render the
-/// skin and the conventional one-layer print, photograph both (2400x1800,
-/// studio sensor) and compare them with the skin, and write the report.
+/// truth, fits the grey balance from two small grey charts and two small
+/// skin charts, makes the 900-patch chart with levels from the skin, every
+/// chart through the built-in conversion (`--profile builtin-fallback`),
+/// and runs the stages a user runs: print and photograph the chart
+/// (2400x1800), characterise the camera on the virtual colour checker
+/// (1600x1200), ingest, fit, publish, render the skin and the conventional
+/// one-layer print, photograph both (2400x1800, studio sensor) and compare
+/// them with the skin, refine the calibration twice from the mockup's
+/// comparison (each version printed and compared), and write the report.
 #[derive(Debug, Args)]
 #[command(after_help = "Example:\n  skincal demo -o demo-out")]
 pub struct DemoArgs {
@@ -113,7 +117,7 @@ const BENCHMARK_SPECTRA: [(&str, &str); 3] = [
 fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     use super::simulate::Tone;
     ui.say("closed-loop benchmark: the calibrated two-layer mockup (and the conventional print through its ICC profile) against the skin; map RMSE % of range / r, S-CIELAB CIEDE2000 mean / p95");
-    ui.say("seed  skin            | mockup: melanin      hemoglobin     ΔE00 mean  p95 | conventional: melanin  hemoglobin    ΔE00 mean  p95 | floor ΔE00 mean p95 | time");
+    ui.say(&format!("seed  skin            | mockup: melanin      hemoglobin     ΔE00 mean  p95 | refined ×{REFINEMENT_ROUNDS}: ΔE00 mean  p95 | conventional: melanin  hemoglobin    ΔE00 mean  p95 | floor ΔE00 mean p95 | time"));
     let spectra = args.output.join("spectra");
     let mut files = Vec::new();
     for (name, csv) in BENCHMARK_SPECTRA {
@@ -135,12 +139,16 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
             Some(path),
         ));
     }
-    let mut rows: Vec<[f64; 10]> = Vec::new();
+    let mut rows: Vec<[f64; 12]> = Vec::new();
+    let mut failed = 0;
     let total = cases.len();
     for (seed, skin, tone, spectrum) in cases {
         let name = format!("{seed}-{skin}");
         let started = std::time::Instant::now();
-        ui.step(&format!("demo {name} ({} of {total})", rows.len() + 1));
+        ui.step(&format!(
+            "demo {name} ({} of {total})",
+            rows.len() + failed + 1
+        ));
         {
             let closed = run_once(
                 &DemoArgs {
@@ -154,7 +162,23 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
                     clear: args.clear,
                 },
                 &Ui::silent(),
-            )?;
+            );
+            // A case whose loop fails (a user error of a stage: a chart too
+            // dark to register, say) is a row of the table, not the end of it.
+            let closed = match closed {
+                Ok(closed) => closed,
+                Err(f) if f.code == super::failure::USER_ERROR => {
+                    ui.clear();
+                    ui.say(&format!(
+                        "{seed:<5} {skin:<15} | failed: {:#} | {:.0} s",
+                        f.error,
+                        started.elapsed().as_secs_f64()
+                    ));
+                    failed += 1;
+                    continue;
+                }
+                Err(f) => return Err(f),
+            };
             let figures = |c: &skincal::closed_loop::MockupComparison| {
                 let a = c.appearance.as_ref();
                 [
@@ -168,21 +192,41 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
             };
             let (m, c) = (figures(&closed.comparison), figures(&closed.conventional));
             let f = closed.floor.as_ref().map_or([f64::NAN; 6], figures);
+            // The last refinement's mockup; NaN where refine refused to make one.
+            let r = match closed.refined.len() {
+                REFINEMENT_ROUNDS => figures(&closed.refined[REFINEMENT_ROUNDS - 1].comparison),
+                _ => [f64::NAN; 6],
+            };
             ui.clear();
             ui.say(&format!(
-                "{seed:<5} {skin:<15} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:.0} s",
-                m[0], m[1], m[2], m[3], m[4], m[5], c[0], c[1], c[2], c[3], c[4], c[5], f[4], f[5],
+                "{seed:<5} {skin:<15} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:.0} s",
+                m[0], m[1], m[2], m[3], m[4], m[5], r[4], r[5], c[0], c[1], c[2], c[3], c[4], c[5], f[4], f[5],
                 started.elapsed().as_secs_f64()
             ));
-            rows.push([m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5], f[4], f[5]]);
+            rows.push([
+                m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5], f[4], f[5], r[4], r[5],
+            ]);
         }
     }
-    let median = |k: usize| skincal::stats::median(&rows.iter().map(|r| r[k]).collect::<Vec<_>>());
+    let median = |k: usize| {
+        let finite: Vec<f64> = rows
+            .iter()
+            .map(|r| r[k])
+            .filter(|v| v.is_finite())
+            .collect();
+        skincal::stats::median(&finite)
+    };
+    let refined = rows.iter().filter(|r| r[10].is_finite()).count();
     ui.say(&format!(
-        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2} | floor {:5.2} {:5.2}",
+        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | refined ({refined} cases) {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2} | floor {:5.2} {:5.2}",
         rows.len(),
-        median(0), median(1), median(2), median(3), median(4), median(5), median(6), median(7), median(8), median(9)
+        median(0), median(1), median(2), median(3), median(4), median(5), median(10), median(11), median(6), median(7), median(8), median(9)
     ));
+    if failed > 0 {
+        ui.warn(&format!(
+            "{failed} of {total} cases failed (their rows above say why)"
+        ));
+    }
     ui.say("targets: ΔE00 mean ≤ 1.0, p95 ≤ 2.0; each map RMSE ≤ 4 % with r ≥ 0.97");
     Ok(())
 }
@@ -238,11 +282,14 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     ));
     super::demo_loop::grey_balance(dir, args.seed, args.clear, ui)?;
     // The chart's layer colours through the built-in conversion, not the
-    // vendor profile `target` uses by default: measured, the profile's
-    // black generation puts K into the pigment layers, the chart's
-    // hemoglobin range shrinks below the skin's (0.40 against its p99 of
-    // 0.56) and the mockup prints darker (ΔE00 4.36 against 2.66). The
-    // levels from the skin itself (`--levels-from`): the default 0..0.9
+    // vendor profile `target` uses by default. Through the vendor profile,
+    // counted from the printer's white, the chart measured hemoglobin
+    // −0.20 … −0.02 against the skin's 0 … 0.40 (mockup hemoglobin r 0.05);
+    // designed through a measured skin chart (`--measured-chart`) the
+    // intermediate skin's mockup came out at ΔE00 0.44 / 0.99, but the grey
+    // loop did not converge on the brown skin (ΔE00 1.57 / 2.38) and the
+    // dark skin's chart came out too dark to find its orientation mark.
+    // The levels from the skin itself (`--levels-from`): the default 0..0.9
     // stops below the skin's nevi (melanin p99.9 1.94), whose clamping
     // alone made the melanin map's top decile 29 % of range wrong.
     let dpi = format!("{},{}", DEMO_CHART_DPI[0], DEMO_CHART_DPI[1]);
