@@ -180,7 +180,9 @@ pub fn reopen(path: &Path) -> Result<Reopened, RefineError> {
         .render
         .as_ref()
         .ok_or_else(|| mismatch("the comparison's job is a chart, not a print job"))?;
-    if &reading.photo != input("photo")? {
+    // The reading's paths are absolute, the inputs' as given: the same
+    // file is the same bytes.
+    if reading.photo.sha256 != input("photo")?.sha256 {
         return Err(mismatch(format!(
             "{}: its photo_reading and inputs.photo name different files",
             path.display()

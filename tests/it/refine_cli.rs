@@ -143,6 +143,39 @@ fn what_does_not_match_is_refused_and_nothing_is_published() {
     // stop below this skin's hemoglobin): no pixel to measure the print's
     // response on, and the fix named.
     refused(&refine(&cmp, &reg, "cal@1"), "--levels-from", &reg, &[1]);
+    // A comparison made with paths relative to where compare ran is made
+    // again from there: refine reads it as far as the response (whose
+    // refusal above is the skin's range, not the files).
+    let in_dir = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_skincal"))
+            .current_dir(d)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = in_dir(&[
+        "compare",
+        "--job",
+        "job/manifest.json",
+        "--photo",
+        "photo/chart.tiff",
+        "--white",
+        "photo/white.tiff",
+        "--dark",
+        "photo/dark.tiff",
+        "-o",
+        "cmp-relative",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = in_dir(&[
+        "refine",
+        "cmp-relative",
+        "--calibration",
+        "cal@1",
+        "--registry",
+        "reg",
+    ]);
+    refused(&o, "--levels-from", &reg, &[1]);
     // A calibration file, or a name the registry does not hold.
     let file = reg.join("cal/v0001.json");
     refused(
