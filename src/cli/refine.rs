@@ -27,7 +27,9 @@ use super::progress::Ui;
 /// records the comparison, job and photo it came from (see
 /// docs/calibration-format.md, `refinements`). Print the next version,
 /// photograph and compare it, and refine again until the figures stop
-/// improving.
+/// improving; keep the version whose mockup compares best (a shift that
+/// makes the maps more faithful can make the colour less so:
+/// docs/results.md measures both).
 ///
 /// Refused (exit code 2, nothing published): a comparison with a second
 /// photo of the print, one whose photo was not confirmed to be of the job
