@@ -38,7 +38,7 @@ use super::progress::Ui;
 /// --calibration, a version that is not the latest.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  skincal refine cmp --calibration ujf-skin@3 --registry /shared/calibrations\n  skincal refine cmp/comparison.json --calibration ujf-skin --registry cal --damping 0.5 --note 'after the first mockup'"
+    after_help = "Examples:\n  skincal refine cmp --calibration ujf-skin@3 --registry cal\n  skincal refine cmp/comparison.json --calibration ujf-skin --registry cal --damping 0.5 --note 'after the first mockup'"
 )]
 pub struct RefineArgs {
     /// The comparison: `skincal compare`'s output directory or its comparison.json.
