@@ -104,6 +104,7 @@ fn main() {
             &photo_image,
             &photo_radiometry,
             &AppearanceSettings::default(),
+            skincal::closed_loop::Gamut::Judge,
         )
         .expect("compare");
         let t_compare = t.elapsed().as_secs_f64();

@@ -107,6 +107,7 @@ fn calibration(basis: skincal::pigment::PigmentBasis) -> Calibration {
         grey: None,
         stacks: Vec::new(),
         refinements: Vec::new(),
+        reachable: None,
         checksum: String::new(),
     }
 }

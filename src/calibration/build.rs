@@ -11,6 +11,7 @@ use super::{
     Range, SCHEMA_VERSION, Validation, invalid,
 };
 use crate::chart::Manifest;
+use crate::chart::reachable::ReachableColours;
 use crate::fit::summary::{FitSummary, InputFile};
 use crate::fit::{FittedModel, Layer, MethodName};
 use crate::io::Custody;
@@ -98,6 +99,54 @@ fn locate(
         )));
     }
     Ok((path, actual))
+}
+
+/// The colours the fit's chart printed, from the measurement table the fit
+/// read (checked against the SHA-256 it recorded): one reading per design
+/// node, flagged patches left out. `None` when the table is not found from
+/// here or holds no camera readings (a table of skincal before 0.2); a
+/// table that changed since the fit, or that does not match the chart's
+/// design, is refused.
+fn reachable_colours(
+    summary: &FitSummary,
+    manifest: &Manifest,
+    fit_dir: &Path,
+) -> Result<Option<ReachableColours>, CalibrationError> {
+    let Some(recorded) = summary.inputs.get("measurements") else {
+        return Ok(None);
+    };
+    let given = PathBuf::from(&recorded.path);
+    let beside = fit_dir.parent().unwrap_or(Path::new(".")).join(&given);
+    let Some(path) = [given, beside].into_iter().find(|p| p.is_file()) else {
+        return Ok(None);
+    };
+    let bytes = crate::io::read_bytes(&path)?;
+    if crate::io::sha256_hex(&bytes) != recorded.sha256 {
+        return Err(invalid(format!(
+            "the measurement table '{}' has changed since `skincal fit` read it: fit it again",
+            path.display()
+        )));
+    }
+    let table =
+        crate::table::read_measurements_bytes(&path, &bytes).map_err(|e| invalid(e.to_string()))?;
+    if table.rows.iter().any(|r| r.rgb.is_none()) {
+        return Ok(None);
+    }
+    let levels = [
+        manifest.spec.levels.melanin.count,
+        manifest.spec.levels.hemoglobin.count,
+    ];
+    let index = |i: i64| usize::try_from(i).unwrap_or(usize::MAX);
+    let patches = table.rows.iter().map(|r| {
+        let clean = crate::table::measurement::raised_flags(&r.flags).is_empty();
+        (
+            [index(r.melanin_index), index(r.hemoglobin_index)],
+            r.rgb.filter(|_| clean),
+        )
+    });
+    ReachableColours::from_patches(levels, patches)
+        .map(Some)
+        .map_err(|e| invalid(format!("{}: {e}", path.display())))
 }
 
 /// Builds an unpublished calibration of one or more clear stacks, one fit
@@ -303,6 +352,7 @@ pub fn from_fit_dir(
             }),
         stacks: Vec::new(),
         refinements: Vec::new(),
+        reachable: reachable_colours(&summary, &manifest, fit_dir)?,
         checksum: String::new(),
     };
     // The range and every model checked before the bake evaluates them.

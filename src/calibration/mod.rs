@@ -49,7 +49,7 @@ pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat 
 };
 /// The schema this build writes (checksum over RFC 8785 canonical JSON); it
 /// reads every `2.x.y` and `1.x.y`.
-pub const SCHEMA_VERSION: &str = "2.5.0";
+pub const SCHEMA_VERSION: &str = "2.6.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -172,6 +172,13 @@ pub struct Calibration {
     /// in files before schema 2.5.0). They belong to the first stack.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub refinements: Vec<refinement::Refinement>,
+    /// The colours the chart printed, as measured: the sheet a calibration
+    /// of this design reaches at its stack (`chart::reachable`), copied into
+    /// every job rendered with it for `compare`'s gamut floor. Absent in
+    /// files before schema 2.6.0 and where the measurement table holds no
+    /// camera readings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reachable: Option<crate::chart::reachable::ReachableColours>,
     /// SHA-256 (hex) of the canonical serialisation of every other field.
     pub checksum: String,
 }
@@ -287,6 +294,9 @@ impl Calibration {
                 "selected method {} has no models in the file",
                 self.selected_method
             )));
+        }
+        if let Some(r) = &self.reachable {
+            r.check().map_err(|p| invalid(format!("reachable: {p}")))?;
         }
         for (k, r) in self.refinements.iter().enumerate() {
             r.validate(&self.range)

@@ -38,6 +38,9 @@ pub struct StackCalibration {
     pub provenance: BTreeMap<String, InputFile>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grey: Option<GreyCalibration>,
+    /// The colours this stack's chart printed (see [`Calibration::reachable`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reachable: Option<crate::chart::reachable::ReachableColours>,
 }
 
 /// The clear counts of a stack as `N1,N2,N3` (how `render --clear` takes them).
@@ -102,6 +105,7 @@ impl Calibration {
         c.validation = s.validation.clone();
         c.provenance = s.provenance.clone();
         c.grey = s.grey.clone();
+        c.reachable = s.reachable.clone();
         c
     }
 
@@ -154,6 +158,7 @@ impl Calibration {
                 validation: other.validation,
                 provenance: other.provenance,
                 grey: other.grey,
+                reachable: other.reachable,
             });
         }
         self.validate()?;

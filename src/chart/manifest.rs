@@ -22,7 +22,9 @@ pub const MANIFEST_FORMAT: &str = "skincal.target-manifest";
 /// and the grey balance (`color.grey_balance`); a render job's
 /// `clamped_dots` are compressed softly, no longer clamped.
 /// 1.3.0: charts and jobs print an identity code (`identity`).
-pub const MANIFEST_SCHEMA_VERSION: &str = "1.3.0";
+/// 1.4.0: a calibrated job carries the colours its calibration's chart
+/// printed (`render.reachable`), for `compare`'s gamut floor.
+pub const MANIFEST_SCHEMA_VERSION: &str = "1.4.0";
 /// The manifest's format, for [`crate::format`]'s check.
 pub const MANIFEST: crate::format::FileFormat = crate::format::FileFormat {
     name: MANIFEST_FORMAT,
@@ -147,6 +149,13 @@ pub struct RenderInfo {
     /// that `skincal compare` can compare a photo of the print with it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub original: Option<OriginalPhoto>,
+    /// The colours the calibration's chart printed at the job's stack, as
+    /// measured (`chart::reachable`): what `skincal compare` judges the
+    /// skin's gamut floor against. Absent for a conventional print, an edge
+    /// test, a calibration published before schema 2.6.0, or a job printed
+    /// on a stack whose chart was not measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reachable: Option<super::reachable::ReachableColours>,
 }
 
 /// A rectangle of the plate, mm from the plate's top-left corner.

@@ -96,6 +96,9 @@ pub fn check_manifest(m: &Manifest) -> Result<(), String> {
             return Err("render.image_mm is not a rectangle inside the chart".into());
         }
     }
+    if let Some(r) = m.render.as_ref().and_then(|r| r.reachable.as_ref()) {
+        r.check().map_err(|e| format!("render.reachable: {e}"))?;
+    }
     if let Some(o) = m.render.as_ref().and_then(|r| r.original.as_ref()) {
         check_original(o)?;
     }
@@ -328,6 +331,7 @@ mod tests {
             clamped_dots: 0,
             image_mm: None,
             original: Some(original),
+            reachable: None,
         });
         assert_eq!(check_manifest(&job), Ok(()));
         let fails = |f: &dyn Fn(&mut OriginalPhoto), hint: &str| {

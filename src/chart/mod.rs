@@ -13,6 +13,7 @@ pub mod manifest;
 pub mod manifest_check;
 pub mod preview;
 pub mod raster;
+pub mod reachable;
 pub mod spec;
 pub mod stack;
 pub mod tiff_out;

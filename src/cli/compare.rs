@@ -10,8 +10,8 @@ use skincal::capture::characterisation::CameraFile;
 use skincal::chart::Manifest;
 use skincal::closed_loop::comparison::{AGAINST_ORIGINAL, AGAINST_SECOND_PHOTO};
 use skincal::closed_loop::{
-    AppearanceSettings, ComparisonFile, OriginalFiles, compare_job, job_placement, load_original,
-    print_as_original, record_original, side_by_side_images,
+    AppearanceSettings, ComparisonFile, Gamut, OriginalFiles, compare_job, job_placement,
+    load_original, print_as_original, record_original, side_by_side_images,
 };
 use skincal::color::camera_model::CameraColorimetry;
 use skincal::io::{InputFile, write_all_atomic};
@@ -37,10 +37,19 @@ use super::separate::separation_outputs;
 /// `skincal camera`); without it camera RGB relative to white is read as
 /// linear sRGB, and the figures are labelled approximate.
 ///
+/// A job rendered with a calibration carries the colours the calibration's
+/// chart printed, as measured; against the original, compare also reports
+/// the gamut floor: each skin pixel replaced by the nearest of those colours
+/// and judged by the same metric, what a perfect calibration of that chart's
+/// design would reach. A floor well above 1 says the skin lies beyond the
+/// chart: design the next chart from it (`skincal target --levels-from`).
+///
 /// Writes comparison.json (inputs with SHA-256, the marks' residuals, the
 /// figures), original.png, print.png (the print in the original's geometry),
-/// print-delta-e00.png and .svg (viridis, the .svg with a colour bar) and,
-/// with --write-maps, maps/ (the print's separated maps in the original's geometry).
+/// print-delta-e00.png and .svg (viridis, the .svg with a colour bar), with
+/// the gamut floor gamut-floor-delta-e00.png and .svg (its map on the same
+/// scale), and, with --write-maps, maps/ (the print's separated maps in the
+/// original's geometry).
 #[derive(Debug, Args)]
 #[command(
     after_help = "Examples:\n  skincal compare --job print/manifest.json --photo print-photo.tiff --white white.tiff --dark dark.tiff -o cmp\n  skincal compare --job print/manifest.json --photo p.tiff --white w.tiff --original face.tiff --original-white face-white.tiff --viewing-distance-cm 30 -o cmp\n  skincal compare --job print/manifest.json --photo second.tiff --white w.tiff --reference-photo first.tiff -o floor"
@@ -146,7 +155,19 @@ pub fn run(args: CompareArgs, ui: &Ui) -> Result<(), Failure> {
         }
     };
     ui.step("finding the job's marks and comparing");
-    let compared = compare_job(&manifest, &original, &photo, &radiometry, &appearance)?;
+    let gamut = if against == AGAINST_ORIGINAL {
+        Gamut::Judge
+    } else {
+        Gamut::Skip
+    };
+    let compared = compare_job(
+        &manifest,
+        &original,
+        &photo,
+        &radiometry,
+        &appearance,
+        gamut,
+    )?;
     let inputs = input_files(&args, &original_files, against)?;
     let photo_reading = record_original(
         &args.radiometry.original_files(&args.photo),
@@ -254,6 +275,19 @@ fn report(ui: &Ui, file: &ComparisonFile, dir: &Path, started: Instant) {
             file.colour
         )),
         None => ui.warn("appearance: no interior pixel of the print overlaps the original unmasked"),
+    }
+    match (&c.gamut_floor, file.against.as_str()) {
+        (Some(f), _) => ui.say(&format!(
+            "gamut floor S-CIELAB CIEDE2000 of the nearest colours the calibration's chart printed: mean {:.2}, p95 {:.2}; {:.1} % of the pixels beyond {:.1}",
+            f.mean,
+            f.p95,
+            100.0 * f.share_beyond,
+            f.beyond_delta_e00
+        )),
+        (None, AGAINST_ORIGINAL) => ui.say(
+            "gamut floor: not computed (the job carries no measured chart colours: a conventional print, a calibration published before schema 2.6.0, or a stack its chart was not printed at)",
+        ),
+        (None, _) => {}
     }
     ui.say(&format!(
         "wrote {} in {:.1} s",

@@ -117,7 +117,7 @@ const BENCHMARK_SPECTRA: [(&str, &str); 3] = [
 fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     use super::simulate::Tone;
     ui.say("closed-loop benchmark: the calibrated two-layer mockup (and the conventional print through its ICC profile) against the skin; map RMSE % of range / r, S-CIELAB CIEDE2000 mean / p95");
-    ui.say(&format!("seed  skin            | mockup: melanin      hemoglobin     ΔE00 mean  p95 | refined ×{REFINEMENT_ROUNDS}: ΔE00 mean  p95 | conventional: melanin  hemoglobin    ΔE00 mean  p95 | floor ΔE00 mean p95 | time"));
+    ui.say(&format!("seed  skin            | mockup: melanin      hemoglobin     ΔE00 mean  p95 | refined ×{REFINEMENT_ROUNDS}: ΔE00 mean  p95 | conventional: melanin  hemoglobin    ΔE00 mean  p95 | metric floor mean p95 | gamut floor mean p95 beyond | ΔE00 target | time"));
     let spectra = args.output.join("spectra");
     let mut files = Vec::new();
     for (name, csv) in BENCHMARK_SPECTRA {
@@ -139,7 +139,8 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
             Some(path),
         ));
     }
-    let mut rows: Vec<[f64; 12]> = Vec::new();
+    let mut rows: Vec<[f64; 15]> = Vec::new();
+    let mut appearance_met = 0;
     let mut failed = 0;
     let total = cases.len();
     for (seed, skin, tone, spectrum) in cases {
@@ -197,14 +198,21 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
                 REFINEMENT_ROUNDS => figures(&closed.refined[REFINEMENT_ROUNDS - 1].comparison),
                 _ => [f64::NAN; 6],
             };
+            let g = closed.comparison.gamut_floor.as_ref();
+            let g = g.map_or([f64::NAN; 3], |g| [g.mean, g.p95, g.share_beyond]);
+            let met = appearance_target_met([m[4], m[5]], g[0]);
+            appearance_met += usize::from(met);
             ui.clear();
             ui.say(&format!(
-                "{seed:<5} {skin:<15} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:.0} s",
+                "{seed:<5} {skin:<15} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:5.2} {:5.2} {:5.1} % | {} | {:.0} s",
                 m[0], m[1], m[2], m[3], m[4], m[5], r[4], r[5], c[0], c[1], c[2], c[3], c[4], c[5], f[4], f[5],
+                g[0], g[1], 100.0 * g[2],
+                if met { "met" } else { "missed" },
                 started.elapsed().as_secs_f64()
             ));
             rows.push([
-                m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5], f[4], f[5], r[4], r[5],
+                m[0], m[1], m[2], m[3], m[4], m[5], c[4], c[5], f[4], f[5], r[4], r[5], g[0], g[1],
+                g[2],
             ]);
         }
     }
@@ -218,17 +226,36 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     };
     let refined = rows.iter().filter(|r| r[10].is_finite()).count();
     ui.say(&format!(
-        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | refined ({refined} cases) {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2} | floor {:5.2} {:5.2}",
+        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | refined ({refined} cases) {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2} | metric floor {:5.2} {:5.2} | gamut floor {:5.2} {:5.2} | ΔE00 target met in {appearance_met} of {}",
         rows.len(),
-        median(0), median(1), median(2), median(3), median(4), median(5), median(10), median(11), median(6), median(7), median(8), median(9)
+        median(0), median(1), median(2), median(3), median(4), median(5), median(10), median(11), median(6), median(7), median(8), median(9), median(12), median(13),
+        rows.len()
     ));
     if failed > 0 {
         ui.warn(&format!(
             "{failed} of {total} cases failed (their rows above say why)"
         ));
     }
-    ui.say("targets: ΔE00 mean ≤ 1.0, p95 ≤ 2.0; each map RMSE ≤ 4 % with r ≥ 0.97");
+    ui.say(&format!("targets: ΔE00 mean ≤ 1.0, p95 ≤ 2.0 (where the gamut floor's mean exceeds {GAMUT_FLOOR_LIMIT}, mean ≤ floor + {GAMUT_FLOOR_MARGIN} instead); each map RMSE ≤ 4 % with r ≥ 0.97"));
     Ok(())
+}
+
+/// The gamut floor's mean ΔE00 above which a case is judged against its
+/// floor instead of the fixed targets, and the margin it is then allowed.
+const GAMUT_FLOOR_LIMIT: f64 = 0.7;
+/// See [`GAMUT_FLOOR_LIMIT`].
+const GAMUT_FLOOR_MARGIN: f64 = 0.3;
+
+/// Whether a mockup's S-CIELAB ΔE00 `[mean, p95]` meets the appearance
+/// target: mean ≤ 1.0 and p95 ≤ 2.0, or, where the gamut floor's mean
+/// exceeds [`GAMUT_FLOOR_LIMIT`] (the skin lies beyond the chart's
+/// colours), mean ≤ floor + [`GAMUT_FLOOR_MARGIN`].
+fn appearance_target_met([mean, p95]: [f64; 2], floor_mean: f64) -> bool {
+    if floor_mean > GAMUT_FLOOR_LIMIT {
+        mean <= floor_mean + GAMUT_FLOOR_MARGIN
+    } else {
+        mean <= 1.0 && p95 <= 2.0
+    }
 }
 
 /// Runs `skincal demo`.
@@ -409,6 +436,15 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
             f.maps.melanin.correlation,
             f.maps.hemoglobin.rmse_percent_of_range,
             f.maps.hemoglobin.correlation,
+        ));
+    }
+    if let Some(g) = &closed.comparison.gamut_floor {
+        ui.say(&format!(
+            "gamut floor, the skin against the nearest colours its calibration's chart printed: S-CIELAB CIEDE2000 mean {:.2}, p95 {:.2}; {:.1} % of the pixels beyond {:.1}",
+            g.mean,
+            g.p95,
+            100.0 * g.share_beyond,
+            g.beyond_delta_e00
         ));
     }
     if !closed.refined.is_empty() {

@@ -20,7 +20,8 @@ pub const COMPARISON_FORMAT: &str = "skincal.comparison";
 /// 1.2.0: the registration records the job's identity code the photo showed.
 /// 1.3.0: how the photo was read (`photo_reading`), so the comparison can be
 /// made again from its files (`skincal refine`).
-pub const COMPARISON_SCHEMA_VERSION: &str = "1.3.0";
+/// 1.4.0: the skin's gamut floor (`comparison.gamut_floor`).
+pub const COMPARISON_SCHEMA_VERSION: &str = "1.4.0";
 /// `comparison.json`'s format, for [`crate::format`]'s check.
 pub const COMPARISON: FileFormat = FileFormat {
     name: COMPARISON_FORMAT,

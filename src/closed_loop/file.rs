@@ -14,8 +14,8 @@ pub const CLOSED_LOOP_FORMAT: &str = "skincal.closed-loop";
 /// 1.1.0 adds `appearance.method` and `appearance.viewing_distance_mm`
 /// (S-CIELAB); 1.2.0 `maps.rim_px` (the rim left out of the map figures),
 /// `maps.*.decile_rmse_percent` and `floor`; 1.4.0 `refined` (the mockups
-/// after each `skincal refine`).
-pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.4.0";
+/// after each `skincal refine`); 1.5.0 `gamut_floor` in each comparison.
+pub const CLOSED_LOOP_SCHEMA_VERSION: &str = "1.5.0";
 /// `closed-loop.json`'s format, for [`crate::format`]'s check.
 pub const CLOSED_LOOP: FileFormat = FileFormat {
     name: CLOSED_LOOP_FORMAT,

@@ -110,7 +110,9 @@ pub fn delta_e_svg(map_png: &[u8], width: usize, height: usize, title: &str) -> 
 /// `original.png` (the original without its shading, what the print is
 /// compared with), `{name}.png` (the photographed print in the original's
 /// geometry), `{name}-delta-e00.png` (S-CIELAB CIEDE2000 in viridis, see
-/// [`delta_e_png`]) and `{name}-delta-e00.svg` (the same with a colour bar).
+/// [`delta_e_png`]) and `{name}-delta-e00.svg` (the same with a colour bar);
+/// where the comparison holds the gamut floor, `gamut-floor-delta-e00.png`
+/// and `.svg` too (the floor's map on the same scale).
 pub fn side_by_side_images(
     original: &Original,
     compared: &ComparedPrint,
@@ -127,10 +129,22 @@ pub fn side_by_side_images(
         h,
         &format!("{name}: S-CIELAB CIEDE2000 against the original without its shading"),
     );
-    Ok(vec![
+    let mut images = vec![
         ("original.png".to_string(), png(&original.flat_reflectance)?),
         (format!("{name}.png"), png(&compared.warped)?),
         (format!("{name}-delta-e00.png"), delta),
         (format!("{name}-delta-e00.svg"), svg.into_bytes()),
-    ])
+    ];
+    if let Some(floor) = &compared.gamut_floor_delta_e00 {
+        let delta = delta_e_png(floor, w, h)?;
+        let svg = delta_e_svg(
+            &delta,
+            w,
+            h,
+            "gamut floor: S-CIELAB CIEDE2000 of the nearest colours the calibration's chart printed",
+        );
+        images.push(("gamut-floor-delta-e00.png".to_string(), delta));
+        images.push(("gamut-floor-delta-e00.svg".to_string(), svg.into_bytes()));
+    }
+    Ok(images)
 }

@@ -10,6 +10,7 @@ use crate::chart::Manifest;
 use crate::chart::manifest::ImagePlacement;
 
 use super::appearance::AppearanceSettings;
+use super::gamut_floor::gamut_floor;
 use super::photo::{
     ClosedLoopError, ComparedPrint, Original, PhotoLight, PrintOnGrid, compare_print,
 };
@@ -47,13 +48,16 @@ pub fn job_placement(manifest: &Manifest) -> Result<ImagePlacement, ClosedLoopEr
 /// Finds the print job `manifest` in `photo` by its marks and compares the
 /// image they frame with `original` (which must be the job's original, of
 /// the size the job records) through the job's basis, for a viewer at
-/// `viewing_distance_mm`.
+/// `viewing_distance_mm`. With `gamut` ([`Gamut::Judge`]) and a job that
+/// carries its calibration's chart colours, the comparison holds the
+/// skin's gamut floor too.
 pub fn compare_job(
     manifest: &Manifest,
     original: &Original,
     photo: &RgbImage,
     radiometry: &Radiometry,
     appearance: &AppearanceSettings,
+    gamut: Gamut,
 ) -> Result<JobComparison, ClosedLoopError> {
     let placement = job_placement(manifest)?;
     let render = manifest.render.as_ref().expect("checked by job_placement");
@@ -67,7 +71,7 @@ pub fn compare_job(
     let light = PhotoLight::of(photo, radiometry)?;
     let (registration, identity) = register_job(manifest, &light)?;
     let h = &registration.homography;
-    let compared = compare_print(
+    let mut compared = compare_print(
         original,
         &light,
         &manifest.basis,
@@ -75,12 +79,34 @@ pub fn compare_job(
         appearance,
         |x, y| h.apply([x + placement.x_mm, y + placement.y_mm]),
     )?;
+    if let (Gamut::Judge, Some(sheet)) = (gamut, &render.reachable) {
+        let (map, floor) = gamut_floor(
+            &original.flat_reflectance,
+            size,
+            placement.width_mm / size[0] as f64,
+            appearance,
+            sheet,
+            &compared.delta_e00,
+        );
+        compared.comparison.gamut_floor = floor;
+        compared.gamut_floor_delta_e00 = Some(map);
+    }
     Ok(JobComparison {
         registration,
         placement,
         compared,
         identity,
     })
+}
+
+/// Whether [`compare_job`] computes the skin's gamut floor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gamut {
+    /// Against the skin photo: the floor where the job carries its
+    /// calibration's chart colours.
+    Judge,
+    /// Not (a second photo of the print is on the sheet by construction).
+    Skip,
 }
 
 /// Finds the marks of `manifest` in a photo's light and confirms the job's

@@ -68,6 +68,12 @@ pub struct MockupComparison {
     pub maps: MapComparison,
     /// `None` when no pixel of the mockup overlaps the original unmasked.
     pub appearance: Option<AppearanceDifference>,
+    /// What a perfect calibration of the job's design would reach
+    /// (`super::gamut_floor`): absent for a job that carries no measured
+    /// chart colours, a comparison with a second photo, and files before
+    /// comparison schema 1.4.0 / closed-loop schema 1.5.0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamut_floor: Option<super::gamut_floor::GamutFloor>,
 }
 
 impl MapAgreement {
@@ -107,6 +113,9 @@ impl MockupComparison {
             .hemoglobin
             .check()
             .map_err(|m| format!("maps.hemoglobin.{m}"))?;
+        if let Some(f) = &self.gamut_floor {
+            f.check()?;
+        }
         if let Some(a) = &self.appearance {
             let ordered = a.mean >= 0.0 && a.p95 >= 0.0 && a.mean <= a.max && a.p95 <= a.max;
             if !(a.max.is_finite() && ordered) {

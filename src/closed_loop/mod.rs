@@ -12,6 +12,7 @@ pub mod appearance;
 pub mod comparison;
 pub mod edge;
 pub mod file;
+pub mod gamut_floor;
 pub mod images;
 pub mod job;
 pub mod maps;
@@ -26,7 +27,9 @@ pub use comparison::{COMPARISON, COMPARISON_FORMAT, COMPARISON_SCHEMA_VERSION, C
 pub use edge::measure_edge;
 pub use file::{CLOSED_LOOP, CLOSED_LOOP_FORMAT, CLOSED_LOOP_SCHEMA_VERSION, ClosedLoopFile};
 pub use images::side_by_side_images;
-pub use job::{JobComparison, NO_IDENTITY_WARNING, compare_job, job_placement, print_as_original};
+pub use job::{
+    Gamut, JobComparison, NO_IDENTITY_WARNING, compare_job, job_placement, print_as_original,
+};
 pub use maps::{AppearanceDifference, MapAgreement, MapComparison, MockupComparison, compare_maps};
 pub use original::{OriginalError, OriginalFiles, load_original, record_original};
 pub use photo::{

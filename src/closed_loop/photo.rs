@@ -304,6 +304,9 @@ pub struct ComparedPrint {
     pub warped: Vec<[f32; 3]>,
     /// S-CIELAB CIEDE2000 per original pixel (NaN outside the interior).
     pub delta_e00: Vec<f32>,
+    /// The gamut floor's ΔE00 per original pixel, where it was computed
+    /// (`super::gamut_floor`).
+    pub gamut_floor_delta_e00: Option<Vec<f32>>,
 }
 
 /// Why a print could not be compared.
@@ -399,8 +402,10 @@ pub fn compare_print(
         comparison: MockupComparison {
             maps: map_figures,
             appearance: appearance_figures,
+            gamut_floor: None,
         },
         warped,
         delta_e00,
+        gamut_floor_delta_e00: None,
     })
 }

@@ -210,7 +210,15 @@ pub fn reopen(path: &Path) -> Result<Reopened, RefineError> {
         viewing_distance_mm,
         colorimetry,
     };
-    let compared = compare_job(&manifest, &original, &photo, &radiometry, &appearance)?;
+    // The refinement reads the maps; the gamut floor is not made again.
+    let compared = compare_job(
+        &manifest,
+        &original,
+        &photo,
+        &radiometry,
+        &appearance,
+        super::job::Gamut::Skip,
+    )?;
     same_figures(&file, &compared, path)?;
     Ok(Reopened {
         file,

@@ -145,6 +145,7 @@ pub fn render_conventional(
         clamped_dots: 0,
         image_mm: None,
         original: settings.original.clone(),
+        reachable: None,
     };
     encode_job(
         coverage,

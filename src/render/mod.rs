@@ -315,6 +315,7 @@ pub fn render_edge_test(
         clamped_dots: 0,
         image_mm: None,
         original: None,
+        reachable: None,
     };
     encode_job(coverage, frame, settings, basis, profile, info)
 }
@@ -376,6 +377,11 @@ pub fn render(
         clamped_dots: coverage.clamped,
         image_mm: None,
         original: settings.original.clone(),
+        // The chart was measured at the calibration's own stack only.
+        reachable: calibration
+            .reachable
+            .clone()
+            .filter(|_| settings.stack == calibration.device.stack),
     };
     encode_job(
         coverage,

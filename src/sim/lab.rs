@@ -183,6 +183,7 @@ pub fn compare_photographed(
         &image,
         &radiometry,
         &AppearanceSettings::default(),
+        crate::closed_loop::Gamut::Judge,
     )?;
     let error = registration_error(
         photo_dir,

@@ -336,6 +336,59 @@ fn demo_runs_on_the_embedded_default() {
             "{pigment}"
         );
     }
+    // The gamut floor: the calibration carries its chart's measured colours,
+    // the mockup's job copies them, and compare judges the skin against
+    // them over the pixels it judged the print on. The print's colours lie
+    // on that sheet, so no calibration prints closer than the floor; the
+    // conventional job (no chart) and the second photo get none.
+    let v1 = skincal::calibration::Calibration::load(&out.join("registry/demo-skin/v0001.json"))
+        .unwrap();
+    let sheet = v1.reachable.as_ref().expect("the chart's colours");
+    assert_eq!(sheet.levels, [30, 30]);
+    assert!(sheet.rgb.iter().filter(|c| c.is_some()).count() > 850);
+    let job = skincal::chart::Manifest::read(&out.join("mockup/manifest.json")).unwrap();
+    assert_eq!(job.render.unwrap().reachable.as_ref(), Some(sheet));
+    let gamut = &closed["comparison"]["gamut_floor"];
+    let appearance = &closed["comparison"]["appearance"];
+    let (gamut_mean, print_mean) = (
+        gamut["mean"].as_f64().unwrap(),
+        appearance["mean"].as_f64().unwrap(),
+    );
+    assert!(
+        gamut_mean > 0.0 && gamut_mean < print_mean,
+        "{gamut} vs {appearance}"
+    );
+    assert!(gamut["p95"].as_f64().unwrap() < appearance["p95"].as_f64().unwrap());
+    assert_eq!(gamut["pixels"], appearance["pixels"]);
+    assert!(closed["conventional"]["gamut_floor"].is_null());
+    assert!(closed["floor"]["gamut_floor"].is_null());
+    assert!(
+        out.join("mockup-compare/gamut-floor-delta-e00.svg")
+            .is_file()
+    );
+    assert!(stdout.contains("gamut floor, the skin against"), "{stdout}");
+    // A job whose chart colours are not possible readings is refused.
+    let tampered = dir.path().join("tampered");
+    std::fs::create_dir_all(&tampered).unwrap();
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("mockup/manifest.json")).unwrap())
+            .unwrap();
+    manifest["render"]["reachable"]["rgb"][0] = serde_json::json!([0.0, 0.5, 0.5]);
+    std::fs::write(tampered.join("manifest.json"), manifest.to_string()).unwrap();
+    let o = skincal(&[
+        "compare",
+        "--job",
+        path(&tampered.join("manifest.json")),
+        "--photo",
+        path(&out.join("mockup-photo/chart.tiff")),
+        "--white",
+        path(&out.join("mockup-photo/white.tiff")),
+        "-o",
+        path(&tampered.join("cmp")),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("render.reachable"), "{}", stderr(&o));
+    assert!(!tampered.join("cmp").exists());
     // Two refinements, each the next version, measured from the comparison
     // before it and printed, photographed and compared again.
     let refined = closed["refined"].as_array().expect("the refined mockups");

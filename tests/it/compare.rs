@@ -215,6 +215,7 @@ fn a_print_against_a_second_photo_of_itself_is_the_metric_floor() {
         &image,
         &radiometry,
         &AppearanceSettings::default(),
+        skincal::closed_loop::Gamut::Skip,
     )
     .unwrap()
     .compared
@@ -235,6 +236,7 @@ fn a_print_against_a_second_photo_of_itself_is_the_metric_floor() {
         &image,
         &radiometry,
         &AppearanceSettings::default(),
+        skincal::closed_loop::Gamut::Judge,
     )
     .unwrap()
     .compared

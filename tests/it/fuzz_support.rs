@@ -571,6 +571,7 @@ fn closed_loop_seed() -> Vec<u8> {
         decile_rmse_percent: vec![Some(r); 10],
     };
     let comparison = |r: f64| MockupComparison {
+        gamut_floor: None,
         maps: MapComparison {
             melanin: agreement(r),
             hemoglobin: agreement(r / 2.0),

@@ -1,0 +1,311 @@
+//! The gamut floor of a comparison: how close a print of the calibration's
+//! design could come to the skin at all.
+//!
+//! A job carries the colours its calibration's chart printed, as measured
+//! (`chart::reachable`): the sheet of colours the calibration reaches at
+//! the job's stack. Each pixel of the reference (the original without its
+//! shading, what the print is judged against) is replaced by the nearest
+//! colour of that sheet (CIEDE2000 in the comparison's own colorimetry),
+//! and the image of those colours is judged against the reference by the
+//! comparison's own metric (S-CIELAB ΔE00 at its viewing distance). That is
+//! the ΔE00 of a perfect calibration of this design: a print that misses by
+//! no more is at the floor, and a skin whose floor is high lies beyond what
+//! the design prints (design the chart where the skin lies, or accept it).
+//!
+//! The nearest colour is searched coarse to fine, by hand since no crate of
+//! the stack offers a nearest-neighbour search under CIEDE2000: the
+//! measured nodes by Euclidean CIELAB distance, then the sheet sampled
+//! [`SHEET_SUBDIVISIONS`] times finer around the best node, then CIEDE2000
+//! among the best point's neighbours. A pixel whose nearest colour lies in
+//! another basin than its nearest node's gets a floor a little too high.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::appearance::{AppearanceSettings, compare_appearance};
+use crate::chart::reachable::ReachableColours;
+use crate::color::appearance::delta_e00;
+use crate::color::colorimetry::lab_of_xyz;
+use crate::stats::percentile;
+
+/// Sampling steps per design cell of the sheet the nearest colour is
+/// searched on: at 30 levels a step is 1/8 of a level, under 0.2 ΔE00
+/// between neighbours on the demo's chart.
+pub const SHEET_SUBDIVISIONS: usize = 8;
+
+/// The floor above which a pixel counts as beyond the design's reach,
+/// ΔE00: the 50:50 perceptibility threshold of Paravina et al. (0.8) with
+/// room for the metric's own floor.
+pub const BEYOND_REACH_DELTA_E00: f64 = 1.0;
+
+/// What [`GamutFloor::method`] says.
+pub const GAMUT_FLOOR_METHOD: &str = "each reference pixel replaced by the nearest colour (CIEDE2000) the calibration's chart printed, measured and interpolated over its design; that image judged against the reference by the comparison's S-CIELAB CIEDE2000, over the pixels the print was judged on";
+
+/// The gamut floor of one comparison.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GamutFloor {
+    /// Mean S-CIELAB ΔE00 of the nearest reachable colours.
+    pub mean: f64,
+    /// Its 95th percentile.
+    pub p95: f64,
+    /// Share (0..1) of the pixels whose floor exceeds `beyond_delta_e00`.
+    pub share_beyond: f64,
+    /// See [`BEYOND_REACH_DELTA_E00`].
+    pub beyond_delta_e00: f64,
+    /// Pixels summarised: those the print's appearance was judged on.
+    pub pixels: usize,
+    /// How it was computed ([`GAMUT_FLOOR_METHOD`]).
+    pub method: String,
+}
+
+impl GamutFloor {
+    /// Mean, p95 and share finite and in range, pixels > 0.
+    pub fn check(&self) -> Result<(), String> {
+        let ok = self.mean.is_finite()
+            && self.mean >= 0.0
+            && self.p95.is_finite()
+            && self.p95 >= 0.0
+            && (0.0..=1.0).contains(&self.share_beyond)
+            && self.pixels > 0;
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("gamut_floor is not possible: {self:?}"))
+        }
+    }
+}
+
+/// The sheet in CIELAB, with each point's reading.
+struct LabSheet {
+    subdivisions: usize,
+    size: [usize; 2],
+    /// `(linear RGB, CIELAB)` per sampled point, `None` outside the cells.
+    points: Vec<Option<([f32; 3], [f64; 3])>>,
+    /// The measured nodes' indices into `points` and their CIELAB.
+    nodes: Vec<(usize, [f64; 3])>,
+}
+
+impl LabSheet {
+    fn new(sheet: &ReachableColours, settings: &AppearanceSettings) -> Self {
+        let sampled = sheet.sampled(SHEET_SUBDIVISIONS);
+        let colorimetry = &settings.colorimetry;
+        let white = colorimetry.white();
+        let points: Vec<Option<([f32; 3], [f64; 3])>> = sampled
+            .rgb
+            .par_iter()
+            .map(|c| {
+                c.map(|c| {
+                    let rgb = c.map(|v| v as f32);
+                    (rgb, lab_of_xyz(colorimetry.xyz(rgb), white))
+                })
+            })
+            .collect();
+        let s = sampled.subdivisions;
+        let nodes = (0..sampled.size[0])
+            .step_by(s)
+            .flat_map(|a| {
+                (0..sampled.size[1])
+                    .step_by(s)
+                    .map(move |b| a * sampled.size[1] + b)
+            })
+            .filter_map(|i| points[i].map(|(_, lab)| (i, lab)))
+            .collect();
+        LabSheet {
+            subdivisions: s,
+            size: sampled.size,
+            points,
+            nodes,
+        }
+    }
+
+    /// The reading of the sheet's colour nearest to `lab`.
+    fn nearest(&self, lab: [f64; 3]) -> [f32; 3] {
+        let squared = |p: [f64; 3]| (0..3).map(|k| (p[k] - lab[k]).powi(2)).sum::<f64>();
+        let best_in = |candidates: &mut dyn Iterator<Item = usize>,
+                       distance: &dyn Fn([f64; 3]) -> f64| {
+            candidates
+                .filter_map(|i| self.points[i].map(|(_, p)| (i, distance(p))))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(i, _)| i)
+        };
+        let node = self
+            .nodes
+            .iter()
+            .min_by(|a, b| squared(a.1).total_cmp(&squared(b.1)))
+            .map(|n| n.0)
+            .expect("a checked sheet has a measured cell");
+        let fine = best_in(&mut self.around(node, self.subdivisions), &squared).unwrap_or(node);
+        let best = best_in(&mut self.around(fine, 1), &|p| delta_e00(lab, p)).unwrap_or(fine);
+        self.points[best].expect("a sampled point").0
+    }
+
+    /// The points within `reach` grid steps of point `i` along each axis.
+    fn around(&self, i: usize, reach: usize) -> impl Iterator<Item = usize> + use<> {
+        let [nm, nh] = self.size;
+        let (a, b) = (i / nh, i % nh);
+        let rows = a.saturating_sub(reach)..(a + reach + 1).min(nm);
+        let cols = b.saturating_sub(reach)..(b + reach + 1).min(nh);
+        rows.flat_map(move |r| cols.clone().map(move |c| r * nh + c))
+    }
+}
+
+/// Each pixel of `reference` (linear camera RGB relative to white, NaN
+/// where unknown) replaced by the nearest colour of `sheet` under
+/// `settings`' colorimetry (NaN stays NaN).
+pub fn nearest_reachable(
+    reference: &[[f32; 3]],
+    sheet: &ReachableColours,
+    settings: &AppearanceSettings,
+) -> Vec<[f32; 3]> {
+    let lab_sheet = LabSheet::new(sheet, settings);
+    let colorimetry = &settings.colorimetry;
+    let white = colorimetry.white();
+    reference
+        .par_iter()
+        .map(|c| {
+            if !c.iter().all(|v| v.is_finite()) {
+                return [f32::NAN; 3];
+            }
+            lab_sheet.nearest(lab_of_xyz(colorimetry.xyz(*c), white))
+        })
+        .collect()
+}
+
+/// The gamut floor of a `width × height` reference whose pixels are
+/// `mm_per_px` wide, judged as [`compare_appearance`] judges a print:
+/// the floor's ΔE00 map (NaN where the print was not judged) and its
+/// summary over the pixels where `print_delta` (the print's ΔE00 map) is
+/// finite; `None` without such a pixel.
+pub fn gamut_floor(
+    reference: &[[f32; 3]],
+    [width, height]: [usize; 2],
+    mm_per_px: f64,
+    settings: &AppearanceSettings,
+    sheet: &ReachableColours,
+    print_delta: &[f32],
+) -> (Vec<f32>, Option<GamutFloor>) {
+    let best = nearest_reachable(reference, sheet, settings);
+    let (delta, _) = compare_appearance(reference, &best, width, height, mm_per_px, settings);
+    let delta: Vec<f32> = delta
+        .iter()
+        .zip(print_delta)
+        .map(|(&d, p)| if p.is_finite() { d } else { f32::NAN })
+        .collect();
+    let valid: Vec<f32> = delta.iter().copied().filter(|v| v.is_finite()).collect();
+    if valid.is_empty() {
+        return (delta, None);
+    }
+    let beyond = valid
+        .iter()
+        .filter(|&&v| f64::from(v) > BEYOND_REACH_DELTA_E00)
+        .count();
+    let floor = GamutFloor {
+        mean: valid.iter().map(|&v| f64::from(v)).sum::<f64>() / valid.len() as f64,
+        p95: percentile(&valid, 95.0).unwrap_or(f64::NAN),
+        share_beyond: beyond as f64 / valid.len() as f64,
+        beyond_delta_e00: BEYOND_REACH_DELTA_E00,
+        pixels: valid.len(),
+        method: GAMUT_FLOOR_METHOD.into(),
+    };
+    (delta, Some(floor))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 6 × 6 design whose readings fall in density along both indices,
+    /// red with melanin, green with hemoglobin.
+    fn sheet() -> ReachableColours {
+        let patches = (0..6).flat_map(|m| {
+            (0..6).map(move |h| {
+                let (dm, dh) = (0.15 * m as f64, 0.12 * h as f64);
+                (
+                    [m, h],
+                    Some([
+                        (-0.2 - dm).exp(),
+                        (-0.4 - 0.5 * dm - dh).exp(),
+                        (-0.5 - 0.8 * dm - 0.3 * dh).exp(),
+                    ]),
+                )
+            })
+        });
+        ReachableColours::from_patches([6, 6], patches).unwrap()
+    }
+
+    fn reading(dm: f64, dh: f64, extra_blue: f64) -> [f32; 3] {
+        [
+            (-0.2 - dm).exp() as f32,
+            (-0.4 - 0.5 * dm - dh).exp() as f32,
+            (-0.5 - 0.8 * dm - 0.3 * dh - extra_blue).exp() as f32,
+        ]
+    }
+
+    #[test]
+    fn a_colour_of_the_sheet_is_its_own_nearest() {
+        // Between nodes, on a sampled point: (2.5, 1.25) levels.
+        let c = reading(0.15 * 2.5, 0.12 * 1.25, 0.0);
+        let got = nearest_reachable(&[c], &sheet(), &AppearanceSettings::default())[0];
+        let lab = |c: [f32; 3]| crate::color::appearance::lab_of_linear_rgb(c);
+        assert!(delta_e00(lab(c), lab(got)) < 0.05, "{c:?} -> {got:?}");
+    }
+
+    #[test]
+    fn a_colour_off_the_sheet_has_a_floor_and_one_on_it_none() {
+        let (w, h) = (90, 90);
+        let on: Vec<[f32; 3]> = (0..w * h)
+            .map(|i| {
+                reading(
+                    0.3 + 0.002 * (i % w) as f64,
+                    0.2 + 0.002 * (i / w) as f64,
+                    0.0,
+                )
+            })
+            .collect();
+        let off: Vec<[f32; 3]> = (0..w * h)
+            .map(|i| reading(0.3 + 0.002 * (i % w) as f64, 0.2, 0.25))
+            .collect();
+        let all_judged = vec![0.0f32; w * h];
+        let settings = AppearanceSettings::default();
+        let (_, floor_on) = gamut_floor(&on, [w, h], 0.1, &settings, &sheet(), &all_judged);
+        let floor_on = floor_on.unwrap();
+        floor_on.check().unwrap();
+        assert!(floor_on.mean < 0.1, "{floor_on:?}");
+        assert_eq!(floor_on.share_beyond, 0.0);
+        let (_, floor_off) = gamut_floor(&off, [w, h], 0.1, &settings, &sheet(), &all_judged);
+        let floor_off = floor_off.unwrap();
+        assert!(floor_off.mean > 3.0, "{floor_off:?}");
+        assert_eq!(floor_off.share_beyond, 1.0);
+        assert_eq!(floor_off.pixels, floor_on.pixels);
+    }
+
+    #[test]
+    fn the_floor_is_summarised_where_the_print_was_judged() {
+        let (w, h) = (90, 90);
+        let on: Vec<[f32; 3]> = vec![reading(0.3, 0.2, 0.0); w * h];
+        let mut judged = vec![f32::NAN; w * h];
+        judged[45 * w + 45] = 0.5;
+        let (delta, floor) = gamut_floor(
+            &on,
+            [w, h],
+            0.1,
+            &AppearanceSettings::default(),
+            &sheet(),
+            &judged,
+        );
+        assert_eq!(floor.unwrap().pixels, 1);
+        assert!(delta[0].is_nan());
+        assert!(
+            gamut_floor(
+                &on,
+                [w, h],
+                0.1,
+                &AppearanceSettings::default(),
+                &sheet(),
+                &vec![f32::NAN; w * h]
+            )
+            .1
+            .is_none()
+        );
+    }
+}
