@@ -17,6 +17,10 @@ use std::path::PathBuf;
 use clap::Args;
 use skincal::capture::image_file::load_map;
 use skincal::closed_loop::MapAgreement;
+use skincal::closed_loop::gamut_floor::{
+    AppearanceVerdict, FLOOR_JUDGED_ABOVE, FLOOR_MARGIN, TARGET_MEAN, TARGET_P95,
+    appearance_verdict,
+};
 use skincal::stats::pearson;
 
 use super::Failure;
@@ -140,7 +144,7 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
         ));
     }
     let mut rows: Vec<[f64; 15]> = Vec::new();
-    let mut appearance_met = 0;
+    let (mut appearance_met, mut at_chart_floor) = (0, 0);
     let mut failed = 0;
     let total = cases.len();
     for (seed, skin, tone, spectrum) in cases {
@@ -198,16 +202,21 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
                 REFINEMENT_ROUNDS => figures(&closed.refined[REFINEMENT_ROUNDS - 1].comparison),
                 _ => [f64::NAN; 6],
             };
-            let g = closed.comparison.gamut_floor.as_ref();
-            let g = g.map_or([f64::NAN; 3], |g| [g.mean, g.p95, g.share_beyond]);
-            let met = appearance_target_met([m[4], m[5]], g[0]);
-            appearance_met += usize::from(met);
+            let gamut = closed.comparison.gamut_floor.as_ref();
+            let g = gamut.map_or([f64::NAN; 3], |g| [g.mean, g.p95, g.share_beyond]);
+            let verdict = closed
+                .comparison
+                .appearance
+                .as_ref()
+                .map_or(AppearanceVerdict::Missed, |a| appearance_verdict(a, gamut));
+            appearance_met += usize::from(verdict == AppearanceVerdict::Met);
+            at_chart_floor += usize::from(verdict == AppearanceVerdict::AtChartFloor);
             ui.clear();
             ui.say(&format!(
                 "{seed:<5} {skin:<15} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | {:5.2} {:5.2} | {:5.2} {:5.2} {:5.1} % | {} | {:.0} s",
                 m[0], m[1], m[2], m[3], m[4], m[5], r[4], r[5], c[0], c[1], c[2], c[3], c[4], c[5], f[4], f[5],
                 g[0], g[1], 100.0 * g[2],
-                if met { "met" } else { "missed" },
+                verdict.name(),
                 started.elapsed().as_secs_f64()
             ));
             rows.push([
@@ -226,7 +235,7 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     };
     let refined = rows.iter().filter(|r| r[10].is_finite()).count();
     ui.say(&format!(
-        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | refined ({refined} cases) {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2} | metric floor {:5.2} {:5.2} | gamut floor {:5.2} {:5.2} | ΔE00 target met in {appearance_met} of {}",
+        "median of {} | {:5.1} % {:.3}   {:5.1} % {:.3}   {:5.2} {:5.2} | refined ({refined} cases) {:5.2} {:5.2} | conventional ΔE00 {:5.2} {:5.2} | metric floor {:5.2} {:5.2} | gamut floor {:5.2} {:5.2} | ΔE00 target met in {appearance_met} of {}, {at_chart_floor} more at their chart's floor",
         rows.len(),
         median(0), median(1), median(2), median(3), median(4), median(5), median(10), median(11), median(6), median(7), median(8), median(9), median(12), median(13),
         rows.len()
@@ -236,26 +245,8 @@ fn benchmark(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
             "{failed} of {total} cases failed (their rows above say why)"
         ));
     }
-    ui.say(&format!("targets: ΔE00 mean ≤ 1.0, p95 ≤ 2.0 (where the gamut floor's mean exceeds {GAMUT_FLOOR_LIMIT}, mean ≤ floor + {GAMUT_FLOOR_MARGIN} instead); each map RMSE ≤ 4 % with r ≥ 0.97"));
+    ui.say(&format!("targets: ΔE00 mean ≤ {TARGET_MEAN}, p95 ≤ {TARGET_P95}; \"at its chart's floor\": missed, the gamut floor's mean above {FLOOR_JUDGED_ABOVE} and the mockup within {FLOOR_MARGIN} of it (the chart's design misses the skin); each map RMSE ≤ 4 % with r ≥ 0.97"));
     Ok(())
-}
-
-/// The gamut floor's mean ΔE00 above which a case is judged against its
-/// floor instead of the fixed targets, and the margin it is then allowed.
-const GAMUT_FLOOR_LIMIT: f64 = 0.7;
-/// See [`GAMUT_FLOOR_LIMIT`].
-const GAMUT_FLOOR_MARGIN: f64 = 0.3;
-
-/// Whether a mockup's S-CIELAB ΔE00 `[mean, p95]` meets the appearance
-/// target: mean ≤ 1.0 and p95 ≤ 2.0, or, where the gamut floor's mean
-/// exceeds [`GAMUT_FLOOR_LIMIT`] (the skin lies beyond the chart's
-/// colours), mean ≤ floor + [`GAMUT_FLOOR_MARGIN`].
-fn appearance_target_met([mean, p95]: [f64; 2], floor_mean: f64) -> bool {
-    if floor_mean > GAMUT_FLOOR_LIMIT {
-        mean <= floor_mean + GAMUT_FLOOR_MARGIN
-    } else {
-        mean <= 1.0 && p95 <= 2.0
-    }
 }
 
 /// Runs `skincal demo`.

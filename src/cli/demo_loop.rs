@@ -430,12 +430,19 @@ pub fn photograph_and_compare(
     ));
     let side = dir.join("closed-loop");
     let mut files = Vec::new();
-    for (from, to) in [
+    let mut images = vec![
         ("original.png", "original.png".to_string()),
         ("print.png", format!("{name}.png")),
         ("print-delta-e00.png", format!("{name}-delta-e00.png")),
         ("print-delta-e00.svg", format!("{name}-delta-e00.svg")),
-    ] {
+    ];
+    if file.comparison.gamut_floor.is_some() {
+        images.push((
+            "gamut-floor-delta-e00.png",
+            format!("{name}-gamut-floor-delta-e00.png"),
+        ));
+    }
+    for (from, to) in images {
         let bytes = std::fs::read(compared.join(from)).map_err(|e| {
             Failure::internal(anyhow::anyhow!("{}: {e}", compared.join(from).display()))
         })?;

@@ -41,6 +41,61 @@ pub const BEYOND_REACH_DELTA_E00: f64 = 1.0;
 /// What [`GamutFloor::method`] says.
 pub const GAMUT_FLOOR_METHOD: &str = "each reference pixel replaced by the nearest colour (CIEDE2000) the calibration's chart printed, measured and interpolated over its design; that image judged against the reference by the comparison's S-CIELAB CIEDE2000, over the pixels the print was judged on";
 
+/// The appearance target of a mockup, S-CIELAB ΔE00: its mean at most
+/// this, and its p95 at most [`TARGET_P95`] (the 50:50 acceptability
+/// threshold of Paravina et al. is 1.8).
+pub const TARGET_MEAN: f64 = 1.0;
+/// See [`TARGET_MEAN`].
+pub const TARGET_P95: f64 = 2.0;
+/// The gamut floor's mean ΔE00 above which a mockup is judged against its
+/// floor instead of [`TARGET_MEAN`]: a skin beyond the chart's colours.
+pub const FLOOR_JUDGED_ABOVE: f64 = 0.7;
+/// How far above its gamut floor's mean a mockup judged against it may lie.
+pub const FLOOR_MARGIN: f64 = 0.3;
+
+/// How a mockup's appearance stands against the target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AppearanceVerdict {
+    /// Mean ≤ [`TARGET_MEAN`] and p95 ≤ [`TARGET_P95`].
+    Met,
+    /// Missed, but the gamut floor's mean exceeds [`FLOOR_JUDGED_ABOVE`]
+    /// and the mockup lies within [`FLOOR_MARGIN`] of it: the calibration
+    /// prints as near as its chart's colours allow, and the chart's design
+    /// is what misses the skin. This floor is the chart's, not the
+    /// printer's (other ink mixtures reach other colours), so it is no
+    /// excuse for the print: it says where to work.
+    AtChartFloor,
+    /// Neither.
+    Missed,
+}
+
+impl AppearanceVerdict {
+    /// `met`, `at its chart's floor` or `missed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            AppearanceVerdict::Met => "met",
+            AppearanceVerdict::AtChartFloor => "at its chart's floor",
+            AppearanceVerdict::Missed => "missed",
+        }
+    }
+}
+
+/// The verdict on a mockup's appearance with its gamut floor (if any).
+pub fn appearance_verdict(
+    appearance: &super::maps::AppearanceDifference,
+    floor: Option<&GamutFloor>,
+) -> AppearanceVerdict {
+    if appearance.mean <= TARGET_MEAN && appearance.p95 <= TARGET_P95 {
+        return AppearanceVerdict::Met;
+    }
+    match floor {
+        Some(f) if f.mean > FLOOR_JUDGED_ABOVE && appearance.mean <= f.mean + FLOOR_MARGIN => {
+            AppearanceVerdict::AtChartFloor
+        }
+        _ => AppearanceVerdict::Missed,
+    }
+}
+
 /// The gamut floor of one comparison.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GamutFloor {
@@ -277,6 +332,42 @@ mod tests {
         assert!(floor_off.mean > 3.0, "{floor_off:?}");
         assert_eq!(floor_off.share_beyond, 1.0);
         assert_eq!(floor_off.pixels, floor_on.pixels);
+    }
+
+    #[test]
+    fn a_mockup_beyond_the_chart_is_judged_against_its_floor() {
+        let appearance = |mean: f64, p95: f64| super::super::maps::AppearanceDifference {
+            mean,
+            p95,
+            max: p95,
+            pixels: 1,
+            method: None,
+            viewing_distance_mm: None,
+            regions: Vec::new(),
+        };
+        let floor = |mean: f64| GamutFloor {
+            mean,
+            p95: mean,
+            share_beyond: 0.0,
+            beyond_delta_e00: BEYOND_REACH_DELTA_E00,
+            pixels: 1,
+            method: String::new(),
+        };
+        use AppearanceVerdict::*;
+        assert_eq!(appearance_verdict(&appearance(0.9, 1.9), None), Met);
+        assert_eq!(
+            appearance_verdict(&appearance(0.9, 2.1), Some(&floor(0.5))),
+            Missed
+        );
+        assert_eq!(
+            appearance_verdict(&appearance(6.6, 8.0), Some(&floor(6.34))),
+            AtChartFloor
+        );
+        assert_eq!(
+            appearance_verdict(&appearance(6.89, 8.0), Some(&floor(6.34))),
+            Missed
+        );
+        assert_eq!(appearance_verdict(&appearance(1.1, 1.5), None), Missed);
     }
 
     #[test]

@@ -442,6 +442,14 @@ fn demo_runs_on_the_embedded_default() {
         assert!(html.contains(&key), "{key}");
     }
     assert!(out.join("report-plots/04-loo-rmse.svg").is_file());
+    let key = format!(
+        "data-key=\"closed_loop/comparison/gamut_floor/mean\" data-value=\"{}\"",
+        closed["comparison"]["gamut_floor"]["mean"]
+    );
+    assert!(
+        html.contains(&key),
+        "the report shows the gamut floor: {key}"
+    );
     // The verification: every print's 24 regions and the camera's checker,
     // the mockup's mean region ΔE00 as closed-loop.json's regions give it.
     for table in [
@@ -498,6 +506,7 @@ fn demo_runs_on_the_embedded_default() {
         mockup.comparison.maps.hemoglobin.correlation
     );
     assert!(html.contains(&key), "{key}");
+    assert!(html.contains("data-key=\"closed_loop/comparison_file/gamut_floor/p95\""));
     assert!(
         !html.contains("were not found beside"),
         "the images are found"

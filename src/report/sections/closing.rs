@@ -78,7 +78,7 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
         crate::report::CLOSED_LOOP_SECTION,
         "8. Closed loop",
         &format!(
-            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed, found by its registration marks and separated again: its melanin and hemoglobin maps against the original's (the rim where the print's averaging box reaches past the image left out), and its appearance against the original without its shading ({}). Beside it, the conventional single-layer print (the photo's sRGB through a printing ICC profile into one CMYK layer, as the paper's Japan Color 2011 Coated; the demo uses the virtual printer's vendor profile, perceptual), and the metric's floor where the file has one: the mockup's photo against a second photo of the same print, what the figures read for a perfect print.",
+            "The skin photo rendered with the calibration ({}) and printed {:.0} mm wide, photographed, found by its registration marks and separated again: its melanin and hemoglobin maps against the original's (the rim where the print's averaging box reaches past the image left out), and its appearance against the original without its shading ({}). Beside it, the conventional single-layer print (the photo's sRGB through a printing ICC profile into one CMYK layer, as the paper's Japan Color 2011 Coated; the demo uses the virtual printer's vendor profile, perceptual), the metric's floor where the file has one: the mockup's photo against a second photo of the same print, what the figures read for a perfect print, and the gamut floor where the file has one: each skin pixel replaced by the nearest colour the calibration's chart printed (as measured) and judged by the same metric, what a perfect calibration of that chart would reach.",
             f.calibration,
             f.mockup_width_mm,
             f.comparison
@@ -112,17 +112,18 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
         &["print", "pigment maps", "melanin", "hemoglobin"],
         &rows,
     );
-    let rows: Vec<Vec<Cell>> = prints
+    let mut rows: Vec<Vec<Cell>> = prints
         .iter()
         .filter_map(|(name, key, m)| appearance_row(name, key, m))
         .collect();
+    rows.extend(gamut_floor_row("comparison", &f.comparison));
     w.page.table(
         "appearance-table",
         &["print", "S-CIELAB CIEDE2000 mean", "p95", "max"],
         &rows,
     );
     let img = |name: &str| thumbnail(&cl.images.join(name), 480);
-    let rows = [
+    let mut rows = vec![
         [
             ("original.png", "original skin photo, without its shading"),
             ("mockup.png", "calibrated mockup, as photographed"),
@@ -140,6 +141,16 @@ pub(super) fn closed_loop(w: &mut Writer, sources: &Sources) -> Result<(), Repor
             ),
         ],
     ];
+    if f.comparison.gamut_floor.is_some() {
+        rows.push([
+            ("original.png", "original skin photo, without its shading"),
+            ("mockup.png", "calibrated mockup, as photographed"),
+            (
+                "mockup-gamut-floor-delta-e00.png",
+                "the gamut floor's S-CIELAB CIEDE2000: how near the chart's colours come to the skin",
+            ),
+        ]);
+    }
     for row in rows {
         let images: Vec<(Vec<u8>, String)> = row
             .iter()
@@ -192,6 +203,23 @@ pub(super) fn appearance_row(name: &str, key: &str, m: &MockupComparison) -> Opt
         Cell::number(k("mean"), a.mean, 2),
         Cell::number(k("p95"), a.p95, 2),
         Cell::number(k("max"), a.max, 2),
+    ])
+}
+
+/// A comparison's gamut floor as a row of the appearance table (`None`
+/// where it has none).
+pub(super) fn gamut_floor_row(key: &str, m: &MockupComparison) -> Option<Vec<Cell>> {
+    let g = m.gamut_floor.as_ref()?;
+    let k = |what: &str| format!("closed_loop/{key}/gamut_floor/{what}");
+    Some(vec![
+        Cell::text(format!(
+            "gamut floor: the skin against the nearest colours its chart printed ({:.1} % of the pixels beyond {:.1})",
+            100.0 * g.share_beyond,
+            g.beyond_delta_e00
+        )),
+        Cell::number(k("mean"), g.mean, 2),
+        Cell::number(k("p95"), g.p95, 2),
+        Cell::text("—"),
     ])
 }
 

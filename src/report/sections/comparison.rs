@@ -5,7 +5,7 @@
 use crate::report::html::Cell;
 use crate::report::{ReportError, Sources};
 
-use super::closing::{appearance_row, delta_e_colour_bar, mockup_rows};
+use super::closing::{appearance_row, delta_e_colour_bar, gamut_floor_row, mockup_rows};
 use super::{Writer, thumbnail};
 
 /// The id of the comparison section.
@@ -67,11 +67,15 @@ pub(super) fn comparison(w: &mut Writer, sources: &Sources) -> Result<(), Report
         &["print", "pigment maps", "melanin", "hemoglobin"],
         &mockup_rows("the print", "comparison_file", &f.comparison),
     );
-    if let Some(row) = appearance_row("the print", "comparison_file", &f.comparison) {
+    let rows: Vec<Vec<Cell>> = appearance_row("the print", "comparison_file", &f.comparison)
+        .into_iter()
+        .chain(gamut_floor_row("comparison_file", &f.comparison))
+        .collect();
+    if !rows.is_empty() {
         w.page.table(
             "comparison-appearance",
             &["print", "S-CIELAB CIEDE2000 mean", "p95", "max"],
-            &[row],
+            &rows,
         );
     }
     let dir = c.path.parent().unwrap_or(std::path::Path::new("."));
@@ -101,6 +105,15 @@ pub(super) fn comparison(w: &mut Writer, sources: &Sources) -> Result<(), Report
         .map(|(p, s)| (p.as_slice(), s.clone()))
         .collect();
     w.page.images(&refs);
+    let floor = (f.comparison.gamut_floor.is_some())
+        .then(|| thumbnail(&dir.join("gamut-floor-delta-e00.png"), 480))
+        .flatten();
+    if let Some(png) = floor {
+        w.page.images(&[(
+            png.as_slice(),
+            "the gamut floor's S-CIELAB CIEDE2000: how near the colours the calibration's chart printed come to the original".to_string(),
+        )]);
+    }
     delta_e_colour_bar(w);
     Ok(())
 }
