@@ -15,9 +15,12 @@
 //! The nearest colour is searched coarse to fine, by hand since no crate of
 //! the stack offers a nearest-neighbour search under CIEDE2000: the
 //! measured nodes by Euclidean CIELAB distance, then the sheet sampled
-//! [`SHEET_SUBDIVISIONS`] times finer around the best node, then CIEDE2000
-//! among the best point's neighbours. A pixel whose nearest colour lies in
-//! another basin than its nearest node's gets a floor a little too high.
+//! [`SHEET_SUBDIVISIONS`] times finer around the best node (both once per
+//! [`SEARCH_BIN`] cube of CIELAB the pixels fall in), then for each pixel's
+//! own colour the nearest within [`FINAL_REACH`] steps of that point, then
+//! downhill in CIEDE2000 from neighbour to neighbour. A pixel whose nearest
+//! colour lies in another basin than its nearest node's gets a floor a
+//! little too high.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -32,6 +35,18 @@ use crate::stats::percentile;
 /// searched on: at 30 levels a step is 1/8 of a level, under 0.2 ΔE00
 /// between neighbours on the demo's chart.
 pub const SHEET_SUBDIVISIONS: usize = 8;
+
+/// Width of the CIELAB bins (cubes) the coarse search runs once for, ΔE*ab.
+/// A pixel's search then goes on from its bin's nearest point over the
+/// sampled points within [`FINAL_REACH`] steps: at the demo's sheet a step
+/// is about 0.1–0.2 ΔE*ab, so that reach covers the bin's half-diagonal
+/// (0.43).
+pub const SEARCH_BIN: f64 = 0.25;
+
+/// Sampled points each way around a pixel's start its own search looks at
+/// (a 9 × 9 patch of the sheet, by CIELAB distance; CIEDE2000, about 80 ns
+/// each, only on the walk downhill from the best of them).
+pub const FINAL_REACH: usize = 4;
 
 /// The floor above which a pixel counts as beyond the design's reach,
 /// ΔE00: the 50:50 perceptibility threshold of Paravina et al. (0.8) with
@@ -173,25 +188,56 @@ impl LabSheet {
         }
     }
 
-    /// The reading of the sheet's colour nearest to `lab`.
-    fn nearest(&self, lab: [f64; 3]) -> [f32; 3] {
+    /// The index of the sampled point nearest to `lab` in CIELAB: the
+    /// nearest measured node, then the points within one design cell of it.
+    fn nearest_euclidean(&self, lab: [f64; 3]) -> usize {
         let squared = |p: [f64; 3]| (0..3).map(|k| (p[k] - lab[k]).powi(2)).sum::<f64>();
-        let best_in = |candidates: &mut dyn Iterator<Item = usize>,
-                       distance: &dyn Fn([f64; 3]) -> f64| {
-            candidates
-                .filter_map(|i| self.points[i].map(|(_, p)| (i, distance(p))))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(i, _)| i)
-        };
         let node = self
             .nodes
             .iter()
             .min_by(|a, b| squared(a.1).total_cmp(&squared(b.1)))
             .map(|n| n.0)
             .expect("a checked sheet has a measured cell");
-        let fine = best_in(&mut self.around(node, self.subdivisions), &squared).unwrap_or(node);
-        let best = best_in(&mut self.around(fine, 1), &|p| delta_e00(lab, p)).unwrap_or(fine);
+        self.best_around(node, self.subdivisions, squared)
+            .unwrap_or(node)
+    }
+
+    /// The reading of the sheet's colour nearest to `lab`: the nearest
+    /// point in CIELAB within [`FINAL_REACH`] steps of point `start`, then
+    /// the CIEDE2000 minimum downhill from it.
+    fn nearest_from(&self, start: usize, lab: [f64; 3]) -> [f32; 3] {
+        let squared = |p: [f64; 3]| (0..3).map(|k| (p[k] - lab[k]).powi(2)).sum::<f64>();
+        let euclidean = self
+            .best_around(start, FINAL_REACH, squared)
+            .unwrap_or(start);
+        // CIEDE2000 weighs chroma and hue less than CIELAB does, so its
+        // nearest point can lie steps away from the Euclidean one (for a
+        // colour far off the sheet): walk downhill until no neighbour is
+        // nearer.
+        let mut best = euclidean;
+        for _ in 0..self.size[0] + self.size[1] {
+            let next = self
+                .best_around(best, 1, |p| delta_e00(lab, p))
+                .unwrap_or(best);
+            if next == best {
+                break;
+            }
+            best = next;
+        }
         self.points[best].expect("a sampled point").0
+    }
+
+    /// The point within `reach` steps of `i` with the least `distance`.
+    fn best_around(
+        &self,
+        i: usize,
+        reach: usize,
+        distance: impl Fn([f64; 3]) -> f64,
+    ) -> Option<usize> {
+        self.around(i, reach)
+            .filter_map(|j| self.points[j].map(|(_, p)| (j, distance(p))))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(j, _)| j)
     }
 
     /// The points within `reach` grid steps of point `i` along each axis.
@@ -215,13 +261,33 @@ pub fn nearest_reachable(
     let lab_sheet = LabSheet::new(sheet, settings);
     let colorimetry = &settings.colorimetry;
     let white = colorimetry.white();
-    reference
+    let labs: Vec<Option<[f64; 3]>> = reference
         .par_iter()
         .map(|c| {
-            if !c.iter().all(|v| v.is_finite()) {
-                return [f32::NAN; 3];
-            }
-            lab_sheet.nearest(lab_of_xyz(colorimetry.xyz(*c), white))
+            c.iter()
+                .all(|v| v.is_finite())
+                .then(|| lab_of_xyz(colorimetry.xyz(*c), white))
+        })
+        .collect();
+    // The coarse search once per CIELAB bin of SEARCH_BIN: a skin photo
+    // holds far fewer bins than pixels (noise included).
+    let bin = |lab: [f64; 3]| lab.map(|v| (v / SEARCH_BIN).round() as i32);
+    let mut bins: Vec<[i32; 3]> = labs.iter().flatten().map(|&l| bin(l)).collect();
+    bins.par_sort_unstable();
+    bins.dedup();
+    let starts: std::collections::HashMap<[i32; 3], usize> = bins
+        .par_iter()
+        .map(|&b| {
+            (
+                b,
+                lab_sheet.nearest_euclidean(b.map(|v| v as f64 * SEARCH_BIN)),
+            )
+        })
+        .collect();
+    labs.par_iter()
+        .map(|lab| match lab {
+            Some(lab) => lab_sheet.nearest_from(starts[&bin(*lab)], *lab),
+            None => [f32::NAN; 3],
         })
         .collect()
 }
@@ -303,6 +369,43 @@ mod tests {
         let got = nearest_reachable(&[c], &sheet(), &AppearanceSettings::default())[0];
         let lab = |c: [f32; 3]| crate::color::appearance::lab_of_linear_rgb(c);
         assert!(delta_e00(lab(c), lab(got)) < 0.05, "{c:?} -> {got:?}");
+    }
+
+    #[test]
+    fn the_search_finds_what_an_exhaustive_one_finds() {
+        use rand::{Rng, SeedableRng};
+        let settings = AppearanceSettings::default();
+        let reachable = sheet();
+        let lab_sheet = LabSheet::new(&reachable, &settings);
+        let lab = |c: [f32; 3]| crate::color::appearance::lab_of_linear_rgb(c);
+        // Colours over the sheet and up to 3 ΔE*ab-ish off it (extra blue).
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let pixels: Vec<[f32; 3]> = (0..400)
+            .map(|_| {
+                reading(
+                    rng.gen_range(-0.1..0.85),
+                    rng.gen_range(-0.1..0.7),
+                    rng.gen_range(-0.1..0.15),
+                )
+            })
+            .collect();
+        let found = nearest_reachable(&pixels, &reachable, &settings);
+        let mut excess = Vec::new();
+        for (p, f) in pixels.iter().zip(&found) {
+            let exhaustive = lab_sheet
+                .points
+                .iter()
+                .flatten()
+                .map(|(_, q)| delta_e00(lab(*p), *q))
+                .fold(f64::INFINITY, f64::min);
+            excess.push(delta_e00(lab(*p), lab(*f)) - exhaustive);
+        }
+        let worst = excess.iter().copied().fold(0.0, f64::max);
+        let mean = excess.iter().sum::<f64>() / excess.len() as f64;
+        // Ties between sampled points aside, the same point: before the
+        // downhill walk the Euclidean search alone missed by up to 0.59
+        // (mean 0.010) on colours 2-6 off the sheet.
+        assert!(worst < 0.02 && mean < 0.002, "worst {worst}, mean {mean}");
     }
 
     #[test]
