@@ -56,6 +56,15 @@ impl Default for BuildOptions {
     }
 }
 
+/// A file an earlier stage recorded as `given`: as given (relative to the
+/// working directory), else relative to the fit directory's parent; `None`
+/// when neither is a file.
+fn recorded_file(given: &str, fit_dir: &Path) -> Option<PathBuf> {
+    let given = PathBuf::from(given);
+    let beside = fit_dir.parent().unwrap_or(Path::new(".")).join(&given);
+    [given, beside].into_iter().find(|p| p.is_file())
+}
+
 /// Finds an input that ingest recorded: the override, else the recorded path
 /// as given (relative to the working directory), else relative to the
 /// measurement directory's parent.
@@ -75,18 +84,11 @@ fn locate(
                     "the fit's summary does not record the {role} (fit a measurement table written by `skincal ingest`), pass {flag}"
                 ))
             })?;
-            let given = PathBuf::from(given);
-            let beside = fit_dir.parent().unwrap_or(Path::new(".")).join(&given);
-            if given.is_file() {
-                given
-            } else if beside.is_file() {
-                beside
-            } else {
-                return Err(invalid(format!(
-                    "the {role} '{}' that ingest used is not found from here: pass {flag}",
-                    given.display()
-                )));
-            }
+            recorded_file(given, fit_dir).ok_or_else(|| {
+                invalid(format!(
+                    "the {role} '{given}' that ingest used is not found from here: pass {flag}"
+                ))
+            })?
         }
     };
     let actual = crate::io::sha256_file(&path)?;
@@ -115,9 +117,7 @@ fn reachable_colours(
     let Some(recorded) = summary.inputs.get("measurements") else {
         return Ok(None);
     };
-    let given = PathBuf::from(&recorded.path);
-    let beside = fit_dir.parent().unwrap_or(Path::new(".")).join(&given);
-    let Some(path) = [given, beside].into_iter().find(|p| p.is_file()) else {
+    let Some(path) = recorded_file(&recorded.path, fit_dir) else {
         return Ok(None);
     };
     let bytes = crate::io::read_bytes(&path)?;

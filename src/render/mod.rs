@@ -378,10 +378,9 @@ pub fn render(
         image_mm: None,
         original: settings.original.clone(),
         // The chart was measured at the calibration's own stack only.
-        reachable: calibration
-            .reachable
-            .clone()
-            .filter(|_| settings.stack == calibration.device.stack),
+        reachable: (settings.stack == calibration.device.stack)
+            .then(|| calibration.reachable.clone())
+            .flatten(),
     };
     encode_job(
         coverage,
