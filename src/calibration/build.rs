@@ -348,6 +348,7 @@ pub fn from_fit_dir(
             .map(|chart_shading| super::GreyCalibration {
                 grey_balance: manifest.spec.color.grey_balance,
                 grey_offset: manifest.spec.color.grey_offset,
+                grey_offset_tint: manifest.spec.color.grey_offset_tint,
                 chart_shading,
             }),
         stacks: Vec::new(),

@@ -49,7 +49,7 @@ pub const CALIBRATION_V1: crate::format::FileFormat = crate::format::FileFormat 
 };
 /// The schema this build writes (checksum over RFC 8785 canonical JSON); it
 /// reads every `2.x.y` and `1.x.y`.
-pub const SCHEMA_VERSION: &str = "2.6.0";
+pub const SCHEMA_VERSION: &str = "2.7.0";
 
 /// Why a calibration cannot be built, loaded or published.
 #[derive(Debug, thiserror::Error)]
@@ -196,6 +196,10 @@ pub struct GreyCalibration {
     /// absent when 0, and in files before schema 2.4.0).
     #[serde(default, skip_serializing_if = "crate::chart::spec::is_zero_pair")]
     pub grey_offset: [f64; 2],
+    /// That offset's tint (R, G, B; absent = neutral, and in files before
+    /// schema 2.7.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grey_offset_tint: Option<[f64; 3]>,
     /// The chart's measured shading.
     pub chart_shading: crate::fit::grey_balance::ShadingFigures,
 }

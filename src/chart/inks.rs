@@ -13,6 +13,19 @@
 //! density out of the layer's colour, `exp(-c max(s - γ, 0))`: a more
 //! saturated, lighter colour whose print has the pigment's hue at less
 //! grey. `γ` is chosen from measured charts (`crate::fit::grey_balance`).
+//!
+//! Grey offset: a skin darker along the grey axis than the printer's white
+//! needs density at every level, the blank patch included (a balance
+//! scales with the level and cannot reach it). It is neutral, the same in
+//! every channel, unless that reaches [`GREY_OFFSET_LIMIT`]; then it is
+//! tinted like the skin's own origin (the density of its lightest pixels,
+//! `tint = origin / mean(origin)`), so that the chart's blank patch moves
+//! from the printer's white toward the skin rather than toward a grey.
+//! Measured on the lab's dark skin (seed 2026, `skincal demo --tone
+//! dark`): neutral, capped at 1, the mockup's S-CIELAB ΔE00 was 6.89 and
+//! its chart's gamut floor 6.34; neutral with a cap of 3, 8.23 and 8.29;
+//! tinted, its levels counted from the tinted base
+//! (`fit::grey_balance::predicted_base`), 0.73 and 0.64.
 
 use serde::{Deserialize, Serialize};
 
@@ -24,8 +37,21 @@ use crate::color::{CmykConverter, Transfer};
 /// skin the pigments' own colours print lighter than).
 pub const GREY_BALANCE_LIMIT: f64 = 1.0;
 
-/// The largest grey offset (neutral density added at every level), density.
+/// The largest neutral grey offset (density added in every channel at
+/// every level), density.
 pub const GREY_OFFSET_LIMIT: f64 = 1.0;
+
+/// The largest tinted grey offset (`offset · tint` added, the tint's
+/// channels averaging 1), density: 5 % transmission, past any skin's
+/// origin (the darkest measured, ISSA's darkest skins, sit near 2.4).
+pub const TINTED_GREY_OFFSET_LIMIT: f64 = 3.0;
+
+/// The density an offset adds to a layer's design colour in each channel:
+/// `offset · tint` (R, G, B), neutral (`offset` in every channel) without
+/// a tint.
+pub fn offset_density(offset: f64, tint: Option<[f64; 3]>) -> [f64; 3] {
+    tint.unwrap_or([1.0; 3]).map(|w| offset * w)
+}
 
 /// One level of one layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -50,23 +76,24 @@ pub fn layer_inks(
     grey: f64,
     converter: &CmykConverter,
 ) -> Vec<LayerInk> {
-    layer_inks_offset(levels, vector, grey, 0.0, converter)
+    layer_inks_offset(levels, vector, grey, [0.0; 3], converter)
 }
 
-/// As [`layer_inks`], with `offset` of neutral density (0..=[`GREY_OFFSET_LIMIT`])
-/// added in every channel at every level: `exp(-c max(s - γ, 0) - offset)`.
+/// As [`layer_inks`], with `offset` of density (R, G, B, each ≥ 0; see
+/// [`offset_density`]) added at every level:
+/// `exp(-c max(s_k - γ, 0) - offset_k)`.
 pub fn layer_inks_offset(
     levels: &[f64],
     vector: [f64; 3],
     grey: f64,
-    offset: f64,
+    offset: [f64; 3],
     converter: &CmykConverter,
 ) -> Vec<LayerInk> {
     let design = vector.map(|s| (s - grey).max(0.0));
     let colours: Vec<([f64; 3], [f64; 3])> = levels
         .iter()
         .map(|&c| {
-            let linear = design.map(|s| (-c * s - offset).exp());
+            let linear: [f64; 3] = std::array::from_fn(|k| (-c * design[k] - offset[k]).exp());
             let srgb = linear.map(|v| Transfer::Srgb.from_linear(v as f32) as f64);
             (linear, srgb)
         })
@@ -128,5 +155,27 @@ mod tests {
         let far = layer_inks(&[0.6], s, 0.5, &conv)[0];
         assert_eq!(far.linear_rgb[0], 1.0);
         assert_eq!(far.linear_rgb[1], 1.0);
+    }
+
+    #[test]
+    fn an_offset_adds_its_density_at_every_level_in_its_tint() {
+        let s = [0.4143, 0.357, 0.8372];
+        let conv = CmykConverter::fallback();
+        let levels = [0.0, 0.6];
+        let plain = layer_inks(&levels, s, 0.0, &conv);
+        let tint = [0.8, 1.0, 1.2];
+        let offset = offset_density(0.5, Some(tint));
+        assert_eq!(offset, [0.4, 0.5, 0.6]);
+        assert_eq!(offset_density(0.5, None), [0.5; 3]);
+        let tinted = layer_inks_offset(&levels, s, 0.0, offset, &conv);
+        for (p, t) in plain.iter().zip(&tinted) {
+            for ((t, p), o) in t.linear_rgb.iter().zip(p.linear_rgb).zip(offset) {
+                assert!((t / p - (-o).exp()).abs() < 1e-12, "{o}: {t} / {p}");
+            }
+        }
+        // The blank patch is no longer white: it carries ink, most where
+        // the tint is densest (blue: yellow).
+        let blank = tinted[0].cmyk;
+        assert!(blank[2] > blank[0] && blank[2] > 0.0, "{blank:?}");
     }
 }

@@ -28,7 +28,7 @@ pub use spec::ChartSpec;
 
 use crate::color::{CmykConverter, ColorError};
 use crate::pigment::PigmentBasis;
-use inks::layer_inks_offset;
+use inks::{layer_inks_offset, offset_density};
 use manifest::{ChartSize, MANIFEST_FORMAT, MANIFEST_SCHEMA_VERSION};
 use raster::{RasterGrid, planned_bytes, render_plates};
 use stack::StackDescription;
@@ -162,7 +162,10 @@ pub fn build_chart(
         }
     }
     let [grey_m, grey_h] = spec.color.grey_balance;
-    let [offset_m, offset_h] = spec.color.grey_offset;
+    let [offset_m, offset_h] = spec
+        .color
+        .grey_offset
+        .map(|o| offset_density(o, spec.color.grey_offset_tint));
     let melanin = layer_inks_offset(&levels.melanin, basis.melanin, grey_m, offset_m, converter);
     let hemoglobin = layer_inks_offset(
         &levels.hemoglobin,

@@ -137,8 +137,9 @@ pub struct FromImage {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dark: Option<PathBuf>,
     /// The printer's white in the photo's basis (`c_m`, `c_h`; e.g. from
-    /// `skincal grey-balance`): the levels count from it. Absent: 0, the
-    /// skin's origin taken for the printer's white.
+    /// `skincal grey-balance`), or the chart's base where a tinted grey
+    /// offset moves its blank off the white: the levels count from it.
+    /// Absent: 0, the skin's origin taken for the printer's white.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub printer_white: Option<[f64; 2]>,
     /// How a chart printed before this one measured its design levels
@@ -268,6 +269,13 @@ pub struct ColorSpec {
     /// Chosen by `skincal grey-balance --chart` (see `chart::inks`).
     #[serde(default, skip_serializing_if = "is_zero_pair")]
     pub grey_offset: [f64; 2],
+    /// The grey offset's tint: the density it adds per unit in R, G, B
+    /// (each > 0, averaging 1; absent = neutral, 1 in every channel). Set
+    /// by `skincal grey-balance --chart` to the skin's origin when a
+    /// neutral offset would pass [`super::inks::GREY_OFFSET_LIMIT`]; a
+    /// tinted offset may reach [`super::inks::TINTED_GREY_OFFSET_LIMIT`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grey_offset_tint: Option<[f64; 3]>,
 }
 
 /// True for `[0, 0]` (a pair serde leaves out).
@@ -277,7 +285,9 @@ pub(crate) fn is_zero_pair(v: &[f64; 2]) -> bool {
 
 impl ColorSpec {
     /// The grey balance within ±[`super::inks::GREY_BALANCE_LIMIT`] and the
-    /// grey offset within 0..=[`super::inks::GREY_OFFSET_LIMIT`], finite;
+    /// grey offset within 0..=[`super::inks::GREY_OFFSET_LIMIT`] (tinted:
+    /// [`super::inks::TINTED_GREY_OFFSET_LIMIT`], the tint positive and
+    /// averaging 1), finite;
     /// the message names the field (`color.grey_balance`, …). Shared by
     /// the spec's validation and the manifest check.
     pub fn check_grey(&self) -> Result<(), String> {
@@ -290,13 +300,30 @@ impl ColorSpec {
                 "color.grey_balance {balance:?} is invalid: each must be -1..=1 (density per unit concentration)"
             ));
         }
+        let limit = match self.grey_offset_tint {
+            None => super::inks::GREY_OFFSET_LIMIT,
+            Some(tint) => {
+                let mean = tint.iter().sum::<f64>() / 3.0;
+                if !tint.iter().all(|w| w.is_finite() && *w > 0.0) || (mean - 1.0).abs() > 1e-6 {
+                    return Err(format!(
+                        "color.grey_offset_tint {tint:?} is invalid: each must be above 0 and the three must average 1"
+                    ));
+                }
+                super::inks::TINTED_GREY_OFFSET_LIMIT
+            }
+        };
         let offset = self.grey_offset;
         if !offset
             .iter()
-            .all(|o| o.is_finite() && (0.0..=super::inks::GREY_OFFSET_LIMIT).contains(o))
+            .all(|o| o.is_finite() && (0.0..=limit).contains(o))
         {
             return Err(format!(
-                "color.grey_offset {offset:?} is invalid: each must be 0..=1 (density)"
+                "color.grey_offset {offset:?} is invalid: each must be 0..={limit} (density{})",
+                if self.grey_offset_tint.is_some() {
+                    ", tinted"
+                } else {
+                    ", neutral"
+                }
             ));
         }
         Ok(())
@@ -502,6 +529,24 @@ mod tests {
             spec.color.grey_offset = offset;
             let e = spec.validate().unwrap_err().to_string();
             assert!(e.contains(named), "{e}");
+        }
+        // A tinted offset may go past the neutral limit, to its own.
+        spec.color.grey_balance = [0.0, 0.0];
+        spec.color.grey_offset = [1.5, 0.0];
+        spec.color.grey_offset_tint = Some([0.8, 1.0, 1.2]);
+        assert!(spec.validate().is_ok());
+        let back = ChartSpec::from_toml(&spec.to_toml().unwrap(), "t").unwrap();
+        assert_eq!(back, spec);
+        for (offset, tint) in [
+            ([3.1, 0.0], [0.8, 1.0, 1.2]),
+            ([1.0, 0.0], [0.0, 1.5, 1.5]),
+            ([1.0, 0.0], [1.0, 1.0, 1.1]),
+            ([1.0, 0.0], [f64::NAN, 1.0, 1.0]),
+        ] {
+            spec.color.grey_offset = offset;
+            spec.color.grey_offset_tint = Some(tint);
+            let e = spec.validate().unwrap_err().to_string();
+            assert!(e.contains("grey_offset"), "{tint:?}: {e}");
         }
     }
 

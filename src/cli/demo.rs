@@ -340,9 +340,17 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
         (Some(a), Some(b)) => format!("{a:.3} .. {b:.3}"),
         _ => "none".into(),
     };
-    let g = chart.spec.color.grey_balance;
+    let colour = &chart.spec.color;
+    let g = colour.grey_balance;
+    let above = match colour.grey_offset_tint {
+        Some(_) => format!(
+            "above the chart's base (melanin grey offset {:.3}, tinted like the skin's origin)",
+            colour.grey_offset[0]
+        ),
+        None => "above the printer's white".to_string(),
+    };
     ui.say(&format!(
-        "{:<12}         {} patches, {:.0} x {:.0} mm; grey balance melanin {:.3}, hemoglobin {:.3}; levels from the skin: melanin {}, hemoglobin {} above the printer's white",
+        "{:<12}         {} patches, {:.0} x {:.0} mm; grey balance melanin {:.3}, hemoglobin {:.3}; levels from the skin: melanin {}, hemoglobin {} {above}",
         "chart",
         chart.patches.len(),
         chart.chart.width_mm,

@@ -35,7 +35,10 @@ use super::progress::Ui;
 /// `--chart`; the balance is then refined on all its patches, with a grey
 /// offset of the melanin layer (neutral density at every level, written as
 /// `grey_offset`) for a skin darker than the printer's white along the grey
-/// axis.
+/// axis. Where a neutral offset of 1 is not enough (dark skin), the offset
+/// is tinted like the skin's origin (`grey_offset_tint`) and the file
+/// records the chart's base at it (`base`), which `target --levels-from`
+/// counts the levels from.
 /// Give two or more such charts at different balances to measure the
 /// balance's effect on them too.
 #[derive(Debug, Args)]
@@ -60,6 +63,24 @@ pub struct GreyBalanceArgs {
     /// Output file.
     #[arg(short, long, value_name = "grey-balance.json")]
     pub output: PathBuf,
+}
+
+/// The tint the refinement may give the offset: the skin's origin of the
+/// basis the `--chart` charts were designed with, which must be one
+/// (an offset tinted like one skin says nothing of another's).
+fn skin_origin_tint(
+    charts: &[skincal::fit::grey_balance::GreyChart],
+    dirs: &[PathBuf],
+) -> Result<Option<skincal::fit::grey_balance::OffsetTint>, Failure> {
+    let first = &charts[0].basis;
+    if let Some(i) = charts.iter().position(|c| c.basis != *first) {
+        return Err(Failure::user(anyhow::anyhow!(
+            "--chart {} was designed with another basis than --chart {}: refine on charts of one skin",
+            dirs[i].display(),
+            dirs[0].display()
+        )));
+    }
+    Ok(skincal::fit::grey_balance::origin_tint(first))
 }
 
 /// Runs `skincal grey-balance`.
@@ -92,8 +113,9 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
     let refined = if skin_charts.is_empty() {
         None
     } else {
+        let tint = skin_origin_tint(&skin_charts, &args.charts)?;
         let (refined, mut record) =
-            refine_grey_balance(&[melanin.clone(), hemoglobin.clone()], &skin_charts)
+            refine_grey_balance(&[melanin.clone(), hemoglobin.clone()], &skin_charts, tint)
                 .map_err(user)?;
         record.charts = skin_records;
         balance = refined;
@@ -107,6 +129,8 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
         producer: format!("skincal {}", env!("CARGO_PKG_VERSION")),
         grey_balance: balance,
         grey_offset: offset,
+        grey_offset_tint: refined.as_ref().and_then(|r| r.grey_offset_tint),
+        base: refined.as_ref().and_then(|r| r.base),
         white: printer_white(&charts),
         melanin,
         hemoglobin,
@@ -137,13 +161,17 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
             .map(|(m, q)| format!("{m:+.3} (RMS {q:.3})"))
             .collect();
         ui.say(&format!(
-            "refined on {} patch(es) at the skin's levels: melanin {:.3}, hemoglobin {:.3} (from {:.3}, {:.3}), melanin grey offset {:.3}; their shading {} measured, {:+.3} (RMS {:.3}) predicted at the refined balance; slope per level {:.2}, {:.2} ({})",
+            "refined on {} patch(es) at the skin's levels: melanin {:.3}, hemoglobin {:.3} (from {:.3}, {:.3}), melanin grey offset {:.3}{}; their shading {} measured, {:+.3} (RMS {:.3}) predicted at the refined balance; slope per level {:.2}, {:.2} ({})",
             r.patches,
             file.grey_balance[0],
             file.grey_balance[1],
             r.single_layer_balance[0],
             r.single_layer_balance[1],
             r.grey_offset,
+            match r.grey_offset_tint {
+                Some(t) => format!(" tinted like the skin's origin ({:.3}, {:.3}, {:.3})", t[0], t[1], t[2]),
+                None => String::new(),
+            },
             measured.join(" / "),
             r.predicted_mean,
             r.predicted_rms,
@@ -158,8 +186,21 @@ pub fn run(args: GreyBalanceArgs, ui: &Ui) -> Result<(), Failure> {
     }
     if let Some(w) = file.white {
         ui.say(&format!(
-            "printer white in the charts' basis: c_m {:+.3}, c_h {:+.3}, k {:+.3} (`target --levels-from` counts a skin's levels from it)",
-            w[0], w[1], w[2]
+            "printer white in the charts' basis: c_m {:+.3}, c_h {:+.3}, k {:+.3}{}",
+            w[0],
+            w[1],
+            w[2],
+            if file.base.is_none() {
+                " (`target --levels-from` counts a skin's levels from it)"
+            } else {
+                ""
+            }
+        ));
+    }
+    if let Some(b) = file.base {
+        ui.say(&format!(
+            "the chart's base at the tinted offset: c_m {:+.3}, c_h {:+.3} (`target --levels-from` counts a skin's levels from it)",
+            b[0], b[1]
         ));
     }
     ui.say(&format!(

@@ -258,8 +258,12 @@ fn apply_overrides(
         let file = skincal::fit::grey_balance::GreyBalanceFile::read(path)?;
         spec.color.grey_balance = file.grey_balance;
         spec.color.grey_offset = file.grey_offset;
-        if let (Some(from), Some(w)) = (spec.levels.from_image.as_mut(), file.white) {
-            from.printer_white = Some([w[0], w[1]]);
+        spec.color.grey_offset_tint = file.grey_offset_tint;
+        // A tinted offset moves the chart's blank off the printer's white:
+        // the levels count from that base.
+        let base = file.base.or(file.white.map(|w| [w[0], w[1]]));
+        if let (Some(from), Some(base)) = (spec.levels.from_image.as_mut(), base) {
+            from.printer_white = Some(base);
         }
     }
     Ok(())

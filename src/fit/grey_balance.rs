@@ -36,7 +36,14 @@
 //! on the intermediate and brown skins it moved within 0.08.
 //! `(γ_m, γ_h, o)` minimises `Σ k²` within the limits (±1 for `γ`, 0..1
 //! for `o`): a 3 × 3 least squares with box constraints, solved exactly by
-//! trying every set of active bounds. With two or more such charts at
+//! trying every set of active bounds. Where the neutral offset runs into
+//! its limit (a skin whose lightest pixels are darker than a unit of grey
+//! density over the printer's white: the dark tones), the offset is tinted
+//! like the skin's origin ([`origin_tint`]; see `chart::inks`), a unit of
+//! it moving `k` by its design response `κ` instead of 1, up to the
+//! origin's mean density; the chart's blank then is no longer the
+//! printer's white, and the refinement predicts where it lies
+//! ([`predicted_base`]) for `target --levels-from` to count from. With two or more such charts at
 //! different balances the slopes' scale is measured on them instead (a
 //! secant), since the grey charts' slope, extrapolated to the skin's
 //! levels, is only an estimate.
@@ -44,11 +51,12 @@
 use serde::{Deserialize, Serialize};
 
 use crate::format::{FileFormat, FormatError};
+use crate::pigment::PigmentBasis;
 
 /// The format name of `grey-balance.json`.
 pub const GREY_BALANCE_FORMAT: &str = "skincal.grey-balance";
 /// Version of its schema.
-pub const GREY_BALANCE_SCHEMA_VERSION: &str = "1.2.0";
+pub const GREY_BALANCE_SCHEMA_VERSION: &str = "1.3.0";
 /// `grey-balance.json`'s format.
 pub const GREY_BALANCE: FileFormat = FileFormat {
     name: GREY_BALANCE_FORMAT,
@@ -98,9 +106,22 @@ pub struct GreyChart {
     pub grey_balance: [f64; 2],
     /// Its design grey offset (melanin, hemoglobin), density.
     pub grey_offset: [f64; 2],
+    /// Its grey offset's tint (`chart::spec::ColorSpec::grey_offset_tint`;
+    /// `None` = neutral).
+    pub grey_offset_tint: Option<[f64; 3]>,
+    /// The basis it was designed with (its manifest's).
+    pub basis: PigmentBasis,
     /// Its levels (melanin, hemoglobin), design density units.
     pub levels: [Vec<f64>; 2],
     pub patches: Vec<GreyPatch>,
+}
+
+impl GreyChart {
+    /// What a unit of its grey offset moves by design in its basis,
+    /// `(c_m, c_h, k)` ([`offset_response`]).
+    pub fn offset_response(&self) -> [f64; 3] {
+        offset_response(&self.basis, self.grey_offset_tint)
+    }
 }
 
 /// What was fitted for one layer.
@@ -134,6 +155,17 @@ pub struct GreyRefinement {
     /// The melanin layer's grey offset chosen, density (0 when the
     /// balances alone null the shading).
     pub grey_offset: f64,
+    /// Its tint, when a neutral offset would have passed its limit and the
+    /// skin's origin gave one ([`OffsetTint`]; absent = neutral; schema 1.3.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grey_offset_tint: Option<[f64; 3]>,
+    /// With a tinted offset, the chart's base at that offset in the charts'
+    /// basis, `c_m`, `c_h`: the measured concentrations of design level 0
+    /// ([`design_zero`]), predicted along the offset ([`predicted_base`]).
+    /// A tinted base is no longer the printer's white: `target
+    /// --levels-from` counts a skin's levels from it (schema 1.3.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<[f64; 2]>,
     /// Whether that slope's scale was measured on the charts (two or more
     /// balances among them) rather than taken from the grey charts.
     pub slope_measured: bool,
@@ -163,6 +195,14 @@ pub struct GreyBalanceFile {
     /// (absent when 0; schema 1.2.0).
     #[serde(default, skip_serializing_if = "crate::chart::spec::is_zero_pair")]
     pub grey_offset: [f64; 2],
+    /// That offset's tint (`chart::spec::ColorSpec::grey_offset_tint`;
+    /// absent = neutral; schema 1.3.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grey_offset_tint: Option<[f64; 3]>,
+    /// Where `target --levels-from` counts a skin's levels from when the
+    /// offset is tinted (`GreyRefinement::base`), instead of `white`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<[f64; 2]>,
     /// The printer's unprinted white (the charts' blank patch, median over
     /// them) in the basis the charts were read with: `c_m`, `c_h`, `k`.
     /// A skin's concentrations count from its own origin, a chart's design
@@ -264,9 +304,28 @@ pub struct GreyChartRecord {
 }
 
 impl GreyBalanceFile {
-    /// Reads and checks a `grey-balance.json`.
+    /// Reads and checks a `grey-balance.json`: its format, and that its
+    /// balance, offset and tint lie within their limits
+    /// (`chart::spec::ColorSpec::check_grey`) and its white and base are
+    /// finite.
     pub fn read(path: &std::path::Path) -> Result<Self, FormatError> {
-        GREY_BALANCE.read_json(path)
+        let file: Self = GREY_BALANCE.read_json(path)?;
+        let colour = crate::chart::spec::ColorSpec {
+            grey_balance: file.grey_balance,
+            grey_offset: file.grey_offset,
+            grey_offset_tint: file.grey_offset_tint,
+            ..Default::default()
+        };
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        colour
+            .check_grey()
+            .and_then(|()| match (&file.white, &file.base) {
+                (Some(w), _) if !finite(w) => Err(format!("white {w:?} is not finite")),
+                (_, Some(b)) if !finite(b) => Err(format!("base {b:?} is not finite")),
+                _ => Ok(()),
+            })
+            .map_err(|e| GREY_BALANCE.invalid(path, e))?;
+        Ok(file)
     }
 
     /// Pretty JSON text.
@@ -369,9 +428,10 @@ pub fn fit_grey_balance(charts: &[GreyChart]) -> Result<[LayerGreyFit; 2], Strin
 pub fn refine_grey_balance(
     single: &[LayerGreyFit; 2],
     charts: &[GreyChart],
+    tint: Option<OffsetTint>,
 ) -> Result<([f64; 2], GreyRefinement), String> {
     // Per patch: design levels (c_m, c_h), printed balance, measured k,
-    // printed melanin offset.
+    // the shading its melanin offset brings by design (offset · response k).
     let mut rows: Vec<([f64; 2], [f64; 2], f64, f64)> = Vec::new();
     let mut measured_mean = Vec::new();
     let mut measured_rms = Vec::new();
@@ -393,7 +453,7 @@ pub fn refine_grey_balance(
                     [c_m, c_h],
                     chart.grey_balance,
                     p.shading,
-                    chart.grey_offset[0],
+                    chart.grey_offset[0] * chart.offset_response()[2],
                 ))
             })
             .collect();
@@ -411,7 +471,8 @@ pub fn refine_grey_balance(
     let mut slope = [single[0].slope_per_level, single[1].slope_per_level];
     // Two or more balances among the charts: the slopes' common scale from
     // them (least squares of k's change against the predicted change over
-    // the patches the charts share by design).
+    // the patches the charts share by design; where they share none, a
+    // tinted base having moved the levels, over all their patches).
     let balances: Vec<[f64; 2]> = charts.iter().map(|c| c.grey_balance).collect();
     let distinct = balances
         .iter()
@@ -435,43 +496,69 @@ pub fn refine_grey_balance(
                 }
             }
         }
-        if den > 1e-12 && num / den > 0.0 {
-            slope = slope.map(|b| b * num / den);
+        let scale = if den > 1e-12 {
+            Some(num / den)
+        } else {
+            scale_over_all_patches(&rows, slope)
+        };
+        if let Some(scale) = scale.filter(|s| s.is_finite() && *s > 0.0) {
+            slope = slope.map(|b| b * scale);
             slope_measured = true;
         }
     }
-    // r = y + x·θ with x = (b_m c_m, b_h c_h, −b_m), θ = (γ_m, γ_h, o) and
+    // r = y + x·θ with x = (b_m c_m, b_h c_h, −b_m κ), θ = (γ_m, γ_h, o),
+    // κ the shading a unit of the offset brings by design (1 neutral) and
     // y = k − x·θ₀: the normal equations N θ = −v.
-    let regressors = |c: &[f64; 2]| [slope[0] * c[0], slope[1] * c[1], -slope[0]];
-    let mut normal = [[0.0; 3]; 3];
-    let mut v = [0.0; 3];
-    for (c, g, k, o) in &rows {
-        let x = regressors(c);
-        let y = k - x[0] * g[0] - x[1] * g[1] - x[2] * o;
-        for i in 0..3 {
-            v[i] += x[i] * y;
-            for j in 0..3 {
-                normal[i][j] += x[i] * x[j];
+    let regressors =
+        |c: &[f64; 2], kappa: f64| [slope[0] * c[0], slope[1] * c[1], -slope[0] * kappa];
+    let solve = |kappa: f64, limit: f64| {
+        let mut normal = [[0.0; 3]; 3];
+        let mut v = [0.0; 3];
+        for (c, g, k, o) in &rows {
+            let x = regressors(c, kappa);
+            let y = k - x[0] * g[0] - x[1] * g[1] + slope[0] * o;
+            for i in 0..3 {
+                v[i] += x[i] * y;
+                for j in 0..3 {
+                    normal[i][j] += x[i] * x[j];
+                }
             }
         }
-    }
-    let bounds = [
-        [-GREY_BALANCE_LIMIT, GREY_BALANCE_LIMIT],
-        [-GREY_BALANCE_LIMIT, GREY_BALANCE_LIMIT],
-        [0.0, crate::chart::inks::GREY_OFFSET_LIMIT],
-    ];
-    let Some(theta) = box_least_squares(&normal, &v, &bounds) else {
-        return Err(
-            "the charts given with --chart do not tell the layers' balance apart (their levels do not vary, or the grey charts' slopes are 0): print them with `target --levels-from`"
-                .into(),
-        );
+        let bounds = [
+            [-GREY_BALANCE_LIMIT, GREY_BALANCE_LIMIT],
+            [-GREY_BALANCE_LIMIT, GREY_BALANCE_LIMIT],
+            [0.0, limit],
+        ];
+        box_least_squares(&normal, &v, &bounds)
     };
+    let refused = || {
+        "the charts given with --chart do not tell the layers' balance apart (their levels do not vary, or the grey charts' slopes are 0): print them with `target --levels-from`"
+            .to_string()
+    };
+    // Tinted once any chart was printed tinted, or once a neutral offset
+    // runs into its limit (see `chart::inks`).
+    let printed_tinted = charts
+        .iter()
+        .any(|c| c.grey_offset_tint.is_some() && c.grey_offset[0] > 0.0);
+    let mut chosen = tint.filter(|_| printed_tinted);
+    let neutral = (1.0, crate::chart::inks::GREY_OFFSET_LIMIT);
+    let mut theta = match chosen {
+        Some(t) => solve(t.response[2], t.limit),
+        None => solve(neutral.0, neutral.1),
+    }
+    .ok_or_else(refused)?;
+    if let Some(t) = tint.filter(|_| chosen.is_none() && theta[2] >= neutral.1 - 1e-9) {
+        theta = solve(t.response[2], t.limit).ok_or_else(refused)?;
+        chosen = Some(t);
+    }
+    let kappa = chosen.map_or(neutral.0, |t| t.response[2]);
     let gamma = [theta[0], theta[1]];
     let predicted: Vec<f64> = rows
         .iter()
         .map(|(c, g, k, o)| {
-            let x = regressors(c);
-            k + x[0] * (theta[0] - g[0]) + x[1] * (theta[1] - g[1]) + x[2] * (theta[2] - o)
+            let x = regressors(c, kappa);
+            k + x[0] * (theta[0] - g[0]) + x[1] * (theta[1] - g[1])
+                - slope[0] * (kappa * theta[2] - o)
         })
         .collect();
     let (predicted_mean, predicted_rms) = mean_and_rms(predicted.iter().copied());
@@ -481,6 +568,8 @@ pub fn refine_grey_balance(
             single_layer_balance: [single[0].grey_balance, single[1].grey_balance],
             slope_per_level: slope,
             grey_offset: theta[2],
+            grey_offset_tint: chosen.map(|t| t.tint),
+            base: chosen.and_then(|t| predicted_base(charts, &t, theta[2])),
             slope_measured,
             charts: Vec::new(),
             patches: rows.len(),
@@ -490,6 +579,139 @@ pub fn refine_grey_balance(
             predicted_rms,
         },
     ))
+}
+
+/// The slopes' common scale `s` from charts that share no design:
+/// `k = a₀ + a_m c_m + a_h c_h + s · p` by least squares over every patch,
+/// `p` the shading the chart's balance and offset bring by the slopes
+/// (`b_m c_m γ_m + b_h c_h γ_h − b_m · offset shading`), the plane the
+/// shading of the undesigned print. Measured on the dark skin's two skin
+/// charts: s = 0.85 (0.84 and 0.85 fitted apart for the balance and the
+/// offset), RMS residual 0.022. `None` when `p` does not vary apart from
+/// the plane. Hand-written: four coefficients, solved by nalgebra's SVD.
+fn scale_over_all_patches(rows: &[([f64; 2], [f64; 2], f64, f64)], slope: [f64; 2]) -> Option<f64> {
+    let n = rows.len();
+    if n < 5 {
+        return None;
+    }
+    let a = nalgebra::DMatrix::from_fn(n, 4, |i, j| {
+        let (c, g, _, o) = &rows[i];
+        match j {
+            0 => 1.0,
+            1 => c[0],
+            2 => c[1],
+            _ => slope[0] * c[0] * g[0] + slope[1] * c[1] * g[1] - slope[0] * o,
+        }
+    });
+    let b = nalgebra::DVector::from_iterator(n, rows.iter().map(|r| r.2));
+    let svd = a.svd(true, true);
+    if svd.rank(1e-9 * svd.singular_values.max()) < 4 {
+        return None;
+    }
+    svd.solve(&b, 1e-12).ok().map(|x| x[3])
+}
+
+/// A tint the refinement may give the melanin layer's grey offset once a
+/// neutral one runs into its limit (see `chart::inks`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OffsetTint {
+    /// Density per unit of offset, R, G, B (averaging 1).
+    pub tint: [f64; 3],
+    /// What a unit of it moves by design in the basis, `(c_m, c_h, k)`
+    /// ([`offset_response`]).
+    pub response: [f64; 3],
+    /// The largest offset, density: where the design's blank reaches the
+    /// skin's origin, within [`TINTED_GREY_OFFSET_LIMIT`](crate::chart::inks::TINTED_GREY_OFFSET_LIMIT).
+    pub limit: f64,
+}
+
+/// The skin's origin as a tint: `origin / mean(origin)`, up to
+/// `mean(origin)` (at which the design's blank patch is the origin's
+/// density, the skin's lightest pixels). `None` when a channel of the
+/// origin is not above the printer's white or the origin's mean is within
+/// the neutral limit (a neutral offset reaches as far).
+pub fn origin_tint(basis: &PigmentBasis) -> Option<OffsetTint> {
+    let origin = basis.origin;
+    let mean = origin.iter().sum::<f64>() / 3.0;
+    if !origin.iter().all(|&o| o > 0.0) || mean <= crate::chart::inks::GREY_OFFSET_LIMIT {
+        return None;
+    }
+    let tint = origin.map(|o| o / mean);
+    Some(OffsetTint {
+        tint,
+        response: offset_response(basis, Some(tint)),
+        limit: mean.min(crate::chart::inks::TINTED_GREY_OFFSET_LIMIT),
+    })
+}
+
+/// What a unit of grey offset of `tint` (R, G, B density; `None` =
+/// neutral) moves by design in `basis`: `M⁻¹ · tint` (Tsumura et al. 2003,
+/// eq. 3), `(c_m, c_h, k)`. Exactly `(0, 0, 1)` for a neutral offset, the
+/// shading direction itself.
+pub fn offset_response(basis: &PigmentBasis, tint: Option<[f64; 3]>) -> [f64; 3] {
+    match tint {
+        None => [0.0, 0.0, 1.0],
+        Some(w) => crate::pigment::Decomposer::new(basis)
+            .concentrations_f64(std::array::from_fn(|i| basis.origin[i] + w[i])),
+    }
+}
+
+/// A chart's measured `c_m`, `c_h` at design level 0 of both layers: the
+/// intercept of a plane through its unflagged patches' measured
+/// concentrations against their design levels ([`plane_fit`]; a skin
+/// chart's lowest hemoglobin level is not 0). `None` with fewer than 4
+/// usable patches.
+pub fn design_zero(chart: &GreyChart) -> Option<[f64; 2]> {
+    let used: Vec<([f64; 2], [f64; 2])> = chart
+        .patches
+        .iter()
+        .filter(|p| !p.flagged)
+        .filter_map(|p| {
+            let d = [
+                *chart.levels[0].get(p.melanin_index)?,
+                *chart.levels[1].get(p.hemoglobin_index)?,
+            ];
+            Some((d, p.pigments))
+        })
+        .collect();
+    let design = |k: usize| used.iter().map(|u| u.0[k]).collect::<Vec<_>>();
+    let measured = |k: usize| used.iter().map(|u| u.1[k]).collect::<Vec<_>>();
+    let (x1, x2) = (design(0), design(1));
+    let m = plane_fit(&x1, &x2, &measured(0))?;
+    let h = plane_fit(&x1, &x2, &measured(1))?;
+    Some([m.0[0], h.0[0]])
+}
+
+/// The base of a chart printed at `offset` of `tint`: the charts' measured
+/// design zero ([`design_zero`]) as a line in their offset, fitted over
+/// the charts printed neutral at offset 0 or at this tint; with one offset
+/// among them, its slope is the tint's design response. `None` when no
+/// chart gives a design zero.
+pub fn predicted_base(charts: &[GreyChart], tint: &OffsetTint, offset: f64) -> Option<[f64; 2]> {
+    let points: Vec<(f64, [f64; 2])> = charts
+        .iter()
+        .filter(|c| c.grey_offset[0] == 0.0 || c.grey_offset_tint == Some(tint.tint))
+        .filter_map(|c| Some((c.grey_offset[0], design_zero(c)?)))
+        .collect();
+    if points.is_empty() {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mean_o = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let s_oo: f64 = points.iter().map(|p| (p.0 - mean_o).powi(2)).sum();
+    Some(std::array::from_fn(|k| {
+        let mean = points.iter().map(|p| p.1[k]).sum::<f64>() / n;
+        let slope = if s_oo > 1e-12 {
+            points
+                .iter()
+                .map(|p| (p.0 - mean_o) * (p.1[k] - mean))
+                .sum::<f64>()
+                / s_oo
+        } else {
+            tint.response[k]
+        };
+        mean + slope * (offset - mean_o)
+    }))
 }
 
 /// Mean and RMS of `values` (NaN for none).
@@ -531,12 +753,28 @@ pub struct ShadingFigures {
     pub model_rmse: f64,
 }
 
-/// [`ShadingFigures`] of the patches with finite `(c_m, c_h, k)`; `None`
-/// with fewer than 4. The three-coefficient least squares is solved by
-/// nalgebra's SVD: smaller than setting up a linfa dataset.
+/// [`ShadingFigures`] of the patches with finite `(c_m, c_h, k)`
+/// ([`plane_fit`]); `None` with fewer than 4.
 pub fn shading_figures(c_m: &[f64], c_h: &[f64], k: &[f64]) -> Option<ShadingFigures> {
-    let rows: Vec<[f64; 3]> = (0..k.len().min(c_m.len()).min(c_h.len()))
-        .map(|i| [c_m[i], c_h[i], k[i]])
+    let (model, model_rmse, used) = plane_fit(c_m, c_h, k)?;
+    let n = used.len();
+    let used = nalgebra::DVector::from_vec(used);
+    Some(ShadingFigures {
+        patches: n,
+        mean: used.mean(),
+        rms: (used.norm_squared() / n as f64).sqrt(),
+        model,
+        model_rmse,
+    })
+}
+
+/// `y ≈ a + b x₁ + c x₂` by least squares over the rows where all three
+/// are finite: `([a, b, c], RMS residual, the y used)`; `None` with fewer
+/// than 4 rows. Solved by nalgebra's SVD: smaller than setting up a linfa
+/// dataset.
+fn plane_fit(x1: &[f64], x2: &[f64], y: &[f64]) -> Option<([f64; 3], f64, Vec<f64>)> {
+    let rows: Vec<[f64; 3]> = (0..y.len().min(x1.len()).min(x2.len()))
+        .map(|i| [x1[i], x2[i], y[i]])
         .filter(|r| r.iter().all(|v| v.is_finite()))
         .collect();
     let n = rows.len();
@@ -547,13 +785,11 @@ pub fn shading_figures(c_m: &[f64], c_h: &[f64], k: &[f64]) -> Option<ShadingFig
     let b = nalgebra::DVector::from_iterator(n, rows.iter().map(|r| r[2]));
     let x = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
     let residual = &a * &x - &b;
-    Some(ShadingFigures {
-        patches: n,
-        mean: b.mean(),
-        rms: (b.norm_squared() / n as f64).sqrt(),
-        model: [x[0], x[1], x[2]],
-        model_rmse: (residual.norm_squared() / n as f64).sqrt(),
-    })
+    Some((
+        [x[0], x[1], x[2]],
+        (residual.norm_squared() / n as f64).sqrt(),
+        rows.iter().map(|r| r[2]).collect(),
+    ))
 }
 
 #[cfg(test)]
@@ -593,6 +829,8 @@ mod tests {
         GreyChart {
             grey_balance: gamma,
             grey_offset: [0.0; 2],
+            grey_offset_tint: None,
+            basis: dark_basis(),
             levels: [levels.to_vec(), levels.to_vec()],
             patches,
         }
@@ -656,7 +894,7 @@ mod tests {
         let want = [0.2, 0.2 / 1.5];
         // The grey charts' slope right: one chart is enough.
         let (g, r) =
-            refine_grey_balance(&single_fits(-1.5), &[skin_chart([0.1, 0.1], 1.0)]).unwrap();
+            refine_grey_balance(&single_fits(-1.5), &[skin_chart([0.1, 0.1], 1.0)], None).unwrap();
         for k in 0..2 {
             assert!((g[k] - want[k]).abs() < 1e-9, "{g:?}");
         }
@@ -666,11 +904,11 @@ mod tests {
         // null at 0.3 / 1.2, 0.2 / 1.2): one chart falls short of the balance…
         let want = [0.25, 0.2 / 1.2];
         let (g, _) =
-            refine_grey_balance(&single_fits(-1.5), &[skin_chart([0.1, 0.1], 0.8)]).unwrap();
+            refine_grey_balance(&single_fits(-1.5), &[skin_chart([0.1, 0.1], 0.8)], None).unwrap();
         assert!(g[0] < want[0] - 0.01 && g[0] > 0.1, "{g:?}");
         // …two at different balances measure the scale and hit it.
         let two = [skin_chart([0.1, 0.1], 0.8), skin_chart([0.15, 0.12], 0.8)];
-        let (g, r) = refine_grey_balance(&single_fits(-1.5), &two).unwrap();
+        let (g, r) = refine_grey_balance(&single_fits(-1.5), &two, None).unwrap();
         assert!(r.slope_measured);
         for k in 0..2 {
             assert!((g[k] - want[k]).abs() < 1e-9, "{g:?}");
@@ -679,10 +917,30 @@ mod tests {
     }
 
     #[test]
+    fn charts_that_share_no_design_measure_the_scale_over_all_their_patches() {
+        // As above (the chart's slope −1.2, the grey charts' −1.5), the
+        // second chart at other levels: no design in common.
+        let want = [0.25, 0.2 / 1.2];
+        let levels = [0.1, 0.6, 1.1, 1.7];
+        let gamma = [0.15, 0.12];
+        let other = grid_chart(gamma, levels, [0.0; 2], |m, h| {
+            levels[m] * (0.3 - 1.2 * gamma[0]) + levels[h] * (0.2 - 1.2 * gamma[1])
+        });
+        let two = [skin_chart([0.1, 0.1], 0.8), other];
+        let (g, r) = refine_grey_balance(&single_fits(-1.5), &two, None).unwrap();
+        assert!(r.slope_measured, "{r:?}");
+        assert!((r.slope_per_level[0] + 1.2).abs() < 1e-9, "{r:?}");
+        for k in 0..2 {
+            assert!((g[k] - want[k]).abs() < 1e-9, "{g:?}");
+        }
+    }
+
+    #[test]
     fn a_balance_beyond_the_limit_ends_on_the_boxs_best_edge() {
         // The hemoglobin layer would need γ_h = −2 / 1.5 = −1.33.
         let chart = skin_chart_with([0.1, 0.1], 1.0, [0.3, -2.0]);
-        let (g, r) = refine_grey_balance(&single_fits(-1.5), std::slice::from_ref(&chart)).unwrap();
+        let (g, r) =
+            refine_grey_balance(&single_fits(-1.5), std::slice::from_ref(&chart), None).unwrap();
         assert_eq!(g[1], -GREY_BALANCE_LIMIT);
         // The offset takes up part of what the balance cannot.
         assert!(r.grey_offset > 0.0, "{r:?}");
@@ -723,7 +981,7 @@ mod tests {
         // balances null the slopes, the offset o = 0.2 the intercept.
         let mut chart = skin_chart([0.1, 0.1], 1.0);
         chart.patches.iter_mut().for_each(|p| p.shading -= 0.3);
-        let (g, r) = refine_grey_balance(&single_fits(-1.5), &[chart]).unwrap();
+        let (g, r) = refine_grey_balance(&single_fits(-1.5), &[chart], None).unwrap();
         assert!(
             (g[0] - 0.2).abs() < 1e-9 && (g[1] - 0.2 / 1.5).abs() < 1e-9,
             "{g:?}"
@@ -734,15 +992,107 @@ mod tests {
         );
     }
 
+    /// The lab's dark skin's basis (seed 2026).
+    fn dark_basis() -> PigmentBasis {
+        PigmentBasis::new(
+            [0.7958, 0.5049, 0.3345],
+            [0.5957, 0.7174, 0.3613],
+            [1.964, 2.464, 2.803],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn an_offset_past_the_neutral_limit_is_tinted_and_its_base_predicted() {
+        // k = −2 + … + 1.5 κ o: a neutral offset would need 1.33, past its
+        // limit of 1; the skin's origin as a tint nulls it at 2 / (1.5 κ).
+        let mut chart = skin_chart([0.1, 0.1], 1.0);
+        chart.patches.iter_mut().for_each(|p| p.shading -= 2.0);
+        let (_, neutral) =
+            refine_grey_balance(&single_fits(-1.5), std::slice::from_ref(&chart), None).unwrap();
+        assert_eq!(neutral.grey_offset, crate::chart::inks::GREY_OFFSET_LIMIT);
+        assert!(neutral.predicted_rms > 0.1 && neutral.grey_offset_tint.is_none());
+        assert_eq!(neutral.base, None);
+        let tint = origin_tint(&dark_basis()).unwrap();
+        let kappa = tint.response[2];
+        assert!(kappa > 1.0 && 2.0 / (1.5 * kappa) < tint.limit, "{tint:?}");
+        let (_, r) =
+            refine_grey_balance(&single_fits(-1.5), std::slice::from_ref(&chart), Some(tint))
+                .unwrap();
+        assert_eq!(r.grey_offset_tint, Some(tint.tint));
+        assert!((r.grey_offset - 2.0 / (1.5 * kappa)).abs() < 1e-9, "{r:?}");
+        assert!(r.predicted_rms < 1e-9, "{r:?}");
+        // One offset measured (0, design zero at 0): the base moves by the
+        // tint's design response.
+        let base = r.base.unwrap();
+        for k in 0..2 {
+            assert!(
+                (base[k] - tint.response[k] * r.grey_offset).abs() < 1e-9,
+                "{base:?}"
+            );
+        }
+        // A chart printed at that tint, its design zero measured at
+        // (−0.4, 0.08) at offset 1: the line through both measurements.
+        let mut tinted = skin_chart([0.1, 0.1], 1.0);
+        tinted.grey_offset = [1.0, 0.0];
+        tinted.grey_offset_tint = Some(tint.tint);
+        for p in &mut tinted.patches {
+            p.pigments[0] -= 0.4;
+            p.pigments[1] += 0.08;
+        }
+        let base = predicted_base(&[chart.clone(), tinted.clone()], &tint, 1.5).unwrap();
+        assert!(
+            (base[0] + 0.6).abs() < 1e-9 && (base[1] - 0.12).abs() < 1e-9,
+            "{base:?}"
+        );
+        // A chart printed tinted keeps the refinement tinted, even where a
+        // neutral offset would do.
+        let mut light = tinted.clone();
+        light
+            .patches
+            .iter_mut()
+            .for_each(|p| p.shading += 1.5 * kappa);
+        let (_, r) =
+            refine_grey_balance(&single_fits(-1.5), std::slice::from_ref(&light), Some(tint))
+                .unwrap();
+        assert_eq!(r.grey_offset_tint, Some(tint.tint));
+        assert!(
+            r.grey_offset.abs() < 1e-9 && r.predicted_rms < 1e-9,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn a_dark_skins_origin_gives_a_tint_and_a_light_ones_none() {
+        let dark = dark_basis();
+        let t = origin_tint(&dark).unwrap();
+        let mean = (1.964 + 2.464 + 2.803) / 3.0;
+        assert!((t.tint.iter().sum::<f64>() - 3.0).abs() < 1e-12);
+        assert!((t.limit - mean).abs() < 1e-12);
+        // The response rebuilds the tint: c_m s_m + c_h s_h + k (1, 1, 1).
+        for i in 0..3 {
+            let d = t.response[0] * dark.melanin[i]
+                + t.response[1] * dark.hemoglobin[i]
+                + t.response[2];
+            assert!((d - t.tint[i]).abs() < 1e-9, "{i}: {d}");
+        }
+        assert_eq!(offset_response(&dark, None), [0.0, 0.0, 1.0]);
+        let light = PigmentBasis {
+            origin: [0.8, 0.9, 1.2],
+            ..dark
+        };
+        assert_eq!(origin_tint(&light), None);
+    }
+
     #[test]
     fn a_refinement_without_levels_or_readings_is_refused() {
         let mut flat = skin_chart([0.1, 0.1], 1.0);
         flat.levels = [vec![0.0; 4], vec![0.0; 4]];
-        let e = refine_grey_balance(&single_fits(-1.5), &[flat]).unwrap_err();
+        let e = refine_grey_balance(&single_fits(-1.5), &[flat], None).unwrap_err();
         assert!(e.contains("--levels-from"), "{e}");
         let mut dark = skin_chart([0.1, 0.1], 1.0);
         dark.patches.iter_mut().for_each(|p| p.flagged = true);
-        let e = refine_grey_balance(&single_fits(-1.5), &[dark]).unwrap_err();
+        let e = refine_grey_balance(&single_fits(-1.5), &[dark], None).unwrap_err();
         assert!(e.contains("no unflagged patch"), "{e}");
     }
 

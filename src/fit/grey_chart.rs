@@ -62,6 +62,8 @@ pub fn read_grey_chart(
         GreyChart {
             grey_balance,
             grey_offset: manifest.spec.color.grey_offset,
+            grey_offset_tint: manifest.spec.color.grey_offset_tint,
+            basis: manifest.basis,
             levels: [
                 manifest.melanin_levels.clone(),
                 manifest.hemoglobin_levels.clone(),

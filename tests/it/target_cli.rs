@@ -661,3 +661,83 @@ fn levels_designed_through_a_measured_chart_span_the_skin() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// A `grey-balance.json` (schema 1.3.0) whose melanin offset is tinted.
+fn tinted_grey_balance(tint: [f64; 3], base: [f64; 2]) -> String {
+    let layer = serde_json::json!({
+        "grey_balance": 0.2, "levels_used": 5, "rms_shading_measured": [0.1, 0.05],
+        "rms_shading_predicted": 0.01, "mean_slope": -0.5, "slope_per_level": -1.5
+    });
+    serde_json::json!({
+        "format": "skincal.grey-balance", "schema_version": "1.3.0",
+        "created": "2026-12-25T00:00:00Z", "producer": "test",
+        "grey_balance": [0.2, 0.3], "grey_offset": [1.5, 0.0],
+        "grey_offset_tint": tint, "base": base, "white": [1.5, -0.2, -2.7],
+        "melanin": layer, "hemoglobin": layer, "charts": []
+    })
+    .to_string()
+}
+
+/// A tinted grey offset inks the chart's blank patch in its tint and the
+/// levels count from the base the file gives, not from the printer's
+/// white; a tint that does not average 1 is refused before anything is
+/// written.
+#[test]
+fn a_tinted_grey_offset_inks_the_blank_and_counts_the_levels_from_its_base() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = write_basis(dir.path());
+    let spec = common::small_spec(dir.path(), 6);
+    let skin = dir.path().join("skin");
+    let o = skincal(&["simulate", "skin", "--size", "200x150", "-o", path(&skin)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let grey = dir.path().join("grey-balance.json");
+    let run = |out: &Path| {
+        skincal(&[
+            "target",
+            "--spec",
+            path(&spec),
+            "--basis",
+            path(&basis),
+            "--levels-from",
+            path(&skin.join("skin.tiff")),
+            "--white",
+            path(&skin.join("white.tiff")),
+            "--dark",
+            path(&skin.join("dark.tiff")),
+            "--grey-balance-from",
+            path(&grey),
+            "--dpi",
+            "60,100",
+            "-o",
+            path(out),
+        ])
+    };
+    let tint = [0.8, 1.0, 1.2];
+    std::fs::write(&grey, tinted_grey_balance(tint, [0.3, 0.1])).unwrap();
+    let out = dir.path().join("chart");
+    let o = run(&out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = manifest(&out);
+    let colour = &m["spec"]["color"];
+    assert_eq!(colour["grey_offset_tint"], serde_json::json!(tint));
+    assert_eq!(colour["grey_offset"][0], 1.5);
+    let from = &m["spec"]["levels"]["from_image"];
+    assert_eq!(from["printer_white"], serde_json::json!([0.3, 0.1]));
+    let blank = m["patches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["melanin_index"] == 0 && p["hemoglobin_index"] == 0)
+        .unwrap();
+    let rgb: Vec<f64> = (0..3)
+        .map(|k| blank["melanin"]["linear_rgb"][k].as_f64().unwrap())
+        .collect();
+    for (k, w) in tint.iter().enumerate() {
+        assert!((rgb[k] - (-1.5 * w).exp()).abs() < 1e-9, "{rgb:?}");
+    }
+    for bad in [[1.0, 1.0, 1.3], [-0.2, 1.6, 1.6]] {
+        std::fs::write(&grey, tinted_grey_balance(bad, [0.3, 0.1])).unwrap();
+        let out = dir.path().join("refused");
+        assert_user_error(&run(&out), "grey_offset_tint", &out);
+    }
+}
