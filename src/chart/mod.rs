@@ -63,6 +63,24 @@ pub enum ChartError {
         /// Available memory, MiB.
         available_mib: u64,
     },
+    /// A layer's inks at a level exceed the spec's ink limit.
+    #[error(
+        "the {layer} layer at level {index} (concentration {concentration:.3}) needs {total:.0} % ink (C {c:.0} + M {m:.0} + Y {y:.0} + K {k:.0} %), over the ink limit of {limit:.0} % (color.ink_limit_percent, --ink-limit): lower that layer's levels or its grey offset, or print through a profile with more black generation",
+        total = 100.0 * cmyk.iter().map(|&v| f64::from(v)).sum::<f64>(),
+        c = 100.0 * cmyk[0], m = 100.0 * cmyk[1], y = 100.0 * cmyk[2], k = 100.0 * cmyk[3]
+    )]
+    OverInkLimit {
+        /// `melanin` or `hemoglobin`.
+        layer: &'static str,
+        /// Level index (0-based).
+        index: usize,
+        /// Its concentration, density units.
+        concentration: f64,
+        /// Its CMYK coverages, 0..1.
+        cmyk: [f32; 4],
+        /// The limit, percent (C + M + Y + K).
+        limit: f64,
+    },
     /// The colour conversion cannot be set up.
     #[error(transparent)]
     Color(#[from] ColorError),
@@ -84,6 +102,31 @@ impl ChartError {
     pub fn is_user_error(&self) -> bool {
         !matches!(self, ChartError::Encode(_))
     }
+}
+
+/// The first level of either layer whose CMYK coverages add up to more
+/// than `limit` percent, as an error; every patch inks one melanin and one
+/// hemoglobin level, so the levels are what to check.
+fn check_ink_limit(
+    melanin: &[inks::LayerInk],
+    hemoglobin: &[inks::LayerInk],
+    limit: f64,
+) -> Result<(), ChartError> {
+    for (layer, inks) in [("melanin", melanin), ("hemoglobin", hemoglobin)] {
+        for (index, ink) in inks.iter().enumerate() {
+            let total: f64 = 100.0 * ink.cmyk.iter().map(|&v| f64::from(v)).sum::<f64>();
+            if total > limit + 1e-4 {
+                return Err(ChartError::OverInkLimit {
+                    layer,
+                    index,
+                    concentration: ink.concentration,
+                    cmyk: ink.cmyk,
+                    limit,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The concentrations of the chart's levels, resolved from the spec (or
@@ -174,6 +217,9 @@ pub fn build_chart(
         offset_h,
         converter,
     );
+    if let Some(limit) = spec.color.ink_limit_percent {
+        check_ink_limit(&melanin, &hemoglobin, limit)?;
+    }
     let plates = render_plates(
         &layout,
         &melanin,

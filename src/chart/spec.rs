@@ -276,6 +276,12 @@ pub struct ColorSpec {
     /// tinted offset may reach [`super::inks::TINTED_GREY_OFFSET_LIMIT`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grey_offset_tint: Option<[f64; 3]>,
+    /// The most ink either layer may lay down at a patch, total area
+    /// coverage C + M + Y + K in percent, 0..=400 (e.g. 300, what many UV
+    /// inks allow; absent = no limit). A design with a level over it is
+    /// refused before anything is written (`skincal target --ink-limit`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ink_limit_percent: Option<f64>,
 }
 
 /// True for `[0, 0]` (a pair serde leaves out).
@@ -312,6 +318,14 @@ impl ColorSpec {
                 super::inks::TINTED_GREY_OFFSET_LIMIT
             }
         };
+        if let Some(limit) = self
+            .ink_limit_percent
+            .filter(|l| !(l.is_finite() && *l > 0.0 && *l <= 400.0))
+        {
+            return Err(format!(
+                "color.ink_limit_percent {limit} is invalid: it must be above 0 and at most 400 (C + M + Y + K, percent)"
+            ));
+        }
         let offset = self.grey_offset;
         if !offset
             .iter()

@@ -71,6 +71,12 @@ pub struct TargetArgs {
     #[arg(long, value_name = "grey-balance.json")]
     pub grey_balance_from: Option<PathBuf>,
 
+    /// The most ink either layer may lay down at a patch, C + M + Y + K in
+    /// percent (e.g. 300; overrides the spec's `color.ink_limit_percent`):
+    /// a design with a level over it is refused before anything is written.
+    #[arg(long, value_name = "PERCENT")]
+    pub ink_limit: Option<f64>,
+
     /// Choose each pigment's levels from this skin photo's concentrations
     /// (separated with --basis): its p0.5..p99.9 range widened by 5 %, the
     /// levels denser where the skin has most pixels (`spacing = "skin"`),
@@ -254,6 +260,9 @@ fn apply_overrides(
     if let Some(g) = args.grey_balance {
         spec.color.grey_balance = g;
     }
+    if let Some(limit) = args.ink_limit {
+        spec.color.ink_limit_percent = Some(limit);
+    }
     if let Some(path) = &args.grey_balance_from {
         let file = skincal::fit::grey_balance::GreyBalanceFile::read(path)?;
         spec.color.grey_balance = file.grey_balance;
@@ -330,12 +339,17 @@ fn levels_from_image(
             )))
         })?;
     let [lo, hi] = from.percentiles;
+    let above = if spec.color.grey_offset_tint.is_some() {
+        "above the chart's tinted base"
+    } else {
+        "above the printer's white"
+    };
     for (name, levels, q) in [
         ("melanin", &skin.levels.melanin, skin.quantiles[0]),
         ("hemoglobin", &skin.levels.hemoglobin, skin.quantiles[1]),
     ] {
         ui.say(&format!(
-            "{name} levels from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4} above the printer's white, {:?} spacing)",
+            "{name} levels from the image: {:.4} .. {:.4} (p{lo} {:.4}, p{hi} {:.4} {above}, {:?} spacing)",
             levels[0],
             levels[levels.len() - 1],
             q[0],

@@ -370,6 +370,8 @@ fn bad_flag_values_are_user_errors() {
         ("--dpi", "0,100", "X,Y"),
         ("--intent", "absolute", "not an intent"),
         ("--threshold-noise", "0.7", "not a threshold noise"),
+        ("--ink-limit", "450", "ink_limit_percent"),
+        ("--ink-limit", "0", "ink_limit_percent"),
     ] {
         let o = skincal(&[
             "target",
@@ -420,21 +422,7 @@ fn levels_from_a_skin_photo_span_it_and_are_recorded() {
     let o = skincal(&["simulate", "skin", "--size", "200x150", "-o", path(&skin)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("chart");
-    let o = skincal(&[
-        "target",
-        "--basis",
-        path(&basis),
-        "--levels-from",
-        path(&skin.join("skin.tiff")),
-        "--white",
-        path(&skin.join("white.tiff")),
-        "--dark",
-        path(&skin.join("dark.tiff")),
-        "--dpi",
-        "60,100",
-        "-o",
-        path(&out),
-    ]);
+    let o = target_from_skin(&basis, &skin, &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let m = manifest(&out);
     assert_eq!(m["spec"]["levels"]["spacing"], "skin");
@@ -662,6 +650,29 @@ fn levels_designed_through_a_measured_chart_span_the_skin() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
 
+/// `skincal target` at 60 x 100 dpi with `basis` and its levels from the
+/// simulated skin in `skin` (its photo, white and dark), the `extra`
+/// arguments, into `out`.
+fn target_from_skin(basis: &Path, skin: &Path, extra: &[&str], out: &Path) -> std::process::Output {
+    let [photo, white, dark] = ["skin.tiff", "white.tiff", "dark.tiff"].map(|f| skin.join(f));
+    let mut args = vec![
+        "target",
+        "--basis",
+        path(basis),
+        "--levels-from",
+        path(&photo),
+        "--white",
+        path(&white),
+        "--dark",
+        path(&dark),
+        "--dpi",
+        "60,100",
+    ];
+    args.extend_from_slice(extra);
+    args.extend(["-o", path(out)]);
+    skincal(&args)
+}
+
 /// A `grey-balance.json` (schema 1.3.0) whose melanin offset is tinted.
 fn tinted_grey_balance(tint: [f64; 3], base: [f64; 2]) -> String {
     let layer = serde_json::json!({
@@ -691,27 +702,8 @@ fn a_tinted_grey_offset_inks_the_blank_and_counts_the_levels_from_its_base() {
     let o = skincal(&["simulate", "skin", "--size", "200x150", "-o", path(&skin)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let grey = dir.path().join("grey-balance.json");
-    let run = |out: &Path| {
-        skincal(&[
-            "target",
-            "--spec",
-            path(&spec),
-            "--basis",
-            path(&basis),
-            "--levels-from",
-            path(&skin.join("skin.tiff")),
-            "--white",
-            path(&skin.join("white.tiff")),
-            "--dark",
-            path(&skin.join("dark.tiff")),
-            "--grey-balance-from",
-            path(&grey),
-            "--dpi",
-            "60,100",
-            "-o",
-            path(out),
-        ])
-    };
+    let extra = ["--spec", path(&spec), "--grey-balance-from", path(&grey)];
+    let run = |out: &Path| target_from_skin(&basis, &skin, &extra, out);
     let tint = [0.8, 1.0, 1.2];
     std::fs::write(&grey, tinted_grey_balance(tint, [0.3, 0.1])).unwrap();
     let out = dir.path().join("chart");
@@ -740,4 +732,37 @@ fn a_tinted_grey_offset_inks_the_blank_and_counts_the_levels_from_its_base() {
         let out = dir.path().join("refused");
         assert_user_error(&run(&out), "grey_offset_tint", &out);
     }
+}
+
+/// A design whose darkest level needs more ink than `--ink-limit` allows is
+/// refused before anything is written, naming the layer, the level and its
+/// inks; within the limit the same chart is written and records it.
+#[test]
+fn a_design_over_the_ink_limit_is_refused_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let basis = write_basis(dir.path());
+    let spec = common::small_spec(dir.path(), 4);
+    let chart = |limit: &str, out: &Path| {
+        skincal(&[
+            "target",
+            "--spec",
+            path(&spec),
+            "--basis",
+            path(&basis),
+            "--dpi",
+            "60,100",
+            "--ink-limit",
+            limit,
+            "-o",
+            path(out),
+        ])
+    };
+    let out = dir.path().join("refused");
+    let o = chart("10", &out);
+    assert_user_error(&o, "over the ink limit of 10 %", &out);
+    assert!(stderr(&o).contains("layer at level"), "{}", stderr(&o));
+    let out = dir.path().join("chart");
+    let o = chart("300", &out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(manifest(&out)["spec"]["color"]["ink_limit_percent"], 300.0);
 }
