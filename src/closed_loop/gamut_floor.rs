@@ -214,11 +214,25 @@ impl LabSheet {
         // nearest point can lie steps away from the Euclidean one (for a
         // colour far off the sheet): walk downhill until no neighbour is
         // nearer.
+        // Each point's CIEDE2000 is computed once (a step's neighbourhood
+        // shares three to six points with the last one's): measured on the
+        // demo's skin, 2.2 neighbourhoods a pixel.
+        let mut known: Vec<(usize, f64)> = Vec::with_capacity(32);
+        let mut distance = |j: usize, p: [f64; 3]| match known.iter().find(|k| k.0 == j) {
+            Some(&(_, d)) => d,
+            None => {
+                let d = delta_e00(lab, p);
+                known.push((j, d));
+                d
+            }
+        };
         let mut best = euclidean;
         for _ in 0..self.size[0] + self.size[1] {
             let next = self
-                .best_around(best, 1, |p| delta_e00(lab, p))
-                .unwrap_or(best);
+                .around(best, 1)
+                .filter_map(|j| self.points[j].map(|(_, p)| (j, distance(j, p))))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or(best, |(j, _)| j);
             if next == best {
                 break;
             }
