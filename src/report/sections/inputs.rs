@@ -103,6 +103,7 @@ pub(super) fn inputs(w: &mut Writer, sources: &Sources) {
                 order.join(" → ")
             ),
         ));
+        rows.push(text_row("layer colours", layer_colours(&m.spec.color)));
         rows.push(text_row(
             "ICC profile",
             format!(
@@ -394,6 +395,30 @@ pub(super) fn separation(w: &mut Writer, sources: &Sources) -> Result<(), Report
     Ok(())
 }
 
+/// The design colours' grey balance and the melanin layer's base, as the
+/// chart printed them (`chart::inks`), for the inputs table.
+fn layer_colours(colour: &crate::chart::spec::ColorSpec) -> String {
+    let [gm, gh] = colour.grey_balance;
+    let mut text = format!("grey balance melanin {gm:.3}, hemoglobin {gh:.3}");
+    let [om, oh] = colour.grey_offset;
+    match colour.grey_offset_tint {
+        Some(t) => {
+            text += &format!(
+                "; melanin base: grey offset {om:.3} tinted like the skin's origin ({:.3}, {:.3}, {:.3})",
+                t[0], t[1], t[2]
+            )
+        }
+        None if om > 0.0 || oh > 0.0 => {
+            text += &format!("; neutral grey offset melanin {om:.3}, hemoglobin {oh:.3}")
+        }
+        None => {}
+    }
+    if let Some(limit) = colour.ink_limit_percent {
+        text += &format!("; ink limit {limit:.0} % a layer");
+    }
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -417,5 +442,28 @@ mod tests {
             "4 levels, 0.012 … 2.159 density units, Skin spacing, from the skin photo skin.tiff (p0.5 … p99.9, widened 5 %)"
         );
         assert_eq!(printed_levels(&[], &spec), "none");
+    }
+
+    #[test]
+    fn the_layer_colours_name_the_balance_and_a_tinted_base() {
+        let mut colour = crate::chart::spec::ColorSpec {
+            grey_balance: [0.195, 0.269],
+            grey_offset: [0.057, 0.0],
+            ..Default::default()
+        };
+        let neutral = layer_colours(&colour);
+        assert!(
+            neutral.contains("0.195") && neutral.contains("neutral grey offset melanin 0.057"),
+            "{neutral}"
+        );
+        colour.grey_offset = [1.646, 0.0];
+        colour.grey_offset_tint = Some([0.815, 1.022, 1.163]);
+        colour.ink_limit_percent = Some(300.0);
+        let tinted = layer_colours(&colour);
+        assert!(
+            tinted.contains("tinted like the skin's origin (0.815, 1.022, 1.163)"),
+            "{tinted}"
+        );
+        assert!(tinted.contains("ink limit 300 %"), "{tinted}");
     }
 }
