@@ -422,7 +422,7 @@ fn levels_from_a_skin_photo_span_it_and_are_recorded() {
     let o = skincal(&["simulate", "skin", "--size", "200x150", "-o", path(&skin)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("chart");
-    let o = target_from_skin(&basis, &skin, &[], &out);
+    let o = target_from_skin(&basis, &skin, "60,100", &[], &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let m = manifest(&out);
     assert_eq!(m["spec"]["levels"]["spacing"], "skin");
@@ -522,24 +522,9 @@ fn levels_designed_through_a_measured_chart_span_the_skin() {
     let [photo, white, dark] = ["skin.tiff", "white.tiff", "dark.tiff"].map(|f| skin.join(f));
     let chart = |out: &str, extra: &[&str]| {
         let out = d.join(out);
-        let mut args = vec![
-            "target",
-            "--spec",
-            path(&spec),
-            "--basis",
-            path(&basis),
-            "--levels-from",
-            path(&photo),
-            "--white",
-            path(&white),
-            "--dark",
-            path(&dark),
-            "--dpi",
-            "180,300",
-        ];
+        let mut args = vec!["--spec", path(&spec)];
         args.extend_from_slice(extra);
-        args.extend(["-o", path(&out)]);
-        (skincal(&args), out)
+        (target_from_skin(&basis, &skin, "180,300", &args, &out), out)
     };
     // A chart, photographed as the default one is at 1600 x 1200, ingested.
     let measure = |chart: &Path, name: &str| {
@@ -650,10 +635,16 @@ fn levels_designed_through_a_measured_chart_span_the_skin() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
 
-/// `skincal target` at 60 x 100 dpi with `basis` and its levels from the
+/// `skincal target` at `dpi` (X,Y) with `basis` and its levels from the
 /// simulated skin in `skin` (its photo, white and dark), the `extra`
 /// arguments, into `out`.
-fn target_from_skin(basis: &Path, skin: &Path, extra: &[&str], out: &Path) -> std::process::Output {
+fn target_from_skin(
+    basis: &Path,
+    skin: &Path,
+    dpi: &str,
+    extra: &[&str],
+    out: &Path,
+) -> std::process::Output {
     let [photo, white, dark] = ["skin.tiff", "white.tiff", "dark.tiff"].map(|f| skin.join(f));
     let mut args = vec![
         "target",
@@ -666,7 +657,7 @@ fn target_from_skin(basis: &Path, skin: &Path, extra: &[&str], out: &Path) -> st
         "--dark",
         path(&dark),
         "--dpi",
-        "60,100",
+        dpi,
     ];
     args.extend_from_slice(extra);
     args.extend(["-o", path(out)]);
@@ -703,7 +694,7 @@ fn a_tinted_grey_offset_inks_the_blank_and_counts_the_levels_from_its_base() {
     assert!(o.status.success(), "{}", stderr(&o));
     let grey = dir.path().join("grey-balance.json");
     let extra = ["--spec", path(&spec), "--grey-balance-from", path(&grey)];
-    let run = |out: &Path| target_from_skin(&basis, &skin, &extra, out);
+    let run = |out: &Path| target_from_skin(&basis, &skin, "60,100", &extra, out);
     let tint = [0.8, 1.0, 1.2];
     std::fs::write(&grey, tinted_grey_balance(tint, [0.3, 0.1])).unwrap();
     let out = dir.path().join("chart");
