@@ -80,8 +80,9 @@ pub struct TargetArgs {
     /// Choose each pigment's levels from this skin photo's concentrations
     /// (separated with --basis): its p0.5..p99.9 range widened by 5 %, the
     /// levels denser where the skin has most pixels (`spacing = "skin"`),
-    /// counted from the printer's white that --grey-balance-from measured
-    /// (else from the skin's origin). Recorded in the manifest's `spec.levels`.
+    /// counted from the printer's white that --grey-balance-from measured,
+    /// or from the chart's tinted base it recorded (else from the skin's
+    /// origin). Recorded in the manifest's `spec.levels`.
     #[arg(long, value_name = "SKIN.tiff")]
     pub levels_from: Option<PathBuf>,
 
