@@ -95,12 +95,14 @@ pub struct TargetArgs {
     #[arg(long, value_name = "DARK.tiff", requires = "levels_from")]
     pub dark: Option<PathBuf>,
 
-    /// A chart printed before, with this basis and colour conversion, and
-    /// measured (`skincal ingest`'s directory): the levels of --levels-from
-    /// become the designs each skin pixel needs through that chart's
-    /// measured response to its design (a plane in both levels, fitted on
-    /// its patches) instead of counting from the printer's white. Print a
-    /// first chart, measure it, and design the next one where the skin lies.
+    /// A chart printed before, with this basis, colour conversion and grey
+    /// balance (another balance: a warning), and measured (`skincal
+    /// ingest`'s directory): the levels of --levels-from become the designs
+    /// each skin pixel needs through that chart's measured response to its
+    /// design (a plane in both levels, fitted on its patches) instead of
+    /// counting from the printer's white or the chart's base. Print a small
+    /// chart with this chart's --grey-balance-from, measure it, and design
+    /// this one where the skin lies through it.
     #[arg(long, value_name = "MEAS_DIR", requires = "levels_from")]
     pub measured_chart: Option<PathBuf>,
 
@@ -147,7 +149,13 @@ pub fn run(args: TargetArgs, ui: &Ui) -> Result<(), Failure> {
         ));
     }
     if let (Some(dir), Some(from)) = (&args.measured_chart, spec.levels.from_image.as_mut()) {
-        from.design_response = Some(design_response(dir, &basis, converter.info(), ui)?);
+        from.design_response = Some(design_response(
+            dir,
+            &basis,
+            converter.info(),
+            &spec.color,
+            ui,
+        )?);
     }
     let chart_levels = match spec.levels.from_image.clone() {
         Some(from) => levels_from_image(&spec, &from, &spec_dir, &basis, ui)?,
@@ -285,6 +293,7 @@ fn design_response(
     dir: &Path,
     basis: &PigmentBasis,
     profile: &skincal::color::ProfileInfo,
+    color: &skincal::chart::spec::ColorSpec,
     ui: &Ui,
 ) -> Result<skincal::chart::design_response::DesignResponse, Failure> {
     ui.step(&format!("reading the measured chart {}", dir.display()));
@@ -309,12 +318,51 @@ fn design_response(
             a.description, a.intent, b.description, b.intent
         )));
     }
+    if let Some(differs) = layer_colours_differ(&measured.spec.color, color) {
+        ui.warn(&format!(
+            "--measured-chart {}: that chart was printed with {differs}: its response is that of another design, and the levels designed through it may miss the skin; measure a chart printed with this one's grey balance",
+            dir.display()
+        ));
+    }
     let c = &response.coefficients;
     ui.say(&format!(
         "measured chart: melanin {:+.3} {:+.3}·design {:+.3}·design hemoglobin, hemoglobin {:+.3} {:+.3}·design melanin {:+.3}·design (RMS {:.4}, {:.4} over {} patches)",
         c[0][0], c[0][1], c[0][2], c[1][0], c[1][1], c[1][2], response.rms[0], response.rms[1], response.patches
     ));
     Ok(response)
+}
+
+/// How a measured chart's layer colours (grey balance, grey offset, its
+/// tint) differ from this chart's, in words; `None` when they agree
+/// (within 1e-9: both read from the same `grey-balance.json`).
+fn layer_colours_differ(
+    measured: &skincal::chart::spec::ColorSpec,
+    this: &skincal::chart::spec::ColorSpec,
+) -> Option<String> {
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-9);
+    let tint = |t: Option<[f64; 3]>| t.unwrap_or([1.0; 3]);
+    let same = close(&measured.grey_balance, &this.grey_balance)
+        && close(&measured.grey_offset, &this.grey_offset)
+        && close(
+            &tint(measured.grey_offset_tint),
+            &tint(this.grey_offset_tint),
+        );
+    (!same).then(|| {
+        let describe = |c: &skincal::chart::spec::ColorSpec| {
+            let t = tint(c.grey_offset_tint);
+            format!(
+                "grey balance {:.3}, {:.3}, grey offset {:.3}, {:.3}, tint {:.3}, {:.3}, {:.3}",
+                c.grey_balance[0],
+                c.grey_balance[1],
+                c.grey_offset[0],
+                c.grey_offset[1],
+                t[0],
+                t[1],
+                t[2]
+            )
+        };
+        format!("{} (this chart: {})", describe(measured), describe(this))
+    })
 }
 
 /// The `from_image` rule: separate the photo with the basis and take the

@@ -508,7 +508,8 @@ fn levels_from_a_skin_photo_span_it_and_are_recorded() {
 /// `--measured-chart`: a small chart printed and measured; the next chart's
 /// levels are the designs the skin's concentrations need through its
 /// measured response, recorded with that response, and the next chart,
-/// measured, spans the skin; a measured chart of another basis or colour
+/// measured, spans the skin; one printed with another grey balance is
+/// used with a warning; a measured chart of another basis or colour
 /// conversion is refused (exit 2, nothing written).
 #[test]
 fn levels_designed_through_a_measured_chart_span_the_skin() {
@@ -545,6 +546,23 @@ fn levels_designed_through_a_measured_chart_span_the_skin() {
     let (o, second) = chart("chart-2", &["--measured-chart", path(&meas)]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("measured chart: melanin"));
+    assert!(
+        !stderr(&o).contains("another design"),
+        "printed alike, yet: {}",
+        stderr(&o)
+    );
+    // Printed with another grey balance: used, with a warning naming both.
+    let (o, _) = chart(
+        "chart-other-balance",
+        &["--measured-chart", path(&meas), "--grey-balance", "0.2,0.1"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("printed with grey balance 0.000, 0.000")
+            && err.contains("(this chart: grey balance 0.200, 0.100"),
+        "{err}"
+    );
     let m = manifest(&second);
     let response = &m["spec"]["levels"]["from_image"]["design_response"];
     assert_eq!(
