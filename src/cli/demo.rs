@@ -43,8 +43,10 @@ const DEMO_SKIN_SIZE: (usize, usize) = (640, 480);
 /// camera noise, vignetting, with white reference and dark frame), estimates
 /// the pigment basis from it, separates it, compares the maps with the
 /// truth, fits the grey balance from two small grey charts and two small
-/// skin charts, makes the 900-patch chart with levels from the skin, every
-/// chart through the built-in conversion (`--profile builtin-fallback`),
+/// skin charts, prints a third skin chart with that balance, makes the
+/// 900-patch chart with levels from the skin designed through the third
+/// chart's measured response (`--measured-chart`), every chart through the
+/// built-in conversion (`--profile builtin-fallback`),
 /// and runs the stages a user runs: print and photograph the chart
 /// (2400x1800), characterise the camera on the virtual colour checker
 /// (1600x1200), ingest, fit, publish, render the skin and the conventional
@@ -259,9 +261,10 @@ pub fn run(args: DemoArgs, ui: &Ui) -> Result<(), Failure> {
 
 /// The demo's first stages, each the command a user runs: the synthetic
 /// skin photo (`simulate skin`), its basis (`basis`) and maps (`separate`),
-/// compared with the photo's true maps; the grey balance from two small
+/// compared with the photo's true maps; the grey balance from small
 /// charts (`demo_loop::grey_balance`); and the 900-patch chart at the
-/// printer's resolution with levels from the skin (`target --levels-from`).
+/// printer's resolution with levels from the skin (`target --levels-from`),
+/// designed through the last small chart (`--measured-chart`).
 fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     let dir = &args.output;
     let (skin, maps) = (dir.join("skin"), dir.join("maps"));
@@ -298,20 +301,23 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
         r("hemoglobin")?,
         r("shading")?
     ));
-    super::demo_loop::grey_balance(dir, args.seed, args.clear, ui)?;
+    let grey_loop = super::demo_loop::grey_balance(dir, args.seed, args.clear, ui)?;
     // The chart's layer colours through the built-in conversion, not the
     // vendor profile `target` uses by default. Through the vendor profile,
     // counted from the printer's white, the chart measured hemoglobin
-    // −0.20 … −0.02 against the skin's 0 … 0.40 (mockup hemoglobin r 0.05);
-    // designed through a measured skin chart (`--measured-chart`) the
-    // intermediate skin's mockup came out at ΔE00 0.44 / 0.99, but the grey
-    // loop did not converge on the brown skin (ΔE00 1.57 / 2.38) and the
-    // dark skin's chart came out too dark to find its orientation mark.
+    // −0.20 … −0.02 against the skin's 0 … 0.40 (mockup hemoglobin r 0.05).
     // The levels from the skin itself (`--levels-from`): the default 0..0.9
     // stops below the skin's nevi (melanin p99.9 1.94), whose clamping
-    // alone made the melanin map's top decile 29 % of range wrong.
+    // alone made the melanin map's top decile 29 % of range wrong. The
+    // levels designed through the skin chart printed with the refined
+    // balance (`--measured-chart`), not counted from the chart's base:
+    // measured on seed 2026, the dark skin's mockup went from melanin r
+    // 0.856, hemoglobin r 0.880, ΔE00 0.73 to 0.966, 0.923, 0.57 (its
+    // inked dots beyond the chart 45.5 % → 25.7 %), the brown skin's from
+    // 0.937, 0.969, 0.85 to 0.946, 0.975, 0.84, the intermediate skin's
+    // ΔE00 from 0.45 to 0.43.
     let dpi = format!("{},{}", DEMO_CHART_DPI[0], DEMO_CHART_DPI[1]);
-    let grey = s(&dir.join("grey-balance/grey-balance-refined.json"));
+    let grey = s(&grey_loop.refined);
     let mut target = owned(&[
         "target",
         "--basis",
@@ -334,6 +340,7 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
     if let Some([n1, n2, n3]) = args.clear {
         target.extend(["--clear".to_string(), format!("{n1},{n2},{n3}")]);
     }
+    target.extend(measured_chart_arguments(&grey_loop.response, ui)?);
     stage(ui, "chart", &target)?;
     let chart = skincal::chart::Manifest::read(&dir.join("chart/manifest.json"))?;
     let range = |v: &[f64]| match (v.first(), v.last()) {
@@ -361,6 +368,25 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
         range(&chart.hemoglobin_levels)
     ));
     Ok(())
+}
+
+/// `--measured-chart DIR` for the calibration chart when the skin chart
+/// measured in `dir` can design it; else none, with a warning that says
+/// why (`DesignResponse::validate`: a pigment its design barely moves),
+/// and the chart counts its levels from its base, as `target` does
+/// without the flag. What an engineer does when `target` refuses the
+/// measured chart.
+fn measured_chart_arguments(dir: &std::path::Path, ui: &Ui) -> Result<Vec<String>, Failure> {
+    let mut custody = skincal::io::Custody::new("demo", &[])?;
+    match skincal::fit::grey_chart::read_design_response(dir, &mut custody) {
+        Ok(_) => Ok(vec!["--measured-chart".into(), s(dir)]),
+        Err(e) => {
+            ui.warn(&format!(
+                "the skin chart printed with the refined balance cannot design the calibration chart ({e}): its levels count from the chart's base"
+            ));
+            Ok(Vec::new())
+        }
+    }
 }
 
 /// The mockup's figures after 0, 1, … refinements, one line.

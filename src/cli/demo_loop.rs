@@ -1,7 +1,7 @@
 //! The demo's calibration loop: the same commands a user runs by hand, from
 //! the printed chart to the photographed mockup, and the closed-loop check.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use skincal::capture::characterisation::CameraFile;
@@ -59,14 +59,17 @@ pub(super) fn s(p: &Path) -> String {
 /// that balance, photographed, ingested and given to `grey-balance --chart`,
 /// which refines the balance on its two-layer patches
 /// (`grey-balance/grey-balance-refined.json`, what the calibration chart
-/// is printed with).
-/// Returns the refined grey balance. `clear` (N1,N2,N3) overrides the spec's stack.
+/// is printed with). Last, the same small chart printed once more with the
+/// refined balance and measured (`grey-balance/meas-skin-3`): its
+/// response to its design is what the calibration chart's levels are
+/// designed through (`target --measured-chart`).
+/// `clear` (N1,N2,N3) overrides the spec's stack.
 pub fn grey_balance(
     dir: &Path,
     seed: u64,
     clear: Option<[u32; 3]>,
     ui: &Ui,
-) -> Result<[f64; 2], Failure> {
+) -> Result<GreyLoop, Failure> {
     let work = dir.join("grey-balance");
     let spec = work.join("spec.toml");
     // `target` takes its spec from a file.
@@ -122,7 +125,7 @@ pub fn grey_balance(
     // The loop where the skin lies: a skin chart printed with the balance so
     // far, measured, the balance refined on every skin chart measured.
     let skin = dir.join("skin");
-    for round in 1..=SKIN_CHART_ROUNDS {
+    let skin_chart = |round: usize, balance: &Path| {
         let design: Vec<String> = [
             "--levels-from",
             &s(&skin.join("skin.tiff")),
@@ -131,11 +134,14 @@ pub fn grey_balance(
             "--dark",
             &s(&skin.join("dark.tiff")),
             "--grey-balance-from",
-            &s(&balance),
+            &s(balance),
         ]
         .map(String::from)
         .to_vec();
-        let meas = small_chart("skin chart", &format!("skin-{round}"), &design)?;
+        small_chart("skin chart", &format!("skin-{round}"), &design)
+    };
+    for round in 1..=SKIN_CHART_ROUNDS {
+        let meas = skin_chart(round, &balance)?;
         measured.extend(["--chart".to_string(), meas]);
         balance = if round == SKIN_CHART_ROUNDS {
             work.join("grey-balance-refined.json")
@@ -144,8 +150,20 @@ pub fn grey_balance(
         };
         grey_balance(&measured, &balance)?;
     }
-    let file = skincal::fit::grey_balance::GreyBalanceFile::read(&balance)?;
-    Ok(file.grey_balance)
+    let response = PathBuf::from(skin_chart(SKIN_CHART_ROUNDS + 1, &balance)?);
+    Ok(GreyLoop {
+        refined: balance,
+        response,
+    })
+}
+
+/// What the demo's grey loop leaves for the calibration chart.
+pub struct GreyLoop {
+    /// The refined balance's file (`grey-balance-refined.json`).
+    pub refined: PathBuf,
+    /// The measurement directory of the skin chart printed with it, whose
+    /// response designs the calibration chart's levels.
+    pub response: PathBuf,
 }
 
 /// Prints and photographs the chart in `chart` (`camera` = WxH, `seed`)
