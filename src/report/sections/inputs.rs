@@ -30,15 +30,22 @@ fn changed_warning(w: &mut Writer, what: &str, unchanged: Option<bool>, path: &s
 
 /// The levels a chart printed (`levels`, the manifest's, density units):
 /// how many, the lowest and highest, the spacing, and where they came from
-/// when the spec took them from a skin photo.
+/// when the spec took them from a skin photo, through a measured chart's
+/// response when it was designed through one (`target --measured-chart`).
 fn printed_levels(levels: &[f64], spec: &crate::chart::spec::LevelsSpec) -> String {
     let (lo, hi) = match (levels.first(), levels.last()) {
         (Some(lo), Some(hi)) => (*lo, *hi),
         _ => return "none".into(),
     };
     let from = spec.from_image.as_ref().map_or(String::new(), |f| {
+        let through = f.design_response.as_ref().map_or(String::new(), |r| {
+            format!(
+                ", designed through the measured chart {} (a unit of design measured {:.3} melanin, {:.3} hemoglobin)",
+                r.measurements.path, r.coefficients[0][1], r.coefficients[1][2]
+            )
+        });
         format!(
-            ", from the skin photo {} (p{} … p{}, widened {} %)",
+            ", from the skin photo {} (p{} … p{}, widened {} %){through}",
             f.image.display(),
             f.percentiles[0],
             f.percentiles[1],
@@ -440,6 +447,25 @@ mod tests {
         assert_eq!(
             printed_levels(&skin, &spec),
             "4 levels, 0.012 … 2.159 density units, Skin spacing, from the skin photo skin.tiff (p0.5 … p99.9, widened 5 %)"
+        );
+        // Designed through a measured chart: its table and gains named.
+        if let Some(from) = spec.from_image.as_mut() {
+            from.design_response = Some(crate::chart::design_response::DesignResponse {
+                measurements: crate::io::InputFile {
+                    path: "meas-skin-3/measurements.parquet".into(),
+                    sha256: "0".repeat(64),
+                },
+                coefficients: [[0.23, 0.521, -0.058], [0.16, 0.203, 0.08]],
+                patches: 36,
+                rms: [0.01, 0.006],
+            });
+        }
+        assert!(
+            printed_levels(&skin, &spec).ends_with(
+                "widened 5 %), designed through the measured chart meas-skin-3/measurements.parquet (a unit of design measured 0.521 melanin, 0.080 hemoglobin)"
+            ),
+            "{}",
+            printed_levels(&skin, &spec)
         );
         assert_eq!(printed_levels(&[], &spec), "none");
     }
