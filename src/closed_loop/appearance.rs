@@ -114,36 +114,105 @@ pub fn compare_appearance(
     mm_per_px: f64,
     settings: &AppearanceSettings,
 ) -> (Vec<f32>, Option<AppearanceDifference>) {
-    let viewing_distance_mm = settings.viewing_distance_mm;
-    let filter = Scielab::new(mm_per_degree(viewing_distance_mm) / mm_per_px);
-    let known = |img: &[[f32; 3]]| -> Vec<bool> {
-        img.iter()
-            .map(|c| c.iter().all(|v| v.is_finite()))
-            .collect()
-    };
-    let colorimetry = &settings.colorimetry;
-    let a = filter.lab(reference, &known(reference), width, height, colorimetry);
-    let b = filter.lab(print, &known(print), width, height, colorimetry);
-    let delta: Vec<f32> = a
-        .iter()
-        .zip(&b)
-        .map(|(a, b)| match (a, b) {
-            (Some(a), Some(b)) => delta_e00(*a, *b) as f32,
-            _ => f32::NAN,
-        })
-        .collect();
-    let valid: Vec<f32> = delta.iter().copied().filter(|v| v.is_finite()).collect();
-    let interior: Vec<bool> = delta.iter().map(|v| v.is_finite()).collect();
-    let summary = (!valid.is_empty()).then(|| AppearanceDifference {
-        mean: valid.iter().map(|&v| v as f64).sum::<f64>() / valid.len() as f64,
-        p95: percentile(&valid, 95.0).unwrap_or(f64::NAN),
-        max: valid.iter().copied().fold(0.0f32, f32::max) as f64,
-        pixels: valid.len(),
-        method: Some(settings.method()),
-        viewing_distance_mm: Some(viewing_distance_mm),
-        regions: region_colours(reference, print, &interior, width, colorimetry),
-    });
-    (delta, summary)
+    JudgedReference::new(reference, [width, height], mm_per_px, settings).judge(print)
+}
+
+/// A reference filtered once, to judge several prints against it as
+/// [`compare_appearance`] does (the photographed print, and the gamut
+/// floor's nearest colours): the filter over the reference is a third of
+/// a comparison's cost.
+pub struct JudgedReference<'a> {
+    reference: &'a [[f32; 3]],
+    size: [usize; 2],
+    mm_per_px: f64,
+    settings: &'a AppearanceSettings,
+    filter: Scielab,
+    lab: Vec<Option<[f64; 3]>>,
+}
+
+/// Per pixel, whether every channel is known.
+fn known(img: &[[f32; 3]]) -> Vec<bool> {
+    img.iter()
+        .map(|c| c.iter().all(|v| v.is_finite()))
+        .collect()
+}
+
+impl<'a> JudgedReference<'a> {
+    /// `reference` (linear RGB, `size` = width × height pixels of
+    /// `mm_per_px`) through `settings`' S-CIELAB filter.
+    pub fn new(
+        reference: &'a [[f32; 3]],
+        size: [usize; 2],
+        mm_per_px: f64,
+        settings: &'a AppearanceSettings,
+    ) -> Self {
+        let filter = Scielab::new(mm_per_degree(settings.viewing_distance_mm) / mm_per_px);
+        let lab = filter.lab(
+            reference,
+            &known(reference),
+            size[0],
+            size[1],
+            &settings.colorimetry,
+        );
+        JudgedReference {
+            reference,
+            size,
+            mm_per_px,
+            settings,
+            filter,
+            lab,
+        }
+    }
+
+    /// The reference's linear RGB.
+    pub fn reference(&self) -> &'a [[f32; 3]] {
+        self.reference
+    }
+
+    /// Width and height, pixels.
+    pub fn size(&self) -> [usize; 2] {
+        self.size
+    }
+
+    /// Pixel size, mm.
+    pub fn mm_per_px(&self) -> f64 {
+        self.mm_per_px
+    }
+
+    /// The settings it is judged with.
+    pub fn settings(&self) -> &'a AppearanceSettings {
+        self.settings
+    }
+
+    /// [`compare_appearance`] of `print` against the reference.
+    pub fn judge(&self, print: &[[f32; 3]]) -> (Vec<f32>, Option<AppearanceDifference>) {
+        let [width, height] = self.size;
+        let colorimetry = &self.settings.colorimetry;
+        let b = self
+            .filter
+            .lab(print, &known(print), width, height, colorimetry);
+        let delta: Vec<f32> = self
+            .lab
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| match (a, b) {
+                (Some(a), Some(b)) => delta_e00(*a, *b) as f32,
+                _ => f32::NAN,
+            })
+            .collect();
+        let valid: Vec<f32> = delta.iter().copied().filter(|v| v.is_finite()).collect();
+        let interior: Vec<bool> = delta.iter().map(|v| v.is_finite()).collect();
+        let summary = (!valid.is_empty()).then(|| AppearanceDifference {
+            mean: valid.iter().map(|&v| v as f64).sum::<f64>() / valid.len() as f64,
+            p95: percentile(&valid, 95.0).unwrap_or(f64::NAN),
+            max: valid.iter().copied().fold(0.0f32, f32::max) as f64,
+            pixels: valid.len(),
+            method: Some(self.settings.method()),
+            viewing_distance_mm: Some(self.settings.viewing_distance_mm),
+            regions: region_colours(self.reference, print, &interior, width, colorimetry),
+        });
+        (delta, summary)
+    }
 }
 
 #[cfg(test)]

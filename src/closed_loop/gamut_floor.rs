@@ -25,7 +25,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::appearance::{AppearanceSettings, compare_appearance};
+use super::appearance::{AppearanceSettings, JudgedReference};
 use crate::chart::reachable::ReachableColours;
 use crate::color::appearance::delta_e00;
 use crate::color::colorimetry::lab_of_xyz;
@@ -306,21 +306,18 @@ pub fn nearest_reachable(
         .collect()
 }
 
-/// The gamut floor of a `width × height` reference whose pixels are
-/// `mm_per_px` wide, judged as [`compare_appearance`] judges a print:
+/// The gamut floor of `reference`, judged as
+/// [`compare_appearance`](super::appearance::compare_appearance) judges a print:
 /// the floor's ΔE00 map (NaN where the print was not judged) and its
 /// summary over the pixels where `print_delta` (the print's ΔE00 map) is
 /// finite; `None` without such a pixel.
 pub fn gamut_floor(
-    reference: &[[f32; 3]],
-    [width, height]: [usize; 2],
-    mm_per_px: f64,
-    settings: &AppearanceSettings,
+    reference: &JudgedReference,
     sheet: &ReachableColours,
     print_delta: &[f32],
 ) -> (Vec<f32>, Option<GamutFloor>) {
-    let best = nearest_reachable(reference, sheet, settings);
-    let (delta, _) = compare_appearance(reference, &best, width, height, mm_per_px, settings);
+    let best = nearest_reachable(reference.reference(), sheet, reference.settings());
+    let (delta, _) = reference.judge(&best);
     let delta: Vec<f32> = delta
         .iter()
         .zip(print_delta)
@@ -439,12 +436,19 @@ mod tests {
             .collect();
         let all_judged = vec![0.0f32; w * h];
         let settings = AppearanceSettings::default();
-        let (_, floor_on) = gamut_floor(&on, [w, h], 0.1, &settings, &sheet(), &all_judged);
+        let judged = |img: &[[f32; 3]]| {
+            gamut_floor(
+                &JudgedReference::new(img, [w, h], 0.1, &settings),
+                &sheet(),
+                &all_judged,
+            )
+        };
+        let (_, floor_on) = judged(&on);
         let floor_on = floor_on.unwrap();
         floor_on.check().unwrap();
         assert!(floor_on.mean < 0.1, "{floor_on:?}");
         assert_eq!(floor_on.share_beyond, 0.0);
-        let (_, floor_off) = gamut_floor(&off, [w, h], 0.1, &settings, &sheet(), &all_judged);
+        let (_, floor_off) = judged(&off);
         let floor_off = floor_off.unwrap();
         assert!(floor_off.mean > 3.0, "{floor_off:?}");
         assert_eq!(floor_off.share_beyond, 1.0);
@@ -493,27 +497,15 @@ mod tests {
         let on: Vec<[f32; 3]> = vec![reading(0.3, 0.2, 0.0); w * h];
         let mut judged = vec![f32::NAN; w * h];
         judged[45 * w + 45] = 0.5;
-        let (delta, floor) = gamut_floor(
-            &on,
-            [w, h],
-            0.1,
-            &AppearanceSettings::default(),
-            &sheet(),
-            &judged,
-        );
+        let settings = AppearanceSettings::default();
+        let reference = JudgedReference::new(&on, [w, h], 0.1, &settings);
+        let (delta, floor) = gamut_floor(&reference, &sheet(), &judged);
         assert_eq!(floor.unwrap().pixels, 1);
         assert!(delta[0].is_nan());
         assert!(
-            gamut_floor(
-                &on,
-                [w, h],
-                0.1,
-                &AppearanceSettings::default(),
-                &sheet(),
-                &vec![f32::NAN; w * h]
-            )
-            .1
-            .is_none()
+            gamut_floor(&reference, &sheet(), &vec![f32::NAN; w * h])
+                .1
+                .is_none()
         );
     }
 }

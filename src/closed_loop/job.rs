@@ -9,7 +9,7 @@ use crate::capture::{Radiometry, RgbImage};
 use crate::chart::Manifest;
 use crate::chart::manifest::ImagePlacement;
 
-use super::appearance::AppearanceSettings;
+use super::appearance::{AppearanceSettings, JudgedReference};
 use super::gamut_floor::gamut_floor;
 use super::photo::{
     ClosedLoopError, ComparedPrint, Original, PhotoLight, PrintOnGrid, compare_print,
@@ -71,23 +71,23 @@ pub fn compare_job(
     let light = PhotoLight::of(photo, radiometry)?;
     let (registration, identity) = register_job(manifest, &light)?;
     let h = &registration.homography;
+    // The reference filtered once, for the print and its gamut floor.
+    let reference = JudgedReference::new(
+        &original.flat_reflectance,
+        size,
+        placement.width_mm / size[0] as f64,
+        appearance,
+    );
     let mut compared = compare_print(
         original,
         &light,
         &manifest.basis,
         [placement.width_mm, placement.height_mm],
-        appearance,
+        &reference,
         |x, y| h.apply([x + placement.x_mm, y + placement.y_mm]),
     )?;
     if let (Gamut::Judge, Some(sheet)) = (gamut, &render.reachable) {
-        let (map, floor) = gamut_floor(
-            &original.flat_reflectance,
-            size,
-            placement.width_mm / size[0] as f64,
-            appearance,
-            sheet,
-            &compared.delta_e00,
-        );
+        let (map, floor) = gamut_floor(&reference, sheet, &compared.delta_e00);
         compared.comparison.gamut_floor = floor;
         compared.gamut_floor_delta_e00 = Some(map);
     }

@@ -14,7 +14,7 @@ use crate::capture::{CaptureError, Radiometry, RgbImage};
 use crate::color::DEFAULT_DENSITY_EPS;
 use crate::pigment::{Decomposer, DensitySource, PigmentBasis, PigmentMaps};
 
-use super::appearance::{AppearanceSettings, compare_appearance, warp_area_mean, without_shading};
+use super::appearance::{JudgedReference, warp_area_mean, without_shading};
 use super::maps::{MockupComparison, compare_maps, sample_n};
 
 /// Box-filter radius on the original photo before separating, pixels
@@ -368,8 +368,9 @@ impl ClosedLoopError {
     }
 }
 
-/// Compares a photo of a print with its original, for the viewer and
-/// camera colorimetry of `appearance`.
+/// Compares a photo of a print with its original, its appearance against
+/// `reference` (the original's shading-free reflectance, filtered for the
+/// viewer and camera colorimetry it was made with).
 ///
 /// `print_mm` is the printed image's size (width, height) in millimetres;
 /// `mm_to_photo(x_mm, y_mm)` maps a point of the print to photo pixel
@@ -381,7 +382,7 @@ pub fn compare_print(
     light: &PhotoLight,
     basis: &PigmentBasis,
     print_mm: [f64; 2],
-    appearance: &AppearanceSettings,
+    reference: &JudgedReference,
     mm_to_photo: impl Fn(f64, f64) -> [f64; 2] + Sync,
 ) -> Result<ComparedPrint, ClosedLoopError> {
     let (w, h) = (original.maps.width, original.maps.height);
@@ -389,14 +390,7 @@ pub fn compare_print(
     let map_figures = compare_maps(&original.maps, &print.maps, print.rim_px, |x, y| [x, y])
         .ok_or(ClosedLoopError::NoOverlap)?;
     let (maps, warped) = (print.maps, print.warped);
-    let (delta_e00, appearance_figures) = compare_appearance(
-        &original.flat_reflectance,
-        &warped,
-        w,
-        h,
-        print_mm[0] / w as f64,
-        appearance,
-    );
+    let (delta_e00, appearance_figures) = reference.judge(&warped);
     Ok(ComparedPrint {
         maps,
         comparison: MockupComparison {
