@@ -356,8 +356,20 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
         ),
         None => "above the printer's white".to_string(),
     };
+    let through = chart
+        .spec
+        .levels
+        .from_image
+        .as_ref()
+        .and_then(|f| f.design_response.as_ref())
+        .map_or(String::new(), |r| {
+            format!(
+                ", designed through the third skin chart (a unit of design measured {:.3} melanin, {:.3} hemoglobin)",
+                r.coefficients[0][1], r.coefficients[1][2]
+            )
+        });
     ui.say(&format!(
-        "{:<12}         {} patches, {:.0} x {:.0} mm; grey balance melanin {:.3}, hemoglobin {:.3}; levels from the skin: melanin {}, hemoglobin {} {above}",
+        "{:<12}         {} patches, {:.0} x {:.0} mm; grey balance melanin {:.3}, hemoglobin {:.3}; levels from the skin: melanin {}, hemoglobin {} {above}{through}",
         "chart",
         chart.patches.len(),
         chart.chart.width_mm,
