@@ -494,3 +494,17 @@ fn run_once(args: &DemoArgs, ui: &Ui) -> Result<skincal::closed_loop::ClosedLoop
     ));
     Ok(closed)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_skin_chart_that_cannot_design_leaves_the_flag_out() {
+        // No measurement there: the demo warns and the chart counts its
+        // levels from its base, as `target` does without the flag.
+        let dir = tempfile::tempdir().unwrap();
+        let args = measured_chart_arguments(&dir.path().join("meas-skin-3"), &Ui::new(true));
+        assert!(args.unwrap().is_empty());
+    }
+}
