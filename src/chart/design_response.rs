@@ -113,7 +113,7 @@ impl DesignResponse {
             return Err("a coefficient is not finite".into());
         }
         for (k, name) in ["melanin", "hemoglobin"].iter().enumerate() {
-            let own = self.coefficients[k][1 + k];
+            let own = self.own_gains()[k];
             if own < MIN_DESIGN_GAIN {
                 return Err(format!(
                     "the chart's measured {name} follows its design by {own:.3} per unit (at least {MIN_DESIGN_GAIN} is needed): it does not print that pigment"
@@ -127,6 +127,13 @@ impl DesignResponse {
             ));
         }
         Ok(())
+    }
+
+    /// Each pigment's own gain, `[b_mm, b_hh]`: the measured melanin per
+    /// unit of melanin design and the hemoglobin per unit of hemoglobin
+    /// design.
+    pub fn own_gains(&self) -> [f64; 2] {
+        [self.coefficients[0][1], self.coefficients[1][2]]
     }
 
     /// The design `[d_m, d_h]` whose measured concentrations are `c` (`B⁻¹ (c − a)`).

@@ -363,9 +363,9 @@ fn skin_and_chart(args: &DemoArgs, ui: &Ui) -> Result<(), Failure> {
         .as_ref()
         .and_then(|f| f.design_response.as_ref())
         .map_or(String::new(), |r| {
+            let [gm, gh] = r.own_gains();
             format!(
-                ", designed through the third skin chart (a unit of design measured {:.3} melanin, {:.3} hemoglobin)",
-                r.coefficients[0][1], r.coefficients[1][2]
+                ", designed through the third skin chart (a unit of design measured {gm:.3} melanin, {gh:.3} hemoglobin)"
             )
         });
     ui.say(&format!(

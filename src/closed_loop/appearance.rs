@@ -124,7 +124,6 @@ pub fn compare_appearance(
 pub struct JudgedReference<'a> {
     reference: &'a [[f32; 3]],
     size: [usize; 2],
-    mm_per_px: f64,
     settings: &'a AppearanceSettings,
     filter: Scielab,
     lab: Vec<Option<[f64; 3]>>,
@@ -157,7 +156,6 @@ impl<'a> JudgedReference<'a> {
         JudgedReference {
             reference,
             size,
-            mm_per_px,
             settings,
             filter,
             lab,
@@ -167,16 +165,6 @@ impl<'a> JudgedReference<'a> {
     /// The reference's linear RGB.
     pub fn reference(&self) -> &'a [[f32; 3]] {
         self.reference
-    }
-
-    /// Width and height, pixels.
-    pub fn size(&self) -> [usize; 2] {
-        self.size
-    }
-
-    /// Pixel size, mm.
-    pub fn mm_per_px(&self) -> f64 {
-        self.mm_per_px
     }
 
     /// The settings it is judged with.

@@ -39,9 +39,10 @@ fn printed_levels(levels: &[f64], spec: &crate::chart::spec::LevelsSpec) -> Stri
     };
     let from = spec.from_image.as_ref().map_or(String::new(), |f| {
         let through = f.design_response.as_ref().map_or(String::new(), |r| {
+            let [gm, gh] = r.own_gains();
             format!(
-                ", designed through the measured chart {} (a unit of design measured {:.3} melanin, {:.3} hemoglobin)",
-                r.measurements.path, r.coefficients[0][1], r.coefficients[1][2]
+                ", designed through the measured chart {} (a unit of design measured {gm:.3} melanin, {gh:.3} hemoglobin)",
+                r.measurements.path
             )
         });
         format!(
