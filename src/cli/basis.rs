@@ -8,8 +8,12 @@ use skincal::capture::image_file::load_mask;
 use skincal::capture::radiometry::densities;
 use skincal::capture::{Region, RgbImage, Roi};
 use skincal::io::write_atomic;
+use skincal::pigment::shading_zero::{
+    BEST_LIT_PERCENTILE, SMOOTHING_SHARE, best_lit_shading, shift_shading_zero,
+};
 use skincal::pigment::{
-    BasisFile, EstimationOptions, EstimationReport, PigmentBasis, estimate_basis,
+    BasisFile, Decomposer, EstimationOptions, EstimationReport, PigmentBasis, ShadingZero,
+    estimate_basis,
 };
 
 use super::Failure;
@@ -45,6 +49,14 @@ pub struct BasisArgs {
     #[arg(long, value_name = "P", default_value_t = 1.0, value_parser = parse_origin_percentile)]
     pub origin_percentile: f64,
 
+    /// Where the shading is zero: `best-lit`, the region's best-lit part
+    /// (the 2nd percentile of the shading smoothed over 5 % of the image's
+    /// shorter side: a curved skin is unshaded where it faces the light), or
+    /// `median`, the region's median shading (Tsumura's origin; a curved
+    /// skin's mean darkening then stays in the skin's colour).
+    #[arg(long, value_enum, default_value_t = ShadingZero::BestLit)]
+    pub shading_zero: ShadingZero,
+
     /// Keep the directions found in the PCA plane, without the regression refinement.
     #[arg(long)]
     pub no_refine: bool,
@@ -76,6 +88,22 @@ pub fn run(args: BasisArgs, ui: &Ui) -> Result<(), Failure> {
         ..Default::default()
     };
     let (basis, report) = estimate(&image, &radiometry, &region, &options, ui)?;
+    let basis = match args.shading_zero {
+        ShadingZero::Median => basis,
+        ShadingZero::BestLit => {
+            let (moved, k0) = zero_at_best_lit(&image, &radiometry, &region, &basis)?;
+            ui.say(&format!(
+                "shading   zero at the best-lit part of the region (percentile {BEST_LIT_PERCENTILE} of the shading smoothed over {:.0} % of the shorter side): the median pixel is shaded {:+.3} density",
+                100.0 * SMOOTHING_SHARE,
+                -k0
+            ));
+            provenance.insert(
+                "shading_zero".into(),
+                format!("best-lit: median shading {:+.4} density", -k0),
+            );
+            moved
+        }
+    };
     let file = BasisFile::new(basis, Some(report.clone()), provenance);
     ui.clear();
     print_basis(ui, &basis, &report);
@@ -111,6 +139,28 @@ pub fn estimate(
         );
     }
     Ok((basis, report))
+}
+
+/// `basis` with its shading's zero moved to the region's best-lit part
+/// ([`skincal::pigment::shading_zero`]), and the shift `k0` (the best-lit
+/// part's shading on the median-zero scale, ≤ 0).
+fn zero_at_best_lit(
+    image: &RgbImage,
+    radiometry: &Radiometry,
+    region: &Region,
+    basis: &PigmentBasis,
+) -> Result<(PigmentBasis, f64), Failure> {
+    let (w, h) = (image.width, image.height);
+    let maps = densities(image, radiometry)?.decompose(&Decomposer::new(basis), w, h);
+    let mut usable = vec![false; w * h];
+    region.indices().for_each(|i| usable[i] = true);
+    let k0 = best_lit_shading(&maps.shading, w, h, &usable)
+        .ok_or_else(|| {
+        Failure::user(anyhow::anyhow!(
+            "no usable pixel is left in the region to place the shading's zero: enlarge the ROI or mask"
+        ))
+    })?;
+    Ok((shift_shading_zero(basis, k0)?, k0))
 }
 
 /// Prints the vectors, their angle, the plane's explained variance and the ICA diagnostics.

@@ -19,11 +19,13 @@ pub mod basis;
 pub mod decompose;
 pub mod estimate;
 mod ica;
+pub mod shading_zero;
 pub mod summary;
 
 pub use basis::{BASIS_FORMAT, BASIS_SCHEMA_VERSION, BasisFile, PigmentBasis};
 pub use decompose::{Component, Decomposer, DensitySource, PigmentMaps};
 pub use estimate::{EstimationOptions, EstimationReport, IcaReport, estimate_basis};
+pub use shading_zero::ShadingZero;
 pub use summary::SeparationSummary;
 
 /// Why a basis could not be estimated, loaded or used.

@@ -243,8 +243,9 @@ fn demo_runs_on_the_embedded_default() {
     // The lightness is calibrated: the grey balance fitted from the two
     // grey-balance charts, refined on a chart at the skin's levels, leaves
     // the calibration chart nearly without shading, and the calibration
-    // file says so. Measured (full demo): 0.185 mean k at the single-layer
-    // balance, 0.028 at the refined one.
+    // file says so. Measured (`demo --fast`): the first skin chart, at the
+    // single-layer balance, 0.047 mean k (its rms 0.052), the fit's
+    // prediction at the refined one 0.004 rms.
     let single = skincal::fit::grey_balance::GreyBalanceFile::read(
         &out.join("grey-balance/grey-balance.json"),
     )
@@ -257,7 +258,7 @@ fn demo_runs_on_the_embedded_default() {
     let refined = balance.refined.as_ref().expect("refined on the skin chart");
     assert_eq!(refined.single_layer_balance, single.grey_balance);
     assert!(
-        refined.measured_mean[0] > 0.1 && refined.predicted_rms < refined.measured_rms[0] / 2.0,
+        refined.measured_mean[0] > 0.02 && refined.predicted_rms < refined.measured_rms[0] / 2.0,
         "{refined:?}"
     );
     assert!(

@@ -335,6 +335,39 @@ fn simulated_skin_separates_into_maps_that_follow_the_truth() {
         let r = skincal::stats::pearson(&got, &truth).unwrap();
         assert!(r > bar, "{name}: r = {r:.4}");
     }
+    // The shading's zero is where the skin faces the light, so the separated
+    // shading's mean is the truth's (the lab's skin is a bowl, unshaded at
+    // its centre, 0.10 on average); Tsumura's median zero loses that mean.
+    let mean = |v: &[f32]| v.iter().map(|&x| f64::from(x)).sum::<f64>() / v.len() as f64;
+    let truth = mean(&common::read_f32_tiff(&skin.join("truth-shading.tiff")));
+    let got = mean(&common::read_f32_tiff(&maps.join("shading.tiff")));
+    assert!(
+        (got - truth).abs() < 0.03,
+        "shading mean {got:.4}, truth {truth:.4}"
+    );
+    let median_zero = dir.path().join("median.json");
+    let mut a = vec!["basis", path(&img), "--shading-zero", "median"];
+    a.extend(refs);
+    a.extend(["-o", path(&median_zero)]);
+    assert!(skincal(&a).status.success());
+    let origin = |p: &std::path::Path| -> Vec<f64> {
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+        v["origin"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    // The median zero sits the truth's mean shading (0.10) darker along (1,1,1).
+    let (best, median) = (origin(&basis), origin(&median_zero));
+    for c in 0..3 {
+        let moved = median[c] - best[c];
+        assert!(
+            (moved - truth).abs() < 0.03,
+            "channel {c}: origin moved {moved:.4}"
+        );
+    }
 }
 
 #[test]
