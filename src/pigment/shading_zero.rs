@@ -23,9 +23,9 @@
 //!
 //! Measured on the lab's skins (seed 2026; the separated shading's mean
 //! less the truth's, density units): very-light −0.003, intermediate
-//! −0.006, the measured tan spectrum −0.002, dark −0.005, brown +0.045
+//! −0.005, the measured tan spectrum −0.002, dark −0.005, brown +0.045
 //! (its melanin leaks into the shading at the scale of its blotches); the
-//! median zero gives −0.096 on each. Smoothing over 2 % of the side gave
+//! median zero gives −0.085 to −0.100. Smoothing over 2 % of the side gave
 //! +0.001 to +0.065, over 10 % −0.029 to +0.014.
 
 use crate::filter::{Edge, Taps, gaussian_kernel, separable};
