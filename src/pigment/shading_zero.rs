@@ -42,10 +42,10 @@ pub const SMOOTHING_SHARE: f64 = 0.05;
 /// Where a basis puts its shading's zero.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum ShadingZero {
-    /// The skin's best-lit part (this module's rule).
+    /// The skin's best-lit part, where it faces the light.
     #[default]
     BestLit,
-    /// The median shading of the region (the estimation's own origin).
+    /// The region's median shading (Tsumura's origin).
     Median,
 }
 
