@@ -10,7 +10,8 @@
 //!
 //! - [`color`]: transfer curves, optical density, CIELAB / CIEDE2000, ICC transforms.
 //! - [`roi`]: a rectangle of an image in pixels and its `X,Y,W,H` form.
-//! - `filter` (internal): the one separable filter (the lab's blurs, S-CIELAB).
+//! - `filter` (internal): the one separable filter (the lab's blurs, S-CIELAB,
+//!   the shading zero's smoothing).
 //! - [`pigment`]: the melanin/hemoglobin basis, its estimation (PCA + FastICA)
 //!   and the per-pixel decomposition (Tsumura et al.).
 //! - [`halftone`]: Floyd–Steinberg error diffusion to packed bit planes.
